@@ -1,0 +1,64 @@
+"""The ``robonav`` command line.
+
+Each feature registers its commands from its own module under ``robonav.commands`` (a function
+``register(app)``). Errors a user can fix (bad scene file, bad goal, bad option) are
+:class:`robonav.errors.InputError`: they print one clear line and exit with code 2, no traceback.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import sys
+
+import typer
+
+from robonav.errors import InputError
+
+app = typer.Typer(
+    name="robonav",
+    help="RoboNav-Arm: agentic, safety-aware obstacle avoidance for a Kinova Gen3 + Robotiq 2F-85 (MuJoCo).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+#: Command modules, in help order. A module that is not installed is not offered.
+COMMAND_MODULES = (
+    "robonav.commands.foundation",
+    "robonav.commands.perceive",
+    "robonav.commands.run",
+    "robonav.commands.memory",
+    "robonav.commands.bench",
+    "robonav.commands.gui",
+)
+
+for _name in COMMAND_MODULES:
+    if importlib.util.find_spec(_name) is not None:
+        importlib.import_module(_name).register(app)
+
+
+def main() -> None:
+    """Entry point: run the app, turning input errors into exit code 2 with a one-line message."""
+    try:
+        app(standalone_mode=False)
+    except InputError as e:
+        typer.echo(f"error: {e}", err=True)
+        sys.exit(2)
+    except typer.Exit as e:
+        sys.exit(e.exit_code)
+    except typer.Abort:
+        typer.echo("aborted", err=True)
+        sys.exit(130)
+    except Exception as e:  # click usage errors carry their own exit code
+        import click
+
+        if isinstance(e, click.ClickException):
+            e.show()
+            sys.exit(e.exit_code)
+        raise
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""The workspace: scene files, the reachable workspace, scenario generators and the simulator."""

@@ -1,0 +1,276 @@
+"""Seeded generators for the paper's workspaces (Section III) and our moving-obstacle scenario.
+
+* ``S1`` empty workspace.
+* ``S2`` obstacles only outside the reachable workspace (3-5 objects, 0.90-1.20 m from the base).
+* ``S3`` sparse clutter: 1-2 objects outside, 4-6 inside, footprints at least 0.12 m apart.
+* ``S4`` dense clutter: 1-3 outside, 8-11 inside, packed into the front of the workspace with
+  footprints only 0.03-0.06 m apart.
+* ``S5`` S4 plus 1-2 obstacles that slide through the workspace during execution (constant
+  velocity 0.05-0.12 m/s, starting 0.3-1.5 s after execution begins).
+
+Density is measured by :func:`clutter_density` (inside objects per square metre of the
+workspace sector, and their mean nearest-neighbour footprint gap): S4 is denser than S3 on both.
+
+Objects get everyday labels and sizes; they are placed where the fixed camera sees them (their
+centroid projects inside the image), none overlaps another, and none comes within 0.05 m of the
+robot at the start configuration. Each scenario carries ``N_GOALS`` = 30 goals in the goal
+region, each with an IK solution (default grasp orientation, within limits, no self or floor
+contact) that keeps at least ``GOAL_CLEARANCE_M`` = 3 cm from every object, including every
+position a moving obstacle passes through; the paper's representative goal (0.36, 0.64, 0.10)
+is the first goal whenever it qualifies.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from robonav.errors import InputError
+from robonav.robot.kinematics import Kinematics
+from robonav.robot.model import load_robot
+from robonav.sensing.camera import CameraIntrinsics, T_base_optical
+from robonav.world import workspace as ws
+from robonav.world.scene import BoxObject, CylinderObject, Motion, Scene, SphereObject
+from robonav.world.simulator import SimWorld
+
+SCENARIOS = ("S1", "S2", "S3", "S4", "S5")
+N_GOALS = 30
+GOAL_CLEARANCE_M = 0.03
+START_CLEARANCE_M = 0.05
+REPRESENTATIVE_GOAL = (0.36, 0.64, 0.10)
+#: Generator version: bump when the same seed would give a different scene.
+GENERATOR_VERSION = 1
+
+# label, shape, (size ranges): box (sx, sy, sz); cylinder (r, h); sphere (r,)
+CATALOGUE = (
+    ("cardboard box", "box", ((0.10, 0.22), (0.10, 0.20), (0.08, 0.25))),
+    ("book", "box", ((0.15, 0.24), (0.10, 0.17), (0.03, 0.06))),
+    ("cereal box", "box", ((0.18, 0.20), (0.06, 0.08), (0.25, 0.30))),
+    ("tissue box", "box", ((0.20, 0.24), (0.11, 0.13), (0.08, 0.11))),
+    ("cup", "cylinder", ((0.035, 0.045), (0.08, 0.11))),
+    ("mug", "cylinder", ((0.040, 0.050), (0.09, 0.11))),
+    ("bottle", "cylinder", ((0.030, 0.040), (0.18, 0.28))),
+    ("can", "cylinder", ((0.032, 0.034), (0.11, 0.13))),
+    ("jar", "cylinder", ((0.045, 0.060), (0.10, 0.16))),
+    ("ball", "sphere", ((0.035, 0.070),)),
+)
+MOVING_CATALOGUE = (
+    ("cardboard box", "box", ((0.10, 0.14), (0.10, 0.14), (0.08, 0.14))),
+    ("ball", "sphere", ((0.05, 0.07),)),
+    ("tote", "box", ((0.16, 0.20), (0.12, 0.16), (0.08, 0.12))),
+)
+
+
+@dataclass(frozen=True)
+class _Layout:
+    n_inside: tuple[int, int]
+    n_outside: tuple[int, int]
+    gap: tuple[float, float]          # footprint gap range between neighbours [m]
+    inside_r: tuple[float, float]     # support-point radius range for inside objects [m]
+    inside_az_deg: float              # |azimuth| bound for inside objects
+    n_moving: tuple[int, int] = (0, 0)
+
+
+LAYOUTS = {
+    "S1": _Layout((0, 0), (0, 0), (0.0, 0.0), (0.3, 0.78), 80.0),
+    "S2": _Layout((0, 0), (3, 5), (0.10, 0.5), (0.3, 0.78), 80.0),
+    "S3": _Layout((4, 6), (1, 2), (0.12, 0.5), (0.30, 0.78), 80.0),
+    "S4": _Layout((8, 11), (1, 3), (0.03, 0.06), (0.32, 0.72), 70.0),
+    "S5": _Layout((8, 11), (1, 3), (0.03, 0.06), (0.32, 0.72), 70.0, n_moving=(1, 2)),
+}
+OUTSIDE_R = (0.90, 1.20)
+OUTSIDE_AZ_DEG = 50.0
+
+
+def _sample_object(rng: np.random.Generator, oid: str, catalogue=CATALOGUE):
+    label, shape, ranges = catalogue[rng.integers(len(catalogue))]
+    dims = [round(float(rng.uniform(*r)), 3) for r in ranges]
+    if shape == "box":
+        return dict(id=oid, label=label, shape="box", size=tuple(dims), yaw=round(float(rng.uniform(-math.pi / 2, math.pi / 2)), 3))
+    if shape == "cylinder":
+        return dict(id=oid, label=label, shape="cylinder", radius=dims[0], height=dims[1])
+    return dict(id=oid, label=label, shape="sphere", radius=dims[0])
+
+
+def _footprint_radius(spec: dict) -> float:
+    if spec["shape"] == "box":
+        return 0.5 * math.hypot(spec["size"][0], spec["size"][1])
+    return spec["radius"]
+
+
+def _height(spec: dict) -> float:
+    return {"box": lambda s: s["size"][2], "cylinder": lambda s: s["height"], "sphere": lambda s: 2 * s["radius"]}[spec["shape"]](spec)
+
+
+def _in_camera_view(point, margin_px: float = 25.0) -> bool:
+    intr = CameraIntrinsics()
+    T = np.linalg.inv(T_base_optical())
+    p = T[:3, :3] @ np.asarray(point) + T[:3, 3]
+    if p[2] <= 0.2:
+        return False
+    u, v = intr.fx * p[0] / p[2] + intr.cx, intr.fy * p[1] / p[2] + intr.cy
+    return margin_px <= u <= intr.width - margin_px and margin_px <= v <= intr.height - margin_px
+
+
+def _make_object(spec: dict, xy, motion: Motion | None = None):
+    pos = (round(float(xy[0]), 4), round(float(xy[1]), 4), 0.0)
+    kw = {k: v for k, v in spec.items()}
+    kw["position"] = pos
+    if motion is not None:
+        kw["motion"] = motion
+    cls = {"box": BoxObject, "cylinder": CylinderObject, "sphere": SphereObject}[spec["shape"]]
+    return cls(**kw)
+
+
+def clutter_density(scene: Scene) -> tuple[float, float]:
+    """(inside objects per m^2 of workspace sector, mean nearest-neighbour footprint gap [m])."""
+    inside = [o for o in scene.objects if not o.moving and ws.footprint_in_workspace(o.position, o.footprint_radius)]
+    area = (ws.AZIMUTH_MAX_RAD) * (ws.R_MAX_M**2 - ws.R_MIN_M**2)  # sector of 2*az_max
+    gaps = []
+    for a in inside:
+        d = [math.dist(a.position[:2], b.position[:2]) - a.footprint_radius - b.footprint_radius for b in inside if b is not a]
+        if d:
+            gaps.append(min(d))
+    return len(inside) / area, float(np.mean(gaps)) if gaps else float("inf")
+
+
+class _Checker:
+    """Collision and clearance checks of robot configurations against a set of objects."""
+
+    def __init__(self, objects: list, name: str):
+        self.world = SimWorld(Scene(format="robonav-scene/1", name=name, objects=objects))
+        self.robot_geoms = set(self.world.robot_geoms)
+
+    def clearance(self, q) -> float:
+        """Min robot-object distance [m] (capped at the detection range); -1 on self/floor contact."""
+        w = self.world
+        w.data.qpos[w.qadr] = q
+        mujoco.mj_kinematics(w.model, w.data)
+        mujoco.mj_collision(w.model, w.data)
+        for i in range(w.data.ncon):
+            c = w.data.contact[i]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            if c.dist < 0 and g1 in self.robot_geoms and (g2 in self.robot_geoms or g2 == w.floor_geom):
+                return -1.0
+            if c.dist < 0 and g2 in self.robot_geoms and g1 == w.floor_geom:
+                return -1.0
+        return w.true_clearance()
+
+
+def _swept_copies(obj, step_m: float = 0.03) -> list:
+    """Static copies of a moving object at positions along its whole path (for goal checks)."""
+    m = obj.motion
+    travel = (m.stop_s - m.start_s) * np.linalg.norm(m.velocity)
+    n = max(1, int(math.ceil(travel / step_m)))
+    out = []
+    for k in range(n + 1):
+        t = m.start_s + (m.stop_s - m.start_s) * k / n
+        data = obj.model_dump(exclude={"motion"})
+        data["id"] = f"{obj.id}@{k}"
+        data["position"] = tuple(float(v) for v in obj.position_at(t))
+        out.append(type(obj)(**data))
+    return out
+
+
+def _place(rng, specs_placed: list, spec: dict, r_range, az_deg, gap_range, start_check, tries=400):
+    fr = _footprint_radius(spec)
+    for _ in range(tries):
+        r = math.sqrt(rng.uniform(r_range[0] ** 2, r_range[1] ** 2))
+        az = math.radians(rng.uniform(-az_deg, az_deg))
+        xy = np.array([r * math.cos(az), r * math.sin(az)])
+        if not _in_camera_view((xy[0], xy[1], _height(spec) / 2)):
+            continue
+        gaps = [math.dist(xy, p) - fr - pf for p, pf in specs_placed]
+        if gaps and min(gaps) < gap_range[0]:
+            continue
+        # dense layouts pack objects: a new one must sit near an existing one
+        if gaps and gap_range[1] < 0.2 and min(gaps) > gap_range[1] + 0.10:
+            continue
+        obj = _make_object(spec, xy)
+        if start_check(obj) < START_CLEARANCE_M:
+            continue
+        return obj
+    return None
+
+
+def generate_scenario(name: str, seed: int = 0, n_goals: int = N_GOALS) -> Scene:
+    """The scenario ``name`` (S1..S5) for ``seed``: same seed, same scene."""
+    key = str(name).upper()
+    if key not in LAYOUTS:
+        raise InputError(f"unknown scenario '{name}' (valid: {', '.join(SCENARIOS)})")
+    if not isinstance(seed, int) or seed < 0:
+        raise InputError(f"--seed must be a non-negative integer, got {seed!r}")
+    layout = LAYOUTS[key]
+    rng = np.random.default_rng([GENERATOR_VERSION, SCENARIOS.index(key), seed])
+    robot = load_robot()
+    home = robot.home
+    objects: list = []
+    placed: list[tuple[np.ndarray, float]] = []
+
+    def start_clearance(obj) -> float:
+        return _Checker([obj], "probe").clearance(home)
+
+    # moving obstacles first: they slide along y across the front of the workspace
+    corridors: list = []
+    for k in range(int(rng.integers(layout.n_moving[0], layout.n_moving[1] + 1))):
+        spec = _sample_object(rng, f"m{k + 1}", MOVING_CATALOGUE)
+        for _ in range(100):
+            x = float(rng.uniform(0.35, 0.60))
+            side = 1.0 if rng.random() < 0.5 else -1.0
+            y0 = side * float(rng.uniform(0.80, 0.95))
+            speed = float(rng.uniform(0.05, 0.12))
+            travel = float(rng.uniform(0.8, 1.4))
+            start_s = round(float(rng.uniform(0.3, 1.5)), 2)
+            motion = Motion(velocity=(0.0, round(-side * speed, 3), 0.0), start_s=start_s,
+                            stop_s=round(start_s + travel / speed, 2))
+            obj = _make_object(spec, (x, y0), motion)
+            if start_clearance(obj) >= START_CLEARANCE_M and all(abs(x - c.position[0]) > 0.2 for c in corridors):
+                corridors.append(obj)
+                break
+    corridor_copies = [c for m in corridors for c in _swept_copies(m)]
+    for c in corridor_copies:
+        placed.append((np.array(c.position[:2]), c.footprint_radius + 0.03))
+
+    n_out = int(rng.integers(layout.n_outside[0], layout.n_outside[1] + 1))
+    n_in = int(rng.integers(layout.n_inside[0], layout.n_inside[1] + 1))
+    for k in range(n_in):
+        spec = _sample_object(rng, f"o{len(objects) + 1}")
+        obj = _place(rng, placed, spec, layout.inside_r, layout.inside_az_deg, layout.gap, start_clearance)
+        if obj is not None and ws.footprint_in_workspace(obj.position, obj.footprint_radius):
+            objects.append(obj)
+            placed.append((np.array(obj.position[:2]), obj.footprint_radius))
+    for k in range(n_out):
+        spec = _sample_object(rng, f"o{len(objects) + 1}")
+        for _ in range(50):
+            obj = _place(rng, placed, spec, OUTSIDE_R, OUTSIDE_AZ_DEG, (0.10, 0.5), start_clearance)
+            if obj is None or not ws.footprint_in_workspace(obj.position, obj.footprint_radius):
+                break
+        if obj is not None and not ws.footprint_in_workspace(obj.position, obj.footprint_radius):
+            objects.append(obj)
+            placed.append((np.array(obj.position[:2]), obj.footprint_radius))
+    objects.extend(corridors)
+
+    checker = _Checker([o for o in objects if not o.moving] + corridor_copies, f"{key}_goals")
+    kin = Kinematics(robot)
+    goals: list[tuple[float, float, float]] = []
+
+    def feasible(goal) -> bool:
+        res = kin.ik(np.asarray(goal), start=home, n_seeds=6, max_solutions=3, rng=rng)
+        return any(checker.clearance(q) >= GOAL_CLEARANCE_M for q in res.solutions)
+
+    if n_goals > 0 and feasible(REPRESENTATIVE_GOAL):
+        goals.append(REPRESENTATIVE_GOAL)
+    attempts = 0
+    while len(goals) < n_goals:
+        attempts += 1
+        if attempts > 50 * max(n_goals, 1):
+            raise RuntimeError(f"{key} seed {seed}: found only {len(goals)} feasible goals")
+        g = tuple(round(float(v), 3) for v in ws.sample_goal(rng))
+        if any(math.dist(g, h) < 0.05 for h in goals):
+            continue
+        if feasible(g):
+            goals.append(g)
+    return Scene(format="robonav-scene/1", name=f"{key.lower()}_seed{seed}", start="home", goals=goals, objects=objects)
