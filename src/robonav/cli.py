@@ -42,7 +42,8 @@ for _name in COMMAND_MODULES:
 def main() -> None:
     """Entry point: run the app, turning input errors into exit code 2 with a one-line message."""
     try:
-        app(standalone_mode=False)
+        # with standalone_mode=False click returns the code of a typer.Exit instead of exiting
+        code = app(standalone_mode=False)
     except InputError as e:
         typer.echo(f"error: {e}", err=True)
         sys.exit(2)
@@ -51,13 +52,14 @@ def main() -> None:
     except typer.Abort:
         typer.echo("aborted", err=True)
         sys.exit(130)
-    except Exception as e:  # click usage errors carry their own exit code
-        import click
-
-        if isinstance(e, click.ClickException):
+    except Exception as e:
+        # click's (typer's vendored click) usage errors: bad option values, unknown commands;
+        # they print their own message and carry exit code 2
+        if callable(getattr(e, "show", None)) and isinstance(getattr(e, "exit_code", None), int):
             e.show()
             sys.exit(e.exit_code)
         raise
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":

@@ -59,6 +59,41 @@ def register(app: typer.Typer) -> None:
         if not res.reachable:
             raise typer.Exit(1)
 
+    @app.command("scene-check")
+    def scene_check(
+        scene_file: Annotated[str, typer.Argument(help="a robonav-scene/1 JSON file")],
+        seed: int = 0,
+    ) -> None:
+        """Validate a scene file; list its objects (inside/outside the workspace) and goal reachability."""
+        from rich.console import Console
+        from rich.table import Table
+
+        from robonav.robot.kinematics import Kinematics
+        from robonav.world.scene import load_scene
+        from robonav.world.workspace import footprint_in_workspace
+
+        scene = load_scene(scene_file)
+        console = Console()
+        table = Table(title=f"scene '{scene.name}': {len(scene.objects)} objects")
+        for col in ("id", "label", "shape", "support point [m]", "workspace", "moving"):
+            table.add_column(col)
+        for o in scene.objects:
+            inside = footprint_in_workspace(o.position, o.footprint_radius, o.position[2])
+            table.add_row(o.id, o.label, o.shape, "(" + ", ".join(f"{v:.3f}" for v in o.position) + ")",
+                          "inside" if inside else "outside", "yes" if o.moving else "")
+        console.print(table)
+        kin = Kinematics()
+        start = scene.start_q(kin.robot)
+        goals = Table(title="goals (IK with the grasp orientation; obstacles not considered here)")
+        for col in ("#", "position [m]", "reachable"):
+            goals.add_column(col)
+        for i in range(len(scene.goals)):
+            g = scene.goal(i)
+            res = kin.ik(np.array(g.position), quat_wxyz=g.quat_wxyz, start=start, max_solutions=1,
+                         rng=np.random.default_rng(seed))
+            goals.add_row(str(i), "(" + ", ".join(f"{v:.3f}" for v in g.position) + ")", "yes" if res.reachable else "NO")
+        console.print(goals)
+
     @app.command("scenario")
     def scenario(
         name: Annotated[str, typer.Argument(help="S1 empty, S2 outside only, S3 sparse, S4 dense, S5 dense + moving")],

@@ -9,7 +9,7 @@ The workspace is an annular sector around the base's z axis, in the base frame:
 * height ``0 <= z <= Z_MAX_M`` (0.60 m).
 
 Goals (tool centre points) are drawn from the narrower *goal region* that the Gen3 reaches with
-the default grasp orientation: r in [0.30, 0.72] m, z in [0.05, 0.40] m, same azimuths.
+the default grasp orientation: r in [0.30, 0.75] m, z in [0.05, 0.40] m, same azimuths.
 
 An object is *inside* the workspace when its footprint (the disc of its footprint radius around
 its support point) overlaps the annular sector and its bottom is below ``Z_MAX_M``; otherwise it
@@ -27,7 +27,7 @@ R_MAX_M = 0.80
 AZIMUTH_MAX_RAD = math.radians(90.0)
 Z_MAX_M = 0.60
 
-GOAL_R_RANGE_M = (0.30, 0.72)
+GOAL_R_RANGE_M = (0.30, 0.75)
 GOAL_Z_RANGE_M = (0.05, 0.40)
 
 
