@@ -1,0 +1,89 @@
+"""``robonav perceive`` (one scene -> scene_report.json + pictures) and ``robonav perceive-eval``
+(the perception benchmark over seeded scenario sets)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from robonav.errors import InputError
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("perceive")
+    def perceive_cmd(
+        out: Annotated[Path, typer.Option("--out", help="output directory")],
+        scene: Annotated[Path | None, typer.Option("--scene", help="robonav-scene/1 file")] = None,
+        scenario: Annotated[str | None, typer.Option("--scenario", help="S1..S5 instead of --scene")] = None,
+        seed: Annotated[int, typer.Option("--seed", help="scenario seed and sensor-noise seed")] = 0,
+        detector: Annotated[str, typer.Option("--detector", help="geometric (default) | oracle (ablation)")] = "geometric",
+        noise: Annotated[bool, typer.Option("--noise/--no-noise", help="depth sensor noise (on by default)")] = True,
+        goal_index: Annotated[int | None, typer.Option("--goal-index", help="goal of the scene (default 0)")] = None,
+        goal: Annotated[list[float] | None, typer.Option("--goal", help="goal X Y Z [m] instead of --goal-index")] = None,
+    ) -> None:
+        """Perceive a scene from the fixed RGB-D camera; write scene_report.json, rgb/depth/masks/overlay.png."""
+        from robonav.commands.common import goal_from_options, scene_from_options, write_json
+        from robonav.perception import DETECTORS
+
+        if seed < 0:
+            raise InputError(f"--seed must be a non-negative integer, got {seed}")
+        if detector not in DETECTORS:
+            raise InputError(f"--detector: unknown detector {detector!r} (valid: {', '.join(DETECTORS)})")
+        sc = scene_from_options(scene, scenario, seed)
+        g = None
+        if sc.goals or goal is not None or goal_index is not None:
+            g = goal_from_options(sc, goal_index, goal)
+        if out.exists() and not out.is_dir():
+            raise InputError(f"--out: {out} exists and is not a directory")
+
+        from robonav.perception import perceive
+        from robonav.perception.pictures import write_pictures
+        from robonav.robot import load_robot
+        from robonav.world.simulator import SimWorld
+
+        robot = load_robot()
+        world = SimWorld(sc)
+        q = sc.start_q(robot)
+        world.reset(q)
+        p = perceive(world, q, g, detector=detector, seed=seed, noise=noise)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "scene_report.json").write_text(p.report.to_json() + "\n")
+        write_pictures(p, out, scene=sc)
+        r = p.report
+        typer.echo(f"{r.workspace_summary}; safe_to_move={r.safe_to_move}; "
+                   f"{1000 * r.timing_s.get('total', 0):.0f} ms -> {out}/scene_report.json")
+
+    @app.command("perceive-eval")
+    def perceive_eval_cmd(
+        scenarios: Annotated[str, typer.Option("--scenarios", help="comma-separated, e.g. S2,S3,S4")] = "S2,S3,S4",
+        scenes: Annotated[int, typer.Option("--scenes", help="scenes per scenario (seeds 0..N-1)")] = 20,
+        detector: Annotated[str, typer.Option("--detector", help="geometric | oracle")] = "geometric",
+        noise: Annotated[bool, typer.Option("--noise/--no-noise")] = True,
+        seed: Annotated[int, typer.Option("--seed", help="first scenario seed")] = 0,
+        out: Annotated[Path | None, typer.Option("--out", help="write eval.json and rows.jsonl here")] = None,
+    ) -> None:
+        """Perception benchmark: recall, precision, support-point / size error, shape, zone, coverage, ms/frame."""
+        from robonav.perception import DETECTORS
+        from robonav.world.scenarios import SCENARIOS
+
+        names = [s.strip().upper() for s in scenarios.split(",") if s.strip()]
+        bad = [s for s in names if s not in SCENARIOS]
+        if not names or bad:
+            raise InputError(f"--scenarios: unknown {', '.join(bad) or '(none given)'} (valid: {', '.join(SCENARIOS)})")
+        if scenes < 1:
+            raise InputError(f"--scenes must be >= 1, got {scenes}")
+        if seed < 0:
+            raise InputError(f"--seed must be a non-negative integer, got {seed}")
+        if detector not in DETECTORS:
+            raise InputError(f"--detector: unknown detector {detector!r} (valid: {', '.join(DETECTORS)})")
+        if out is not None and out.exists() and not out.is_dir():
+            raise InputError(f"--out: {out} exists and is not a directory")
+        from robonav.perception.evaluate import print_summary, run_benchmark, write_results
+
+        result = run_benchmark(names, scenes, detector=detector, noise=noise, first_seed=seed, progress=True)
+        print_summary(result)
+        if out is not None:
+            write_results(result, out)
+            typer.echo(f"wrote {out}/eval.json and {out}/rows.jsonl")

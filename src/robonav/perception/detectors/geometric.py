@@ -1,0 +1,215 @@
+"""``geometric`` detector (the default; needs no learned weights).
+
+Pipeline, on the measured frame only (never the simulator's segmentation):
+
+1. The self filter and the RANSAC floor fit have already run (``DetectorInput.usable`` excludes the
+   robot's pixels; ``above_floor`` marks pixels higher above the floor than its noise band).
+2. The above-floor points are voxelised (``VOXEL_M`` = 6 mm) and clustered by DBSCAN on the voxel
+   centres (``eps`` = ``CLUSTER_EPS_M`` = 1.8 cm, voxel point counts as sample weights, a core
+   voxel has ``MIN_WEIGHT`` points within ``eps``), computed with scipy: the KD-tree radius graph
+   (``cKDTree.query_pairs``) and ``csgraph.connected_components`` over core voxels, border voxels
+   joining a neighbouring core's cluster (the same result as scikit-learn's weighted DBSCAN,
+   several times faster here because scikit-learn sums the weights in a Python loop). Objects in
+   the scenarios stand at least 3 cm apart, more than ``eps``.
+3. Clusters with fewer than ``MIN_POINTS`` pixels or lower than ``MIN_HEIGHT_M`` are dropped (depth
+   noise on the floor, dropout fringes).
+4. Occlusion repair: a nearer occluder (the arm, another object) can cut one object's image in
+   two. Two clusters are merged when both border the same occluder region in the image, their tops
+   are at the same height, and the footprint of the union covers no visible floor (free space
+   seen through it would prove they are separate objects).
+
+Labels are left to geometry ("label by shape").
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from robonav.perception.detectors.base import Detection, DetectorInput
+from robonav.perception.fitting import fit_rectangle
+
+VOXEL_M = 0.006
+CLUSTER_EPS_M = 0.018
+MIN_WEIGHT = 6
+MIN_POINTS = 40
+MIN_HEIGHT_M = 0.015
+#: Merge test: tops within this [m] (plus noise), union footprint at most this large [m].
+MERGE_TOP_TOL_M = 0.02
+MERGE_MAX_EXTENT_M = 0.45
+#: Visible floor grid for the free-space test: cell size [m].
+FLOOR_CELL_M = 0.01
+
+
+class GeometricDetector:
+    name = "geometric"
+    needs_segmentation = False
+
+    def __init__(self, world=None):
+        pass
+
+    def detect(self, frame: DetectorInput) -> list[Detection]:
+        cand = frame.above_floor
+        vv, uu = np.nonzero(cand)
+        if len(vv) < MIN_POINTS:
+            return []
+        pts = frame.points_base[vv, uu]
+        keys = np.floor(pts / VOXEL_M).astype(np.int64)
+        keys -= keys.min(axis=0)
+        span = keys.max(axis=0) + 1
+        flat = (keys[:, 0] * span[1] + keys[:, 1]) * span[2] + keys[:, 2]
+        _, inverse, counts = np.unique(flat, return_inverse=True, return_counts=True)
+        inverse = inverse.ravel()
+        centres = np.stack([np.bincount(inverse, weights=pts[:, k]) for k in range(3)], axis=1) / counts[:, None]
+        labels_vox = weighted_dbscan(centres, counts, CLUSTER_EPS_M, MIN_WEIGHT)
+        labels = labels_vox[inverse]
+
+        h, w = cand.shape
+        label_img = np.full((h, w), -1, np.int32)
+        label_img[vv, uu] = labels
+        clusters = []
+        for k in range(labels_vox.max() + 1):
+            sel = labels == k
+            n = int(sel.sum())
+            if n < MIN_POINTS:
+                continue
+            hk = frame.height_m[vv[sel], uu[sel]]
+            if np.percentile(hk, 98) < MIN_HEIGHT_M:
+                continue
+            clusters.append(label_img == k)
+        clusters = _merge_occlusion_splits(clusters, frame)
+        return [Detection(mask=m, label="", score=1.0, source=self.name) for m in clusters]
+
+
+def weighted_dbscan(points: np.ndarray, weights: np.ndarray, eps: float, min_weight: float) -> np.ndarray:
+    """DBSCAN labels (-1 = noise) of ``points`` (N, d) with sample ``weights`` (N,), via scipy."""
+    n = len(points)
+    pairs = cKDTree(points).query_pairs(eps, output_type="ndarray")
+    i, j = (pairs[:, 0], pairs[:, 1]) if len(pairs) else (np.zeros(0, int), np.zeros(0, int))
+    wsum = weights.astype(float) + np.bincount(i, weights=weights[j], minlength=n) + np.bincount(j, weights=weights[i], minlength=n)
+    core = wsum >= min_weight
+    both = core[i] & core[j]
+    graph = coo_matrix((np.ones(both.sum()), (i[both], j[both])), shape=(n, n))
+    _, comp = connected_components(graph, directed=False)
+    labels = np.where(core, comp, -1)
+    # border points: join the cluster of a core neighbour
+    for a, b in ((i, j), (j, i)):
+        sel = ~core[a] & core[b]
+        labels[a[sel]] = comp[b[sel]]
+    # renumber to 0..K-1
+    uniq, inv = np.unique(labels, return_inverse=True)
+    inv = inv.ravel()
+    if len(uniq) and uniq[0] == -1:
+        return inv - 1
+    return inv
+
+
+# ----------------------------------------------------------------------------- occlusion repair
+def _floor_grid(frame: DetectorInput):
+    """Occupancy grid (bool) of XY cells where the floor itself was seen, and its origin [m]."""
+    floor_px = frame.usable & ~frame.above_floor & np.isfinite(frame.height_m)
+    xy = frame.points_base[floor_px][:, :2]
+    if len(xy) == 0:
+        return None
+    lo = xy.min(axis=0)
+    idx = np.floor((xy - lo) / FLOOR_CELL_M).astype(np.int64)
+    grid = np.zeros(idx.max(axis=0) + 1, np.int32)
+    np.add.at(grid, (idx[:, 0], idx[:, 1]), 1)
+    return grid >= 2, lo
+
+
+def _floor_cells_inside(grid_info, centre, ext, yaw, shrink_m: float = 0.015) -> int:
+    """Number of seen-floor cells inside the rectangle (shrunk by ``shrink_m`` per side)."""
+    if grid_info is None:
+        return 0
+    grid, lo = grid_info
+    ax, ay = max(ext[0] / 2 - shrink_m, 0.0), max(ext[1] / 2 - shrink_m, 0.0)
+    if ax <= 0 or ay <= 0:
+        return 0
+    rad = math.hypot(ax, ay)
+    i0 = np.floor((centre - rad - lo) / FLOOR_CELL_M).astype(int)
+    i1 = np.floor((centre + rad - lo) / FLOOR_CELL_M).astype(int) + 1
+    i0 = np.maximum(i0, 0)
+    i1 = np.minimum(i1, grid.shape)
+    if np.any(i1 <= i0):
+        return 0
+    sub = grid[i0[0]:i1[0], i0[1]:i1[1]]
+    gx, gy = np.nonzero(sub)
+    if len(gx) == 0:
+        return 0
+    cells = lo + (np.column_stack([gx + i0[0], gy + i0[1]]) + 0.5) * FLOOR_CELL_M
+    c, s = math.cos(yaw), math.sin(yaw)
+    d = cells - centre
+    lx = d[:, 0] * c + d[:, 1] * s
+    ly = -d[:, 0] * s + d[:, 1] * c
+    return int(np.sum((np.abs(lx) <= ax) & (np.abs(ly) <= ay)))
+
+
+def _ring(mask: np.ndarray, width: int) -> np.ndarray:
+    """Pixels within ``width`` of ``mask`` but not in it (computed on the mask's bounding box)."""
+    vv, uu = np.nonzero(mask)
+    v0, v1 = max(vv.min() - width, 0), min(vv.max() + width + 1, mask.shape[0])
+    u0, u1 = max(uu.min() - width, 0), min(uu.max() + width + 1, mask.shape[1])
+    sub = mask[v0:v1, u0:u1]
+    out = np.zeros_like(mask)
+    out[v0:v1, u0:u1] = ndimage.binary_dilation(sub, iterations=width) & ~sub
+    return out
+
+
+def _merge_occlusion_splits(clusters: list[np.ndarray], frame: DetectorInput) -> list[np.ndarray]:
+    if len(clusters) < 2:
+        return clusters
+    # occluders: the arm (self-filtered pixels) and every cluster nearer than the pair
+    arm_lab, _ = ndimage.label(ndimage.binary_dilation(frame.self_removed, iterations=2))
+    lab = np.full(clusters[0].shape, -1, np.int32)
+    for k, m in enumerate(clusters):
+        lab[m] = k
+    stats = []
+    for m in clusters:
+        ring = _ring(m, 4)
+        arms = set(np.unique(arm_lab[ring]).tolist()) - {0}
+        neighbours = set(np.unique(lab[ring]).tolist()) - {-1}
+        hk = frame.height_m[m]
+        stats.append(dict(neighbours=neighbours, arms=arms, top=float(np.percentile(hk, 95)), pts=frame.points_base[m],
+                          sigma=float(np.median(frame.sigma_m[m])), depth=float(np.median(frame.depth_m[m]))))
+    grid_info = None
+    parent = list(range(len(clusters)))  # union-find
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i in range(len(clusters)):
+        for j in range(i + 1, len(clusters)):
+            a, b = stats[i], stats[j]
+            occluded = bool(a["arms"] & b["arms"])
+            if not occluded:
+                nearer = min(a["depth"], b["depth"])
+                occluded = any(stats[k]["depth"] < nearer for k in (a["neighbours"] & b["neighbours"]) - {i, j})
+            if not occluded:
+                continue
+            if abs(a["top"] - b["top"]) > MERGE_TOP_TOL_M + 3 * max(a["sigma"], b["sigma"]):
+                continue
+            xy = np.vstack([a["pts"][:, :2], b["pts"][:, :2]])
+            if np.ptp(xy[:, 0]) > MERGE_MAX_EXTENT_M * 1.5 or np.ptp(xy[:, 1]) > MERGE_MAX_EXTENT_M * 1.5:
+                continue
+            centre, ext, yaw = fit_rectangle(xy, max(a["sigma"], b["sigma"]))
+            if ext.max() > MERGE_MAX_EXTENT_M:
+                continue
+            if grid_info is None:
+                grid_info = _floor_grid(frame)
+            if _floor_cells_inside(grid_info, centre, ext, yaw) > 3:
+                continue
+            parent[root(j)] = root(i)
+    groups: dict[int, np.ndarray] = {}
+    for i, m in enumerate(clusters):
+        r = root(i)
+        groups[r] = groups[r] | m if r in groups else m
+    return list(groups.values())

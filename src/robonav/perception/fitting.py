@@ -1,0 +1,342 @@
+"""Geometry of one segmented object: support point, footprint, dimensions and shape.
+
+Input: the object's measured points in the base frame (N, 3) [m], the fitted floor and the
+sensor's per-point RMS depth error. Heights are measured above the fitted floor (h = n . p + d).
+
+* **Paper's estimator** (Section II): ground-support region ``B_i = {p : h(p) <= h_min + eps}``
+  (``eps`` = ``PAPER_EPS_M`` = 1 cm) and ``p_i = mean(B_i)``. One view sees only the near side of an
+  object, so ``p_i`` lies on the visible bottom edge, not under the object's centre.
+* **Footprint estimator** (ours, the default): fit the full footprint in the XY plane and put the
+  support point at its centre, on the floor. The camera sees the top face and the near side faces;
+  their XY projection covers the whole footprint of a box (the top face) or the whole disc of a
+  cylinder (top disc + the visible arc of the side), so the unseen back side is completed by the
+  symmetry of the fitted rectangle / circle:
+
+  - box: minimum-area rectangle of the convex hull of the XY projection (yaw from the rectangle's
+    axes, i.e. the principal axes of the footprint), with robust extents (0.5 / 99.5 percentiles
+    along each axis, half a noise sigma added back per side);
+  - cylinder: circle fitted by least squares to the side-surface points (soft-L1 loss), started
+    from the top disc (centre = disc centroid, radius from the disc's second moment);
+  - sphere: 3D sphere fit tangent to the floor (centre height = radius) when it rests on the floor.
+
+* **Dimensions** ``Delta_i``: an orientation-aware bounding volume (vertical axis, yaw from the
+  footprint) from the floor to the top face (median height of the top band).
+* **Shape** ``g_i`` from fit residuals: every model is fitted, each point's distance to the fitted
+  surface is measured, and the trimmed RMS over the object's points (normalised by its sensor
+  noise) scores the model. Box and cylinder are told apart by the *footprint residual*: the fraction
+  of the points outside the ellipse inscribed in the fitted rectangle (about 21 % for a filled
+  rectangle, near 0 for a disc).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from robonav.perception.floor import Plane
+
+#: Tolerance of the paper's ground-support region [m].
+PAPER_EPS_M = 0.01
+#: An object whose lowest visible point is within this of the floor threshold rests on the floor [m].
+GROUNDED_TOL_M = 0.03
+#: Points used for least-squares fits (a seeded subsample beyond this).
+MAX_FIT_POINTS = 600
+#: Footprint "corner fraction" above which a flat-topped object is a box rather than a cylinder.
+BOX_CORNER_FRACTION = 0.09
+#: A sphere must explain the points this much better (ratio of scores) than the best other model.
+SPHERE_ADVANTAGE = 0.75
+
+
+@dataclass(frozen=True)
+class ShapeFit:
+    """One fitted primitive. ``center_xy`` (2,) [m]; ``bottom_h`` height of the bottom above the
+    floor [m]; ``dims``: box (sx, sy, sz), cylinder (r, h), sphere (r,) [m]; ``yaw`` [rad] (box);
+    ``residual_m`` trimmed RMS point-to-surface distance [m]; ``score`` = residual / noise."""
+
+    shape: str
+    center_xy: np.ndarray
+    bottom_h: float
+    dims: tuple[float, ...]
+    yaw: float
+    residual_m: float
+    score: float
+
+    @property
+    def height(self) -> float:
+        return {"box": lambda d: d[2], "cylinder": lambda d: d[1], "sphere": lambda d: 2 * d[0]}[self.shape](self.dims)
+
+    @property
+    def footprint_radius(self) -> float:
+        if self.shape == "box":
+            return 0.5 * math.hypot(self.dims[0], self.dims[1])
+        return self.dims[0]
+
+
+@dataclass(frozen=True)
+class ObjectGeometry:
+    """Everything measured about one object (base frame, metres)."""
+
+    fit: ShapeFit
+    alternatives: dict[str, ShapeFit]
+    points: int
+    grounded: bool
+    support_footprint: np.ndarray
+    support_paper: np.ndarray
+    sigma_m: float
+    corner_fraction: float
+    top_h: float
+    extras: dict = field(default_factory=dict)
+
+    @property
+    def support(self) -> np.ndarray:
+        return self.support_footprint
+
+
+# ----------------------------------------------------------------------------- distances
+def _rot(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def box_sdf(local: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Signed distance [m] of points (N, 3) in a box's centred frame to the box with half extents (3,)."""
+    q = np.abs(local) - half
+    outside = np.linalg.norm(np.maximum(q, 0.0), axis=-1)
+    inside = np.minimum(q.max(axis=-1), 0.0)
+    return outside + inside
+
+
+def cylinder_sdf(rho: np.ndarray, hz: np.ndarray, radius: float, half_height: float) -> np.ndarray:
+    """Signed distance [m] to a vertical cylinder; ``rho`` radial distance, ``hz`` height from its middle."""
+    q = np.stack([rho - radius, np.abs(hz) - half_height], axis=-1)
+    return np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
+
+
+def primitive_sdf(points: np.ndarray, shape: str, position: np.ndarray, dims, yaw: float = 0.0) -> np.ndarray:
+    """Signed distance [m] from base-frame points (N, 3) to a primitive given scene-file style
+    (``position`` = centre of the bottom face, box ``dims`` = full extents, yaw about z)."""
+    p = np.asarray(points, dtype=float) - np.asarray(position, dtype=float)
+    if shape == "box":
+        xy = p[:, :2] @ _rot(yaw)  # into the box frame
+        local = np.column_stack([xy, p[:, 2] - dims[2] / 2])
+        return box_sdf(local, np.asarray(dims) / 2)
+    if shape == "cylinder":
+        r, h = dims
+        return cylinder_sdf(np.hypot(p[:, 0], p[:, 1]), p[:, 2] - h / 2, r, h / 2)
+    if shape == "sphere":
+        r = dims[0]
+        return np.linalg.norm(p - np.array([0.0, 0.0, r]), axis=1) - r
+    raise ValueError(f"unknown shape {shape!r}")
+
+
+def _trimmed_rms(res: np.ndarray, keep: float = 0.9) -> float:
+    a = np.sort(np.abs(res))
+    n = max(1, int(math.ceil(keep * len(a))))
+    return float(np.sqrt(np.mean(a[:n] ** 2)))
+
+
+# ----------------------------------------------------------------------------- footprints
+def min_area_rectangle(xy: np.ndarray) -> tuple[float, np.ndarray]:
+    """Yaw [rad] in [-pi/2, pi/2) of the minimum-area rectangle of points (N, 2), and its hull."""
+    try:
+        hull = xy[ConvexHull(xy).vertices]
+    except (QhullError, ValueError):
+        return 0.0, xy
+    edges = np.diff(np.vstack([hull, hull[:1]]), axis=0)
+    angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), math.pi / 2))
+    best, best_area = 0.0, math.inf
+    for a in angles:
+        r = hull @ _rot(a)
+        area = np.ptp(r[:, 0]) * np.ptp(r[:, 1])
+        if area < best_area:
+            best, best_area = float(a), area
+    return best, hull
+
+
+def fit_rectangle(xy: np.ndarray, sigma_xy: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """Oriented footprint rectangle: centre (2,), full extents (2,), yaw [rad] of the first extent.
+    Yaw from the minimum-area rectangle of the hull; extents from the 0.5 / 99.5 percentiles along
+    its axes (robust to stray points), plus half a noise sigma per side (a noisy edge's percentile
+    sits about that far inside the true edge)."""
+    yaw, _ = min_area_rectangle(xy)
+    r = xy @ _rot(yaw)
+    lo, hi = np.percentile(r, [0.5, 99.5], axis=0)
+    lo, hi = lo - 0.5 * sigma_xy, hi + 0.5 * sigma_xy
+    ext = np.maximum(hi - lo, 0.01)
+    centre = _rot(yaw) @ ((lo + hi) / 2)
+    yaw = (yaw + math.pi / 2) % math.pi - math.pi / 2
+    return centre, ext, float(yaw)
+
+
+def corner_fraction(xy: np.ndarray, centre: np.ndarray, ext: np.ndarray, yaw: float) -> float:
+    """Fraction of points outside the ellipse inscribed in the rectangle (footprint residual)."""
+    r = (xy - centre) @ _rot(yaw)
+    e = (r[:, 0] / (ext[0] / 2)) ** 2 + (r[:, 1] / (ext[1] / 2)) ** 2
+    return float(np.mean(e > 1.0))
+
+
+def fit_circle_kasa(xy: np.ndarray) -> tuple[np.ndarray, float]:
+    """Algebraic (Kasa) circle fit: centre (2,), radius."""
+    A = np.column_stack([2 * xy, np.ones(len(xy))])
+    b = (xy ** 2).sum(axis=1)
+    sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    c = sol[:2]
+    return c, float(math.sqrt(max(sol[2] + c @ c, 1e-8)))
+
+
+def _huber_weights(res: np.ndarray, scale: float) -> np.ndarray:
+    a = np.abs(res)
+    return np.where(a <= scale, 1.0, scale / np.maximum(a, 1e-12))
+
+
+def fit_circle_robust(xy: np.ndarray, c0: np.ndarray, r0: float, scale: float, iters: int = 8) -> tuple[np.ndarray, float]:
+    """Geometric circle fit (Gauss-Newton with Huber weights, i.e. IRLS) from ``(c0, r0)``."""
+    x = np.array([c0[0], c0[1], r0], dtype=float)
+    for _ in range(iters):
+        d = xy - x[:2]
+        rho = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)
+        res = rho - x[2]
+        J = np.column_stack([-d[:, 0] / rho, -d[:, 1] / rho, -np.ones(len(xy))])
+        w = _huber_weights(res, scale)
+        JW = J * w[:, None]
+        try:
+            step = np.linalg.solve(JW.T @ J + 1e-9 * np.eye(3), -JW.T @ res)
+        except np.linalg.LinAlgError:
+            break
+        x += step
+        if np.linalg.norm(step) < 1e-5:
+            break
+    return x[:2], float(abs(x[2]))
+
+
+def fit_sphere_robust(P: np.ndarray, x0: np.ndarray, scale: float, bottom: float | None, iters: int = 10) -> np.ndarray:
+    """Geometric sphere fit by IRLS. With ``bottom`` given the sphere rests on it (centre height =
+    bottom + r; parameters cx, cy, r), else parameters cx, cy, cz, r."""
+    x = np.array(x0, dtype=float)
+    for _ in range(iters):
+        if bottom is not None:
+            c = np.array([x[0], x[1], bottom + x[2]])
+        else:
+            c = x[:3]
+        d = P - c
+        dist = np.maximum(np.linalg.norm(d, axis=1), 1e-9)
+        res = dist - x[-1]
+        u = d / dist[:, None]
+        if bottom is not None:
+            J = np.column_stack([-u[:, 0], -u[:, 1], -u[:, 2] - 1.0])
+        else:
+            J = np.column_stack([-u, -np.ones(len(P))])
+        w = _huber_weights(res, scale)
+        JW = J * w[:, None]
+        try:
+            step = np.linalg.solve(JW.T @ J + 1e-9 * np.eye(J.shape[1]), -JW.T @ res)
+        except np.linalg.LinAlgError:
+            break
+        x += step
+        x[-1] = max(x[-1], 0.005)
+        if np.linalg.norm(step) < 1e-5:
+            break
+    return x
+
+
+# ----------------------------------------------------------------------------- models
+def _fit_box(P: np.ndarray, top: float, bottom: float, sigma: float, rect) -> ShapeFit:
+    centre, ext, yaw = rect
+    sz = max(top - bottom, 0.005)
+    local_xy = (P[:, :2] - centre) @ _rot(yaw)
+    local = np.column_stack([local_xy, P[:, 2] - (bottom + sz / 2)])
+    res = box_sdf(local, np.array([ext[0] / 2, ext[1] / 2, sz / 2]))
+    rms = _trimmed_rms(res)
+    return ShapeFit("box", centre, bottom, (float(ext[0]), float(ext[1]), float(sz)), yaw, rms, rms / sigma)
+
+
+def _fit_cylinder(P: np.ndarray, top: float, bottom: float, band: float, sigma: float) -> ShapeFit:
+    H = max(top - bottom, 0.005)
+    top_pts = P[P[:, 2] > top - band, :2]
+    side = P[(P[:, 2] <= top - band), :2]
+    if len(top_pts) >= 10:
+        c0 = top_pts.mean(axis=0)
+        r0 = math.sqrt(max(2.0 * np.mean(((top_pts - c0) ** 2).sum(axis=1)) - sigma ** 2, 1e-6))
+    else:
+        c0, r0 = fit_circle_kasa(P[:, :2])
+    if len(side) >= 15:
+        c, r = fit_circle_robust(side, c0, r0, max(1.5 * sigma, 1e-3))
+        # a wild side fit (few, noisy side points): keep the top-disc estimate
+        if np.linalg.norm(c - c0) > max(0.5 * r0, 0.02) or not 0.5 * r0 < r < 2.0 * r0:
+            c, r = c0, r0
+    else:
+        c, r = c0, r0
+    rho = np.hypot(P[:, 0] - c[0], P[:, 1] - c[1])
+    res = cylinder_sdf(rho, P[:, 2] - (bottom + H / 2), r, H / 2)
+    rms = _trimmed_rms(res)
+    return ShapeFit("cylinder", np.asarray(c, float), bottom, (r, float(H)), 0.0, rms, rms / sigma)
+
+
+def _fit_sphere(P: np.ndarray, top: float, bottom: float, grounded: bool, sigma: float, view_xy: np.ndarray) -> ShapeFit:
+    r0 = max((top - bottom) / 2, 0.01)
+    c_xy0 = P[:, :2].mean(axis=0) + 0.4 * r0 * view_xy  # visible cap is on the camera's side
+    scale = max(1.5 * sigma, 1e-3)
+    if grounded:
+        x = fit_sphere_robust(P, [c_xy0[0], c_xy0[1], r0], scale, bottom)
+        c = np.array([x[0], x[1], bottom + x[2]])
+    else:
+        x = fit_sphere_robust(P, [c_xy0[0], c_xy0[1], top - r0, r0], scale, None)
+        c = x[:3]
+    r = float(x[-1])
+    cz = float(c[2])
+    rms = _trimmed_rms(np.linalg.norm(P - c, axis=1) - r)
+    return ShapeFit("sphere", np.array(x[:2], float), cz - r, (r,), 0.0, rms, rms / sigma)
+
+
+def fit_object(points: np.ndarray, floor: Plane, sigma_m: np.ndarray, floor_threshold_m: float,
+               camera_position: np.ndarray, rng: np.random.Generator,
+               shape_hint: str | None = None) -> ObjectGeometry:
+    """Fit one object. ``points`` (N, 3) base frame [m]; ``sigma_m`` (N,) RMS depth error [m];
+    ``floor_threshold_m`` the height below which the detector treated points as floor here.
+    ``shape_hint`` forces the model (e.g. from a label), else the residuals decide."""
+    h_all = floor.height(points)
+    P_full = np.column_stack([points[:, :2], h_all])
+    sigma = float(max(np.median(sigma_m), 0.002))
+
+    # paper's estimator: mean of the ground-support region, in the base frame
+    h_min = float(h_all.min())
+    B = points[h_all <= h_min + PAPER_EPS_M]
+    support_paper = B.mean(axis=0)
+
+    P = P_full
+    if len(P) > MAX_FIT_POINTS:
+        P = P[rng.choice(len(P), MAX_FIT_POINTS, replace=False)]
+    h = P[:, 2]
+    h_lo = float(np.percentile(h_all, 2))
+    grounded = h_lo <= floor_threshold_m + GROUNDED_TOL_M
+    bottom = 0.0 if grounded else h_lo
+    band = max(0.012, 3.0 * sigma)
+    t0 = float(np.percentile(h_all, 99))
+    top = float(np.median(h_all[h_all >= t0 - band]))
+    top = max(top, bottom + 0.005)
+
+    rect = fit_rectangle(P[:, :2], sigma)
+    box = _fit_box(P, top, bottom, sigma, rect)
+    cyl = _fit_cylinder(P, top, bottom, band, sigma)
+    view = np.asarray(camera_position[:2]) - P[:, :2].mean(axis=0)
+    view_xy = view / max(np.linalg.norm(view), 1e-9)
+    sph = _fit_sphere(P, t0, bottom, grounded, sigma, view_xy)
+    fits = {"box": box, "cylinder": cyl, "sphere": sph}
+
+    cf = corner_fraction(P[:, :2], *rect)
+    if shape_hint in fits:
+        chosen = fits[shape_hint]
+    else:
+        flat = min(box.score, cyl.score)
+        if sph.score < SPHERE_ADVANTAGE * flat:
+            chosen = sph
+        else:
+            chosen = box if cf > BOX_CORNER_FRACTION else cyl
+    zf = float(floor.z_at(*chosen.center_xy)) if grounded else float(floor.z_at(*chosen.center_xy) + chosen.bottom_h)
+    support_fp = np.array([chosen.center_xy[0], chosen.center_xy[1], zf])
+    return ObjectGeometry(fit=chosen, alternatives=fits, points=int(len(points)), grounded=bool(grounded),
+                          support_footprint=support_fp, support_paper=support_paper, sigma_m=sigma,
+                          corner_fraction=cf, top_h=top)

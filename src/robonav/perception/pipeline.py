@@ -1,0 +1,341 @@
+"""``perceive``: one RGB-D frame of the fixed camera -> a planning-ready scene report (OSUM).
+
+    render (MuJoCo) -> sensor noise (D435 model) -> self filter (robot rendered at q) ->
+    organised cloud (base frame) -> RANSAC floor -> detector (instance masks) ->
+    per-object geometry (support point, footprint, size, shape) -> zones, distances, risk ->
+    SceneReport (robonav-report/1) + Primitives for planning
+
+The world is rendered in its current state (``perceive`` does not move anything); ``q`` is the
+joint state the robot reports, used by the self filter and for the tool position. Region of
+interest: points within ``ROI_RADIUS_M`` = 1.6 m of the base axis and ``ROI_Z_M`` in height
+(the workspace and its surroundings, where S2's outside obstacles stand).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import weakref
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+
+from robonav.errors import InputError
+from robonav.perception.cloud import organised_points, project, rays_base
+from robonav.perception.detectors import DEFAULT_DETECTOR, make_detector
+from robonav.perception.detectors.base import DetectorInput
+from robonav.perception.fitting import ObjectGeometry, fit_object, primitive_sdf
+from robonav.perception.floor import NOMINAL_FLOOR, Plane, fit_floor
+from robonav.perception.handoff import report_to_primitives
+from robonav.perception.report import FloorEstimate, ObstacleAnalysis, ReportObject, SceneReport
+from robonav.perception.robot_distance import robot_obstacle_distances
+from robonav.perception.sanitize import sanitize_label
+from robonav.perception.selffilter import SelfMask, self_filter
+from robonav.perception.uncertainty import object_uncertainty
+from robonav.perception.zones import classify_zone, footprint_radius, risk_level
+from robonav.sensing.noise import D435, DepthNoiseModel
+from robonav.sensing.render import CameraRenderer, Frame
+from robonav.world import workspace as ws
+from robonav.world.primitives import Primitive
+
+ROI_RADIUS_M = 1.6
+ROI_Z_M = (-0.15, 1.5)
+#: Points closer to the floor than this (or 3 vertical noise sigmas, if larger) are floor [m].
+FLOOR_BAND_MIN_M = 0.008
+#: Noise sigma assumed for thresholds when noise is off [m] (rendering precision, fit tolerance).
+IDEAL_SIGMA_M = 0.001
+#: Safety checks of the report.
+SAFE_ROBOT_DISTANCE_M = 0.02
+VIEW_BLOCKED_FRACTION = 0.25
+#: Workspace floor sampling for the visible fraction [m].
+VISIBILITY_STEP_M = 0.02
+SUPPORT_ESTIMATORS = ("footprint", "paper")
+
+
+@dataclass(frozen=True)
+class Perception:
+    """Result of :func:`perceive`.
+
+    ``report``: the scene report; ``primitives``: its collision objects for planning;
+    ``frame``: the measured (noisy) frame; ``instance_mask`` (H, W) int32: index into
+    ``report.objects`` per pixel, -1 elsewhere; ``self_mask``: the self filter's output;
+    ``geometries``: per-object fits (same order as ``report.objects``); ``timings`` [s].
+    """
+
+    report: SceneReport
+    primitives: list[Primitive]
+    frame: Frame
+    instance_mask: np.ndarray
+    self_mask: SelfMask
+    geometries: list[ObjectGeometry]
+    floor: Plane
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def masks(self) -> list[np.ndarray]:
+        return [self.instance_mask == i for i in range(len(self.report.objects))]
+
+
+_RENDERERS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _renderer(world) -> CameraRenderer:
+    r = _RENDERERS.get(world)
+    if r is None:
+        r = CameraRenderer(world.model)
+        _RENDERERS[world] = r
+    return r
+
+
+def _check_q(q) -> np.ndarray:
+    try:
+        qa = np.asarray(q, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"q: expected 7 finite joint angles [rad], got {q!r}") from None
+    if qa.shape != (7,) or not np.all(np.isfinite(qa)):
+        raise InputError(f"q: expected 7 finite joint angles [rad], got {qa.size} values")
+    return qa
+
+
+def _check_goal(goal) -> np.ndarray | None:
+    if goal is None:
+        return None
+    if hasattr(goal, "position"):
+        goal = goal.position
+    try:
+        g = np.asarray(goal, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"goal: expected 3 finite numbers X Y Z [m], got {goal!r}") from None
+    if g.shape != (3,) or not np.all(np.isfinite(g)):
+        raise InputError(f"goal: expected 3 finite numbers X Y Z [m], got {goal!r}")
+    return g
+
+
+def _visible_fraction(frame: Frame, points: np.ndarray, usable: np.ndarray, height: np.ndarray,
+                      floor_thr: np.ndarray, removed: np.ndarray) -> float:
+    """Fraction of workspace floor samples whose floor is seen, or that are covered by a seen
+    obstacle standing inside the workspace (not hidden by the arm or by anything outside)."""
+    step = VISIBILITY_STEP_M
+    xs = np.arange(0.0, ws.R_MAX_M + step, step)
+    ys = np.arange(-ws.R_MAX_M, ws.R_MAX_M + step, step)
+    X, Y = np.meshgrid(xs, ys)
+    r = np.hypot(X, Y)
+    az = np.abs(np.arctan2(Y, X))
+    sel = (r >= ws.R_MIN_M) & (r <= ws.R_MAX_M) & (az <= ws.AZIMUTH_MAX_RAD)
+    samples = np.column_stack([X[sel], Y[sel], np.zeros(sel.sum())])
+    intr = frame.intrinsics
+    u, v, z = project(samples, intr, frame.T_base_cam)
+    ui, vi = np.round(u).astype(int), np.round(v).astype(int)
+    inimg = (z > 0) & (ui >= 0) & (ui < intr.width) & (vi >= 0) & (vi < intr.height)
+    seen = np.zeros(len(samples), bool)
+    ui, vi = ui[inimg], vi[inimg]
+    ok = usable[vi, ui]
+    floor_seen = ok & (np.abs(height[vi, ui]) <= np.maximum(floor_thr[vi, ui], 0.02))
+    p = points[vi, ui]
+    # vectorised workspace test of the measured point at the sample's pixel
+    pr = np.hypot(p[:, 0], p[:, 1])
+    paz = np.abs(np.arctan2(p[:, 1], p[:, 0]))
+    in_ws = (pr >= ws.R_MIN_M - 0.1) & (pr <= ws.R_MAX_M + 0.1) & (paz <= ws.AZIMUTH_MAX_RAD + 0.1) & (p[:, 2] <= ws.Z_MAX_M)
+    covered = ok & ~floor_seen & np.nan_to_num(in_ws, nan=0).astype(bool)
+    seen[np.flatnonzero(inimg)] = floor_seen | covered
+    return float(seen.mean()) if len(seen) else 0.0
+
+
+def _occluded(mask: np.ndarray, depth: np.ndarray, removed: np.ndarray) -> bool:
+    """Does the object's outline touch an occluder (the arm, or something clearly nearer)?"""
+    vv, uu = np.nonzero(mask)
+    pad = 4
+    v0, v1 = max(vv.min() - pad, 0), min(vv.max() + pad + 1, mask.shape[0])
+    u0, u1 = max(uu.min() - pad, 0), min(uu.max() + pad + 1, mask.shape[1])
+    m = mask[v0:v1, u0:u1]
+    d = depth[v0:v1, u0:u1]
+    ring = ndimage.binary_dilation(m, iterations=3) & ~m
+    if not ring.any():
+        return False
+    near_obj = ndimage.grey_dilation(np.where(m, d, 0.0), size=7)
+    in_front = (d > 0) & (d < near_obj - 0.03)
+    occ = ring & (removed[v0:v1, u0:u1] | in_front)
+    return bool(occ.sum() > 0.08 * ring.sum())
+
+
+def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int = 0, noise: bool = True,
+             noise_model: DepthNoiseModel = D435, support_estimator: str = "footprint") -> Perception:
+    """Perceive the scene of ``world`` (a SimWorld) with the arm at ``q`` (7,) [rad], for ``goal``
+    (3,) [m] (or a GoalPose, or None). ``seed`` drives the sensor noise and every random choice."""
+    t_start = time.perf_counter()
+    qa = _check_q(q)
+    g = _check_goal(goal)
+    if support_estimator not in SUPPORT_ESTIMATORS:
+        raise InputError(f"support_estimator: unknown {support_estimator!r} (valid: {', '.join(SUPPORT_ESTIMATORS)})")
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"--seed must be a non-negative integer, got {seed!r}")
+    det = make_detector(detector, world)
+    rng = np.random.default_rng([int(seed), 3])
+    timings: dict[str, float] = {}
+
+    t = time.perf_counter()
+    frame = _renderer(world).render(world.data, rgb=True, depth=True, segmentation=det.needs_segmentation)
+    timings["render"] = time.perf_counter() - t
+    t = time.perf_counter()
+    if noise:
+        frame = noise_model.apply(frame, rng)
+    else:
+        z = frame.depth_m
+        frame = Frame(frame.rgb, np.where((z >= noise_model.min_range_m) & (z <= noise_model.max_range_m), z, 0.0)
+                      .astype(np.float32), frame.segmentation, frame.intrinsics, frame.T_base_cam)
+    timings["noise"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    sm = self_filter().mask(qa, frame.depth_m)
+    timings["self_filter"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    depth = frame.depth_m
+    pts = organised_points(depth, frame.intrinsics, frame.T_base_cam)
+    valid = depth > 0
+    sigma = noise_model.sigma_m(depth) if noise else np.full(depth.shape, IDEAL_SIGMA_M)
+    sigma = np.maximum(sigma, IDEAL_SIGMA_M)
+    with np.errstate(invalid="ignore"):
+        roi = (np.hypot(pts[..., 0], pts[..., 1]) <= ROI_RADIUS_M) & (pts[..., 2] >= ROI_Z_M[0]) & (pts[..., 2] <= ROI_Z_M[1])
+    usable = valid & roi & ~sm.removed
+    plane = fit_floor(pts[usable], sigma[usable], rng)
+    floor_fitted = plane is not None
+    if plane is None:
+        plane = NOMINAL_FLOOR
+    height = plane.height(pts)
+    ray_z = np.abs(rays_base(frame.intrinsics, frame.T_base_cam)[..., 2])
+    floor_thr = np.maximum(FLOOR_BAND_MIN_M, 3.0 * sigma * ray_z)
+    with np.errstate(invalid="ignore"):
+        above = usable & (height > floor_thr)
+    timings["floor"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    dinp = DetectorInput(rgb=frame.rgb, depth_m=depth, points_base=pts, usable=usable, height_m=height,
+                         above_floor=above, self_removed=sm.removed, floor=plane, sigma_m=sigma,
+                         intrinsics=frame.intrinsics, T_base_cam=frame.T_base_cam,
+                         segmentation=frame.segmentation if det.needs_segmentation else None)
+    detections = det.detect(dinp)
+    timings["segment"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    cam_pos = frame.T_base_cam[:3, 3]
+    fitted = []
+    for dtn in detections:
+        m = dtn.mask & valid
+        idx = np.flatnonzero(m)
+        if len(idx) < 10:
+            continue
+        P = pts.reshape(-1, 3)[idx]
+        geo = fit_object(P, plane, sigma.ravel()[idx], float(np.median(floor_thr.ravel()[idx])), cam_pos, rng)
+        occl = _occluded(m, depth, sm.removed)
+        fitted.append((dtn, m, geo, occl))
+    timings["fit"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    tcp = sm.tcp_position
+    # deterministic order: by distance of the support point from the base axis
+    fitted.sort(key=lambda x: (float(np.hypot(*x[2].support[:2])), float(x[2].support[1])))
+    prims = []
+    for dtn, m, geo, occl in fitted:
+        f = geo.fit
+        pos = geo.support_footprint if support_estimator == "footprint" else geo.support_paper.copy()
+        if support_estimator == "paper":
+            pos = np.array([pos[0], pos[1], geo.support_footprint[2]])
+        prims.append((f.shape, pos, f.dims, f.yaw))
+    d_robot = robot_obstacle_distances(qa, prims)
+    objects, analysis, instance = [], [], np.full(depth.shape, -1, np.int32)
+    geometries = []
+    for i, ((dtn, m, geo, occl), (shape, pos, dims, yaw)) in enumerate(zip(fitted, prims)):
+        zr = classify_zone(shape, pos, dims, yaw, g, tcp)
+        d_tcp = float(primitive_sdf(tcp[None, :], shape, pos, dims, yaw)[0])
+        dr = float(d_robot[i])
+        risk = risk_level(zr.zone, dr)
+        label = sanitize_label(dtn.label, fallback=shape) if dtn.label else shape
+        u = object_uncertainty(geo.sigma_m, geo.fit.residual_m, geo.points, occl)
+        oid = f"p{i}"
+        extra = dict(size=tuple(dims)) if shape == "box" else (
+            dict(radius=dims[0], height=dims[1]) if shape == "cylinder" else dict(radius=dims[0]))
+        objects.append(ReportObject(
+            id=oid, label=label, shape=shape, position=tuple(_r(pos)), yaw=_r(yaw) if shape == "box" else 0.0,
+            zone=zr.zone, points=geo.points, distance_to_tcp_m=_r(d_tcp), risk=risk,
+            distance_to_robot_m=_r(dr), distance_to_goal_m=_r(zr.distance_to_goal_m),
+            distance_to_path_m=_r(zr.distance_to_path_m), footprint_radius_m=_r(footprint_radius(shape, dims)),
+            position_paper=tuple(_r(geo.support_paper)), uncertainty_m=_r(u), fit_residual_m=_r(geo.fit.residual_m),
+            shape_scores={k: _r(v.score, 3) for k, v in geo.alternatives.items()}, grounded=geo.grounded,
+            occluded=occl, source=dtn.source or det.name,
+            **{k: (tuple(_r(x) for x in v) if isinstance(v, tuple) else _r(v)) for k, v in extra.items()}))
+        analysis.append(ObstacleAnalysis(id=oid, label=label, zone=zr.zone, risk=risk, distance_to_tcp_m=_r(d_tcp),
+                                         distance_to_robot_m=_r(dr), reason=_reason(shape, zr, dr, occl)))
+        instance[m] = i
+        geometries.append(geo)
+
+    vis = _visible_fraction(frame, pts, usable, height, floor_thr, sm.removed)
+    view_blocked = vis < VIEW_BLOCKED_FRACTION
+    reasons = []
+    if view_blocked:
+        reasons.append(f"the workspace is not observable: only {100 * vis:.0f} % of its floor is seen")
+    if not floor_fitted:
+        reasons.append("no support plane found in the depth image")
+    for o in objects:
+        if o.distance_to_robot_m is not None and o.distance_to_robot_m < SAFE_ROBOT_DISTANCE_M:
+            reasons.append(f"obstacle {o.id} ({o.label}) is {o.distance_to_robot_m:.3f} m from the arm")
+        if o.distance_to_goal_m is not None and o.distance_to_goal_m <= 0.0:
+            reasons.append(f"the goal lies inside obstacle {o.id} ({o.label})")
+    counts = {z: sum(o.zone == z for o in objects) for z in ("inside", "outside", "critical")}
+    min_d = min((o.distance_to_robot_m for o in objects), default=None)
+    summary = _summary(objects, counts, min_d, vis, view_blocked, g is not None)
+    timings["report"] = time.perf_counter() - t
+    timings["total"] = time.perf_counter() - t_start
+    fl = FloorEstimate(normal=tuple(_r(plane.normal, 5)), offset_m=_r(plane.offset, 5), inliers=plane.inliers,
+                       rms_m=_r(plane.rms_m, 5), fitted=floor_fitted)
+    report = SceneReport(
+        objects=objects, obstacle_count=len(objects), min_obstacle_distance_m=min_d, workspace_summary=summary,
+        safe_to_move=not reasons, timing_s={k: round(v, 5) for k, v in timings.items()},
+        obstacle_analysis=analysis, zone_counts=counts, safety_reasons=reasons,
+        goal=tuple(_r(g)) if g is not None else None, tcp_position=tuple(_r(tcp)), q=[float(v) for v in qa],
+        workspace_visible_fraction=round(min(max(vis, 0.0), 1.0), 4), view_blocked=view_blocked, floor=fl,
+        detector=det.name, noise=bool(noise), seed=int(seed), support_estimator=support_estimator,
+        image_size=(frame.intrinsics.width, frame.intrinsics.height))
+    return Perception(report=report, primitives=report_to_primitives(report), frame=frame, instance_mask=instance,
+                      self_mask=sm, geometries=geometries, floor=plane, timings=timings)
+
+
+def _r(v, nd: int = 4):
+    if v is None:
+        return None
+    if isinstance(v, np.ndarray) or isinstance(v, (list, tuple)):
+        return [round(float(x), nd) for x in v]
+    return round(float(v), nd)
+
+
+def _reason(shape: str, zr, d_robot: float, occluded: bool) -> str:
+    parts = []
+    if zr.zone == "critical":
+        if zr.distance_to_goal_m is not None and zr.distance_to_goal_m <= 0.15:
+            parts.append(f"{zr.distance_to_goal_m:.2f} m from the goal")
+        if zr.distance_to_path_m is not None and zr.distance_to_path_m <= 0.10:
+            parts.append(f"{zr.distance_to_path_m:.2f} m from the tool's straight path")
+    elif zr.zone == "inside":
+        parts.append("inside the reachable workspace")
+    else:
+        parts.append("outside the reachable workspace")
+    parts.append(f"{d_robot:.2f} m from the arm")
+    if occluded:
+        parts.append("partly occluded (extent uncertain)")
+    return f"{shape}: " + ", ".join(parts)
+
+
+def _summary(objects, counts, min_d, vis, blocked, has_goal) -> str:
+    n = len(objects)
+    if blocked:
+        head = (f"view blocked: only {100 * vis:.0f} % of the workspace floor is visible; "
+                f"{n} obstacle{'s' if n != 1 else ''} seen, the rest of the workspace is unknown")
+        return head
+    if n == 0:
+        return f"no obstacles seen; {100 * vis:.0f} % of the workspace floor visible"
+    s = (f"{n} obstacle{'s' if n != 1 else ''}, {counts['inside'] + counts['critical']} inside the reachable workspace")
+    if has_goal:
+        s += f", {counts['critical']} critical (near the goal or the tool's path)"
+    s += f", {counts['outside']} outside; nearest {min_d:.3f} m from the arm; {100 * vis:.0f} % of the workspace floor visible"
+    return s

@@ -1,0 +1,95 @@
+"""Self filter: remove the robot's own pixels from a depth image, as MoveIt's depth self filter does.
+
+The robot knows its joint state, so it renders *itself*: a robot-only world (``SimWorld(None)``:
+robot and floor, no objects) is put at the same ``q`` and rendered from the same camera. A pixel is
+a robot pixel where the robot-only depth is nearer than the robot-free background (the floor
+plane, or nothing); this equals the robot-only world's segmentation of robot geoms, from one depth
+pass. The mask is padded like MoveIt's ``padding_offset``:
+
+* in the image, by ``dilate_px`` pixels (calibration error, edge noise, mixed pixels);
+* in depth, a measured pixel inside the padded mask is removed unless it is clearly *in front of*
+  the robot (``z_measured < z_robot_near - depth_pad_m``, ``z_robot_near`` being the nearest robot
+  depth in the padded neighbourhood): an object between the camera and the arm is kept, while the
+  arm and the depth shadow around it are removed.
+
+The measured depth is never compared with the simulator's segmentation of the real world. The
+robot-only world doubles as the robot's model for the report: the TCP position and the robot's
+collision geoms at ``q``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from scipy import ndimage
+
+from robonav.perception.cloud import rays_base
+from robonav.robot.model import TCP_SITE
+from robonav.sensing.camera import DEPTH_MAX_M
+from robonav.sensing.render import CameraRenderer
+from robonav.world.simulator import SimWorld
+
+#: Image padding of the robot mask [px] and depth padding [m] (MoveIt: padding_offset).
+DILATE_PX = 4
+DEPTH_PAD_M = 0.03
+
+
+@dataclass(frozen=True)
+class SelfMask:
+    """``robot`` (H, W) bool: pixels where the robot is (unpadded); ``removed`` (H, W) bool: the
+    pixels the filter takes out of the measurement; ``tcp_position`` (3,) [m] at ``q``."""
+
+    robot: np.ndarray
+    removed: np.ndarray
+    robot_depth_m: np.ndarray
+    tcp_position: np.ndarray
+
+
+class SelfFilter:
+    """A robot-only world and its camera renderer (one per process; the renderer is not thread-safe)."""
+
+    def __init__(self, dilate_px: int = DILATE_PX, depth_pad_m: float = DEPTH_PAD_M):
+        self.world = SimWorld(None)
+        self.renderer = CameraRenderer(self.world.model)
+        self.dilate_px = int(dilate_px)
+        self.depth_pad_m = float(depth_pad_m)
+        self._tcp = mujoco.mj_name2id(self.world.model, mujoco.mjtObj.mjOBJ_SITE, TCP_SITE)
+        self._background: np.ndarray | None = None
+
+    def _background_depth(self, frame) -> np.ndarray:
+        """Depth [m] of the robot-free background per pixel: the z = 0 floor plane, or inf."""
+        if self._background is None:
+            rays = rays_base(frame.intrinsics, frame.T_base_cam)
+            cz = frame.T_base_cam[2, 3]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                z = np.where(rays[..., 2] < -1e-9, -cz / rays[..., 2], np.inf)
+            self._background = np.minimum(z, np.inf)
+        return self._background
+
+    def mask(self, q: np.ndarray, depth_m: np.ndarray) -> SelfMask:
+        """The self mask for measured ``depth_m`` (H, W) [m] taken with the arm at ``q`` (7,) [rad]."""
+        self.world.reset(np.asarray(q, dtype=float))
+        frame = self.renderer.render(self.world.data, rgb=False, depth=True, segmentation=False)
+        zr = frame.depth_m.astype(np.float64)
+        background = self._background_depth(frame)
+        robot = (zr < np.minimum(background, DEPTH_MAX_M * 20) - 0.005) & (zr > 0)
+        k = 2 * self.dilate_px + 1
+        zr_near = ndimage.minimum_filter(np.where(robot, zr, np.inf), size=k, mode="nearest")
+        padded = np.isfinite(zr_near)
+        in_front = (depth_m > 0) & (depth_m < zr_near - self.depth_pad_m)
+        removed = padded & ~in_front
+        return SelfMask(robot=robot, removed=removed, robot_depth_m=np.where(robot, zr, 0.0),
+                        tcp_position=self.world.data.site_xpos[self._tcp].copy())
+
+
+_FILTER: SelfFilter | None = None
+
+
+def self_filter() -> SelfFilter:
+    """The process-wide self filter (created on first use: building a renderer costs ~0.4 s)."""
+    global _FILTER
+    if _FILTER is None:
+        _FILTER = SelfFilter()
+    return _FILTER

@@ -1,0 +1,32 @@
+"""Per-object geometric uncertainty ``uncertainty_m`` [m]: how far the true surface may lie outside
+the reported primitive, for planning's extra clearance lambda_i.
+
+    u = K_NOISE * sigma + K_RESIDUAL * fit_residual + K_POINTS / sqrt(points) + OCCLUDED_M * occluded
+
+* ``sigma``: the sensor's RMS depth error at the object's range (``DepthNoiseModel.sigma_m``);
+* ``fit_residual``: trimmed RMS distance of the points to the fitted surface (model mismatch);
+* ``points``: pixels seen (few pixels: far, small or mostly hidden objects);
+* ``occluded``: the object's image outline touches an occluder (the arm, a nearer object), so part
+  of it may be hidden and its footprint truncated.
+
+The constants are calibrated with ``robonav perceive-eval`` (S2-S4, noise on) so that the reported
+primitive grown by ``u`` plus the 2 cm planning floor covers the true volume (the benchmark's
+coverage); see the benchmark note in the module ``robonav.perception.evaluate``.
+"""
+
+from __future__ import annotations
+
+import math
+
+K_NOISE = 1.0
+K_RESIDUAL = 1.0
+K_POINTS_M = 0.10
+OCCLUDED_M = 0.015
+MAX_UNCERTAINTY_M = 0.10
+
+
+def object_uncertainty(sigma_m: float, fit_residual_m: float, points: int, occluded: bool) -> float:
+    """``uncertainty_m`` [m] of one perceived object (see the module docstring)."""
+    u = (K_NOISE * sigma_m + K_RESIDUAL * fit_residual_m + K_POINTS_M / math.sqrt(max(points, 1))
+         + (OCCLUDED_M if occluded else 0.0))
+    return float(min(u, MAX_UNCERTAINTY_M))
