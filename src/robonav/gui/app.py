@@ -1,0 +1,762 @@
+"""The RoboNav-Arm browser GUI (viser): set a goal, watch the agent perceive, decide, plan and execute.
+
+Layout: the control panel (docked left) holds the scene, goal, agent and playback controls; the
+results panel (docked right) has tabs for the result metrics, the agent's decision trace, the
+memory hits and the clearance-over-time plot. The 3D view shows the robot (animated along the
+executed trajectory; the time slider scrubs it), the true objects (moving ones move with the
+execution clock), the perceived objects and their inflated envelopes (translucent), the point
+cloud, the camera frustum with its image, the planned and executed TCP paths and the goal marker.
+
+Threads: viser serves the page on its own thread and runs GUI callbacks in its thread pool. Every
+slow job (loading a scene, an episode) runs on one worker thread, so the page stays responsive and
+MuJoCo's offscreen rendering stays on one thread; a playback thread advances the time slider.
+Every callback is guarded: an exception is shown in the page (status line + notification) and
+logged to stderr, and the server keeps serving.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+import traceback
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from robonav.errors import InputError
+from robonav.gui import geometry as geo
+from robonav.gui import panels
+from robonav.gui.episode import EpisodeRequest, EpisodeView, agent_names, run_episode, velocity_override_field
+from robonav.world.scene import GoalPose, Scene
+
+SCENARIOS = ("S1", "S2", "S3", "S4", "S5")
+SOURCE_SCENARIO, SOURCE_FILE = "scenario", "scene file"
+SPEEDS = ("0.25x", "0.5x", "1x", "2x", "4x")
+#: Playback frame rate of the precomputed animation [Hz] and of the playback thread.
+ANIMATION_HZ = 50.0
+PLAYBACK_HZ = 30.0
+#: Points of the clearance plot (the minimum is taken over every executed sample).
+PLOT_SAMPLES = 600
+MAX_CLOUD_POINTS = 40_000
+#: Floor returns (below this height [m]) and points beyond this radius from the base [m] are not drawn
+#: when the cloud includes the floor (they would cover the view).
+FLOOR_POINTS_Z_M = 0.008
+CLOUD_RADIUS_M = 1.4
+
+COL_TRUE_OBJECT_ALPHA = 1.0
+COL_PERCEIVED = (40, 110, 230)
+COL_ENVELOPE = (255, 150, 30)
+COL_PLANNED = (255, 120, 0)
+COL_EXECUTED = (20, 170, 80)
+COL_GOAL = (220, 30, 60)
+COL_WORKSPACE = (120, 120, 200)
+
+
+@dataclass(frozen=True)
+class SceneChoice:
+    """Where the scene comes from: a scenario + seed, or a scene file."""
+
+    scenario: str | None = "S4"
+    seed: int = 0
+    path: str | None = None
+
+    @property
+    def label(self) -> str:
+        return f"file {Path(self.path).name}" if self.path else f"{self.scenario} seed {self.seed}"
+
+    def load(self) -> Scene:
+        if self.path:
+            from robonav.world.scene import load_scene
+
+            return load_scene(self.path)
+        from robonav.world.scenarios import generate_scenario
+
+        return generate_scenario(self.scenario, self.seed)
+
+
+@dataclass
+class _Animation:
+    """The executed motion resampled at ``ANIMATION_HZ``: body poses and obstacle positions."""
+
+    t: np.ndarray                                   # (F,) [s]
+    bodies: dict[str, np.ndarray]                   # name -> (F, 7): x y z qw qx qy qz
+    obstacles: dict[str, np.ndarray]                # moving object id -> (F, 3)
+    clearance_t: np.ndarray                         # plot samples [s]
+    clearance_true: np.ndarray                      # [m]
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1]) if len(self.t) else 0.0
+
+
+class RoboNavGui:
+    """The viser app. ``start()`` returns once the server listens; ``stop()`` shuts it down."""
+
+    def __init__(self, scene: Scene, choice: SceneChoice, *, agent: str = "rules", host: str = "127.0.0.1",
+                 port: int = 8080, memory: str | None = None, velocity_scale: float | None = None,
+                 episode_fn: Callable[[EpisodeRequest], EpisodeView] = run_episode):
+        self.host, self.port = host, port
+        self.agent, self.memory, self.velocity_scale = agent, memory, velocity_scale
+        self.episode_fn = episode_fn
+        self._scene, self._choice = scene, choice
+        self._lock = threading.RLock()
+        self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="robonav-gui-worker")
+        self._busy = False
+        self._stop = threading.Event()
+        self._playing = False
+        self._anim: _Animation | None = None
+        self._view: EpisodeView | None = None
+        self._run_nodes: list = []
+        self._object_nodes: dict[str, object] = {}
+        self._label_nodes: dict[str, object] = {}
+        self._robot_frames: dict[str, object] = {}
+        self._log_lines: list[str] = []
+        self.server = None
+
+    # ------------------------------------------------------------------------------ lifecycle
+    def start(self) -> "RoboNavGui":
+        try:
+            import viser
+        except ImportError as e:  # the optional GUI extra
+            raise InputError("the GUI needs viser: pip install 'robonav[gui]'") from e
+        self._viser = viser
+        self.server = viser.ViserServer(host=self.host, port=self.port, label="RoboNav-Arm", verbose=False)
+        bound = self.server.get_port()
+        if self.port != 0 and bound != self.port:
+            # viser moves to the next free port silently; a user who asked for one port gets it or an error
+            self.server.stop()
+            raise InputError(f"--port {self.port}: already in use on {self.host} (choose another, or 0 for any free port)")
+        self.port = bound
+        self.server.gui.configure_theme(control_width="medium", show_share_button=False, show_logo=False,
+                                        brand_color=(30, 100, 200))
+        self.server.scene.set_up_direction("+z")
+        self.server.initial_camera.position = (1.55, -1.45, 1.25)
+        self.server.initial_camera.look_at = (0.35, 0.0, 0.15)
+        self._build_controls()
+        self._build_results()
+        self._build_static_scene()
+        self._apply_scene(self._scene, self._choice)
+        threading.Thread(target=self._playback_loop, name="robonav-gui-playback", daemon=True).start()
+        return self
+
+    @property
+    def url(self) -> str:
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"http://{host}:{self.port}"
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._worker.shutdown(wait=False, cancel_futures=True)
+        if self.server is not None:
+            self.server.stop()
+
+    # ------------------------------------------------------------------------------- helpers
+    def _guard(self, fn: Callable) -> Callable:
+        """Wrap a GUI callback: any exception goes to the page and stderr, never kills the server."""
+
+        def wrapped(*args, **kwargs):
+            try:
+                return fn(*args, **kwargs)
+            except Exception as e:  # noqa: BLE001 - shown to the user
+                self._error(e)
+
+        return wrapped
+
+    def _error(self, e: BaseException | str) -> None:
+        if isinstance(e, BaseException):
+            msg = str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
+            if not isinstance(e, InputError):
+                traceback.print_exception(type(e), e, e.__traceback__, file=sys.stderr)
+        else:
+            msg = e
+        print(f"robonav gui: error: {msg}", file=sys.stderr, flush=True)
+        self._status(f"Error: {msg}", "error")
+        for client in self.server.get_clients().values():
+            try:
+                client.add_notification("Error", msg[:500], color="red", with_close_button=True)
+            except Exception:  # noqa: BLE001 - a disconnected client
+                pass
+
+    def _status(self, text: str, kind: str = "info") -> None:
+        self.status_html.content = panels.status_html(text, kind)
+
+    def _submit(self, label: str, job: Callable[[], None]) -> Future | None:
+        """Run ``job`` on the worker thread; one job at a time, buttons disabled meanwhile."""
+        with self._lock:
+            if self._busy:
+                self._status("Busy: wait for the current job to finish.", "busy")
+                return None
+            self._busy = True
+        self._set_controls_enabled(False)
+        t0 = time.monotonic()
+        self._status(f"{label} ...", "busy")
+        self.progress.visible = True
+        done = threading.Event()
+
+        def ticker():
+            while not done.wait(0.5):
+                self._status(f"{label} ... {time.monotonic() - t0:.1f} s", "busy")
+
+        threading.Thread(target=ticker, daemon=True).start()
+
+        def run():
+            try:
+                job()
+            except Exception as e:  # noqa: BLE001 - shown to the user
+                done.set()
+                self._error(e)
+            else:
+                done.set()
+            finally:
+                self.progress.visible = False
+                with self._lock:
+                    self._busy = False
+                self._set_controls_enabled(True)
+
+        return self._worker.submit(run)
+
+    def _set_controls_enabled(self, enabled: bool) -> None:
+        for h in (self.btn_plan, self.btn_reset, self.btn_load, self.source, self.scenario, self.seed_in,
+                  self.file_in, self.agent_in):
+            h.disabled = not enabled
+
+    # --------------------------------------------------------------------------------- layout
+    def _build_controls(self) -> None:
+        gui = self.server.gui
+        gui.main_panel.dock_left()
+        gui.main_panel.set_width(330)
+        with gui.add_folder("Scene"):
+            self.source = gui.add_dropdown("Source", (SOURCE_SCENARIO, SOURCE_FILE),
+                                           initial_value=SOURCE_FILE if self._choice.path else SOURCE_SCENARIO)
+            self.scenario = gui.add_dropdown("Scenario", SCENARIOS, initial_value=(self._choice.scenario or "S4").upper(),
+                                             hint="S1 empty, S2 outside only, S3 sparse, S4 dense, S5 dense + moving")
+            self.seed_in = gui.add_number("Seed", int(self._choice.seed), min=0, step=1,
+                                          hint="scenario seed, also the run's seed")
+            self.file_in = gui.add_text("Scene file", self._choice.path or "", hint="a robonav-scene/1 JSON file")
+            self.btn_load = gui.add_button("Load scene", icon=self._viser.Icon.REFRESH)
+            self.scene_info = gui.add_html("")
+        with gui.add_folder("Goal"):
+            self.goal_pick = gui.add_dropdown("Scene goal", ("custom",), initial_value="custom")
+            self.goal_in = gui.add_vector3("Goal x y z [m]", (0.36, 0.64, 0.10), step=0.005,
+                                           hint="TCP target in the base frame")
+            self.btn_pick = gui.add_button("Pick goal in 3D", icon=self._viser.Icon.POINTER,
+                                           hint="then click in the 3D view: sets x, y on the plane at the goal's z")
+            self.goal_note = gui.add_html("")
+        with gui.add_folder("Agent"):
+            names = agent_names()
+            self.agent_in = gui.add_dropdown("Agent", names, initial_value=self.agent if self.agent in names else names[0])
+            can_override = velocity_override_field() is not None
+            self.vel_override = gui.add_checkbox(
+                "Override velocity", self.velocity_scale is not None and can_override, disabled=not can_override,
+                hint=("force the velocity scale instead of the agent's choice" if can_override else
+                      "unavailable: the agent runner has no velocity override option"))
+            self.vel_in = gui.add_slider("Velocity scale", 0.05, 1.0, 0.05,
+                                         self.velocity_scale if self.velocity_scale is not None else 0.5,
+                                         disabled=self.velocity_scale is None)
+        self.btn_plan = gui.add_button("Plan & execute", color="green", icon=self._viser.Icon.PLAYER_PLAY)
+        self.btn_reset = gui.add_button("Reset", color="gray", icon=self._viser.Icon.ARROW_BACK_UP)
+        self.progress = gui.add_progress_bar(100.0, animated=True, visible=False)
+        self.status_html = gui.add_html(panels.status_html("Idle."))
+        with gui.add_folder("Playback"):
+            self.t_slider = gui.add_slider("Time [s]", 0.0, 1.0, 0.01, 0.0, disabled=True)
+            self.btn_play = gui.add_button("Play", icon=self._viser.Icon.PLAYER_PLAY, disabled=True)
+            self.speed_in = gui.add_dropdown("Speed", SPEEDS, initial_value="1x")
+            self.loop_in = gui.add_checkbox("Loop", False)
+            self.time_note = gui.add_html("")
+        with gui.add_folder("Layers", expand_by_default=False):
+            self.layers = {name: gui.add_checkbox(name, True) for name in (
+                "true objects", "perceived objects", "inflated envelopes", "point cloud", "camera",
+                "planned path", "executed path", "workspace")}
+            self.layers["object labels"] = gui.add_checkbox("object labels", False)
+            self.cloud_note = gui.add_html("")
+
+        self.btn_load.on_click(self._guard(lambda _: self._on_load()))
+        self.btn_plan.on_click(self._guard(lambda _: self._on_plan()))
+        self.btn_reset.on_click(self._guard(lambda _: self._on_reset()))
+        self.btn_pick.on_click(self._guard(lambda _: self._on_pick()))
+        self.btn_play.on_click(self._guard(lambda _: self._toggle_play()))
+        self.goal_pick.on_update(self._guard(lambda _: self._on_goal_pick()))
+        self.goal_in.on_update(self._guard(lambda _: self._on_goal_changed()))
+        self.vel_override.on_update(self._guard(lambda _: setattr(self.vel_in, "disabled", not self.vel_override.value)))
+        self.t_slider.on_update(self._guard(lambda _: self._show_time(float(self.t_slider.value))))
+        self.source.on_update(self._guard(lambda _: self._sync_source_fields()))
+        for cb in self.layers.values():
+            cb.on_update(self._guard(lambda _: self._apply_layers()))
+        self._sync_source_fields()
+
+    def _build_results(self) -> None:
+        gui = self.server.gui
+        panel = gui.add_panel()
+        panel.dock_right()
+        panel.set_width(400)
+        uplot = self._viser.uplot
+        with panel.add_tab("Result", self._viser.Icon.CHECKLIST):
+            self.result_html = gui.add_html(panels.result_html(None))
+        with panel.add_tab("Decisions", self._viser.Icon.ROUTE):
+            self.decisions_html = gui.add_html(panels.decisions_html(None))
+            self.log_html = gui.add_html(panels.log_html([]))
+        with panel.add_tab("Memory", self._viser.Icon.DATABASE):
+            self.memory_html = gui.add_html(panels.memory_html(None))
+        with panel.add_tab("Clearance", self._viser.Icon.CHART_LINE):
+            self.clearance_note = gui.add_html('<div style="font-size:0.8em;color:#666">No run yet.</div>')
+            x = np.array([0.0, 1.0])
+            self.plot = gui.add_uplot(
+                (x, np.full(2, np.nan), np.full(2, np.nan), np.full(2, np.nan)),
+                (uplot.Series(label="t [s]"),
+                 uplot.Series(label="true clearance [m]", stroke="#1a7f37", width=2),
+                 uplot.Series(label="believed \u03c6 [m]", stroke="#0969da", width=1.5),
+                 uplot.Series(label="\u03b4 [m]", stroke="#cf222e", width=1.5, dash=(6.0, 4.0))),
+                scales={"x": uplot.Scale(time=False, auto=True), "y": uplot.Scale(auto=True)},
+                axes=(uplot.Axis(label="time [s]"), uplot.Axis(label="clearance [m]")),
+                title="Clearance over time", aspect=1.35)
+        self.results_panel = panel
+
+    def _build_static_scene(self) -> None:
+        sc = self.server.scene
+        sc.add_grid("/grid", width=2.4, height=2.4, cell_size=0.1, section_size=0.5, position=(0.3, 0.0, 0.0),
+                    plane_color=(245, 245, 245), plane_opacity=0.5)
+        sc.add_frame("/base_frame", axes_length=0.12, axes_radius=0.004)
+        f = geo.camera_frustum()
+        self.camera_node = sc.add_camera_frustum("/camera", fov=f.fov_rad, aspect=f.aspect, scale=0.12,
+                                                 color=(60, 60, 60), position=f.position, wxyz=f.wxyz,
+                                                 thickness=0.004)
+        sc.add_label("/camera/label", "RGB-D camera", position=(0.0, -0.05, 0.0))
+        # the goal region the scenarios draw goals from, drawn at z = 0 (radius 0.30-0.75 m, +-90 deg)
+        from robonav.world import workspace as ws
+
+        segs = []
+        for r in (ws.R_MIN_M, ws.R_MAX_M):
+            a = np.linspace(-ws.AZIMUTH_MAX_RAD, ws.AZIMUTH_MAX_RAD, 64)
+            p = np.stack([r * np.cos(a), r * np.sin(a), np.full_like(a, 0.002)], axis=1)
+            segs.append(np.stack([p[:-1], p[1:]], axis=1))
+        for a in (-ws.AZIMUTH_MAX_RAD, ws.AZIMUTH_MAX_RAD):
+            d = np.array([math.cos(a), math.sin(a), 0.0])
+            segs.append(np.array([[ws.R_MIN_M * d + [0, 0, 0.002], ws.R_MAX_M * d + [0, 0, 0.002]]]))
+        self.workspace_node = sc.add_line_segments("/workspace", np.concatenate(segs), COL_WORKSPACE, thickness=0.003)
+        # the robot: one frame per body, its visual geoms merged per colour underneath
+        from robonav.robot.model import load_robot
+
+        for bv in geo.robot_visuals(load_robot().model):
+            frame = sc.add_frame(f"/robot/{bv.name}", show_axes=False)
+            for k, (rgb, alpha, (v, fcs)) in enumerate(bv.meshes):
+                sc.add_mesh_simple(f"/robot/{bv.name}/m{k}", v, fcs, color=rgb, opacity=None if alpha >= 1 else alpha,
+                                   flat_shading=False)
+            self._robot_frames[bv.name] = frame
+        self.goal_node = sc.add_icosphere("/goal", radius=0.014, color=COL_GOAL, position=(0.36, 0.64, 0.10))
+        self.goal_axes = sc.add_frame("/goal/axes", axes_length=0.06, axes_radius=0.0025)
+        sc.on_click()(self._guard(self._on_scene_click))
+        self._pick_active = False
+
+    # ------------------------------------------------------------------------------ the scene
+    def _apply_scene(self, scene: Scene, choice: SceneChoice) -> None:
+        """Show a (new) scene: true objects, robot at the start, goals; clears the last run."""
+        from robonav.robot.model import load_robot
+        from robonav.world.simulator import SimWorld, object_colour
+
+        world = SimWorld(scene)
+        replay = geo.Replay(world)
+        start_q = scene.start_q(load_robot())
+        with self._lock:
+            self._scene, self._choice = scene, choice
+            self._world, self._replay, self._start_q = world, replay, start_q
+        self._clear_run()
+        sc = self.server.scene
+        for node in self._object_nodes.values():
+            node.remove()
+        self._object_nodes, self._label_nodes = {}, {}
+        for i, obj in enumerate(scene.objects):
+            shape, dims, yaw = geo.object_dims(obj)
+            v, f = geo.obstacle_mesh(shape, dims)
+            rgb = tuple(int(255 * c) for c in object_colour(obj.label, i))
+            frame = sc.add_frame(f"/objects/{obj.id}", show_axes=False, position=np.asarray(obj.position, float),
+                                 wxyz=geo.quat_from_yaw(yaw))
+            sc.add_mesh_simple(f"/objects/{obj.id}/mesh", v, f, color=rgb, flat_shading=(shape == "box"))
+            label = f"{obj.id}: {obj.label}" + (" (moving)" if obj.moving else "")
+            top = 2 * dims[0] if shape == "sphere" else dims[-1]
+            self._label_nodes[obj.id] = sc.add_label(f"/objects/{obj.id}/label", label[:60],
+                                                     position=(0.0, 0.0, top + 0.02),
+                                                     visible=self.layers["object labels"].value)
+            self._object_nodes[obj.id] = frame
+        self._show_robot_q(start_q)
+        goals = [scene.goal(i) for i in range(len(scene.goals))]
+        options = ["custom"] + [f"{i}: ({g.position[0]:.3f}, {g.position[1]:.3f}, {g.position[2]:.3f})"
+                                for i, g in enumerate(goals)]
+        self.goal_pick.options = tuple(options)
+        if goals:
+            self.goal_pick.value = options[1]     # sets goal_in through the callback
+        moving = len(scene.moving_objects)
+        self.scene_info.content = (f'<div style="font-size:0.78em;color:#444">Loaded <b>{panels.esc(scene.name)}</b> '
+                                   f'({panels.esc(choice.label)}): {len(scene.objects)} objects'
+                                   f'{f", {moving} moving" if moving else ""}, {len(goals)} goals.</div>')
+        self._apply_layers()
+        self._status(f"Scene {scene.name} loaded. Set a goal and press Plan & execute.", "ok")
+
+    def _sync_source_fields(self) -> None:
+        from_file = self.source.value == SOURCE_FILE
+        self.file_in.visible = from_file
+        self.scenario.visible = not from_file
+
+    def _choice_from_controls(self) -> SceneChoice:
+        if self.source.value == SOURCE_FILE:
+            path = self.file_in.value.strip()
+            if not path:
+                raise InputError("Scene file: enter the path of a robonav-scene/1 JSON file")
+            return SceneChoice(scenario=None, seed=int(self.seed_in.value), path=path)
+        seed = self.seed_in.value
+        if not float(seed).is_integer() or seed < 0:
+            raise InputError(f"Seed must be a non-negative integer, got {seed}")
+        return SceneChoice(scenario=self.scenario.value, seed=int(seed))
+
+    def _on_load(self) -> None:
+        choice = self._choice_from_controls()
+        self._submit(f"Loading {choice.label}", lambda: self._apply_scene(choice.load(), choice))
+
+    # ------------------------------------------------------------------------------- the goal
+    def _goal(self) -> GoalPose:
+        x, y, z = (float(v) for v in self.goal_in.value)
+        if not all(math.isfinite(v) for v in (x, y, z)):
+            raise InputError(f"Goal: expected 3 finite numbers, got {self.goal_in.value}")
+        if self.goal_pick.value != "custom":
+            idx = int(self.goal_pick.value.split(":")[0])
+            g = self._scene.goal(idx)
+            if np.allclose(g.position, (x, y, z), atol=5e-4):
+                return g        # keep the scene goal's own orientation, if it has one
+        return GoalPose(position=(x, y, z))
+
+    def _on_goal_pick(self) -> None:
+        if self.goal_pick.value == "custom":
+            return
+        idx = int(self.goal_pick.value.split(":")[0])
+        self.goal_in.value = tuple(float(v) for v in self._scene.goal(idx).position)
+
+    def _on_goal_changed(self) -> None:
+        from robonav.robot.kinematics import DEFAULT_TOOL_QUAT_WXYZ
+        from robonav.world.workspace import point_in_goal_region
+
+        p = np.array([float(v) for v in self.goal_in.value])
+        self.goal_node.position = p
+        g = None
+        if self.goal_pick.value != "custom":
+            g = self._scene.goal(int(self.goal_pick.value.split(":")[0]))
+            if not np.allclose(g.position, p, atol=5e-4):
+                self.goal_pick.value = "custom"
+                g = None
+        quat = g.quat_wxyz if g is not None and g.quat_wxyz is not None else DEFAULT_TOOL_QUAT_WXYZ
+        self.goal_axes.wxyz = np.asarray(quat, dtype=float) / np.linalg.norm(quat)
+        if point_in_goal_region(p):
+            self.goal_note.content = ""
+        else:
+            self.goal_note.content = ('<div style="font-size:0.78em;color:#bc4c00">Outside the goal region the '
+                                      'scenarios use (r 0.30-0.75 m, z 0.05-0.40 m, in front): the agent may refuse it.</div>')
+
+    def _on_pick(self) -> None:
+        self._pick_active = not self._pick_active
+        self.btn_pick.label = "Click in the 3D view (cancel)" if self._pick_active else "Pick goal in 3D"
+        if self._pick_active:
+            self._status("Click in the 3D view to set the goal's x, y (on the plane at its current z).", "busy")
+
+    def _on_scene_click(self, event) -> None:
+        if not self._pick_active:
+            return
+        origin = np.asarray(event.ray_origin, dtype=float)
+        direction = np.asarray(event.ray_direction, dtype=float)
+        z = float(self.goal_in.value[2])
+        if abs(direction[2]) < 1e-9 or (z - origin[2]) / direction[2] <= 0:
+            self._status(f"That ray does not meet the plane z = {z:.3f} m; click lower in the view.", "error")
+            return
+        p = origin + direction * (z - origin[2]) / direction[2]
+        self._pick_active = False
+        self.btn_pick.label = "Pick goal in 3D"
+        self.goal_pick.value = "custom"
+        self.goal_in.value = (round(float(p[0]), 4), round(float(p[1]), 4), z)
+        self._status(f"Goal set to ({p[0]:.3f}, {p[1]:.3f}, {z:.3f}) m.", "ok")
+
+    # -------------------------------------------------------------------------------- the run
+    def _request(self) -> EpisodeRequest:
+        velocity = float(self.vel_in.value) if self.vel_override.value else None
+        return EpisodeRequest(scene=self._scene, goal=self._goal(), agent=self.agent_in.value,
+                              seed=int(self._choice.seed), velocity_scale=velocity, memory=self.memory,
+                              scenario=None if self._choice.path else self._choice.scenario, log=self._agent_log)
+
+    def _agent_log(self, msg: str) -> None:
+        """The agent's progress lines (``robonav run``'s log), shown live in the page."""
+        line = " ".join(str(msg).split())[:300]
+        with self._lock:
+            self._log_lines.append(line)
+            lines = list(self._log_lines)[-40:]
+        self.log_html.content = panels.log_html(lines)
+        self._status(f"Agent: {line}", "busy")
+
+    def _on_plan(self) -> None:
+        choice = self._choice_from_controls()
+        goal = self._goal()    # validate now, on the callback, so a bad goal is reported at once
+
+        def job():
+            if choice != self._choice:    # the scene controls changed since the last load
+                self._apply_scene(choice.load(), choice)
+                self.goal_pick.value = "custom"
+                self.goal_in.value = tuple(goal.position)
+            request = self._request()
+            self._clear_run()
+            with self._lock:
+                self._log_lines = []
+            self._status(f"Running the {request.agent} agent ...", "busy")
+            t0 = time.monotonic()
+            view = self.episode_fn(request)
+            view.wall_time_s = time.monotonic() - t0
+            self._show_run(view)
+
+        self._playing = False
+        self._submit(f"Perceiving, deciding, planning and executing ({self.agent_in.value})", job)
+
+    def _on_reset(self) -> None:
+        self._playing = False
+        self._clear_run()
+        self._show_robot_q(self._start_q)
+        self._move_obstacles(0.0)
+        self._status("Reset: the robot is at the start; the last run is cleared.", "info")
+
+    def _clear_run(self) -> None:
+        for node in self._run_nodes:
+            try:
+                node.remove()
+            except Exception:  # noqa: BLE001 - already gone
+                pass
+        self._run_nodes = []
+        with self._lock:
+            self._anim, self._view = None, None
+        self._playing = False
+        self.btn_play.label = "Play"
+        self.btn_play.disabled = True
+        self.t_slider.disabled = True
+        self.t_slider.value = 0.0
+        self.time_note.content = ""
+        self.result_html.content = panels.result_html(None)
+        self.decisions_html.content = panels.decisions_html(None)
+        self.memory_html.content = panels.memory_html(None)
+        self.clearance_note.content = '<div style="font-size:0.8em;color:#666">No run yet.</div>'
+
+    def _show_run(self, view: EpisodeView) -> None:
+        """Draw a finished episode and start playing it."""
+        sc = self.server.scene
+        record = view.record
+        nodes = []
+        # perception: perceived objects, their inflated envelopes, the point cloud, the camera image
+        for k, obj in enumerate(view.perceived):
+            shape, dims, yaw = geo.object_dims(obj)
+            v, f = geo.obstacle_mesh(shape, dims)
+            v = geo.transform_points(v, obj["position"], geo.quat_from_yaw(yaw)).astype(np.float32)
+            nodes.append(sc.add_mesh_simple(f"/perceived/p{k}", v, f, color=COL_PERCEIVED, opacity=0.45,
+                                            flat_shading=(shape == "box"), cast_shadow=False))
+        for k, (obj, sigma) in enumerate(view.envelopes):
+            shape, dims, yaw = geo.object_dims(obj)
+            v, f = geo.obstacle_mesh(shape, dims, inflation_m=float(sigma))
+            v = geo.transform_points(v, obj["position"], geo.quat_from_yaw(yaw)).astype(np.float32)
+            nodes.append(sc.add_mesh_simple(f"/envelopes/e{k}", v, f, color=COL_ENVELOPE, opacity=0.18,
+                                            side="double", cast_shadow=False, receive_shadow=False))
+        if view.points is not None and len(view.points):
+            pts = np.asarray(view.points, dtype=np.float32)
+            keep = np.all(np.isfinite(pts), axis=1)
+            if view.points_include_floor:
+                # the floor returns fill the whole view; keep what stands on it (and a margin around the base)
+                keep &= (pts[:, 2] > FLOOR_POINTS_Z_M) & (np.hypot(pts[:, 0], pts[:, 1]) < CLOUD_RADIUS_M)
+            idx = np.flatnonzero(keep)
+            idx = idx[geo.subsample_indices(len(idx), MAX_CLOUD_POINTS)]
+            pts = pts[idx]
+            if view.point_colors is not None and len(view.point_colors) == len(view.points):
+                cols = np.asarray(view.point_colors)[idx].astype(np.uint8)
+            else:
+                zn = np.clip(pts[:, 2] / 0.4, 0, 1)[:, None]
+                cols = (np.array([40, 90, 220]) * (1 - zn) + np.array([240, 200, 40]) * zn).astype(np.uint8)
+            nodes.append(sc.add_point_cloud("/perception/cloud", pts, cols, point_size=0.0045,
+                                            point_shape="rounded", precision="float32"))
+        if view.rgb is not None:
+            self.camera_node.image = np.asarray(view.rgb, dtype=np.uint8)
+        self.cloud_note.content = (f'<div style="font-size:0.75em;color:#666">{panels.esc(view.cloud_note, 300)}</div>'
+                                   if view.cloud_note else "")
+        # planned and executed TCP paths
+        for k, path in enumerate(view.planned_paths):
+            if path is not None and len(path) >= 2:
+                tcp = self._replay.tcp_positions(geo.densify_joint_path(np.asarray(path, float)))
+                nodes.append(sc.add_line_segments(f"/paths/planned{k}", np.stack([tcp[:-1], tcp[1:]], axis=1),
+                                                  COL_PLANNED, thickness=0.004))
+        anim = None
+        if len(view.executed_q) >= 2:
+            anim = self._animate(view)
+            idx = geo.subsample_indices(len(view.executed_q), 800)
+            tcp = self._replay.tcp_positions(view.executed_q[idx])
+            nodes.append(sc.add_line_segments("/paths/executed", np.stack([tcp[:-1], tcp[1:]], axis=1),
+                                              COL_EXECUTED, thickness=0.006))
+        with self._lock:
+            self._run_nodes = nodes
+            self._view, self._anim = view, anim
+        self._apply_layers()
+        # panels
+        self.result_html.content = panels.result_html(record, view.wall_time_s)
+        self.decisions_html.content = panels.decisions_html(record)
+        self.memory_html.content = panels.memory_html(record)
+        self._update_plot(view, anim)
+        verdict, _ = panels.result_headline(record)
+        kind = "ok" if record.get("success") else "error"
+        self._status(f"{verdict}. Wall time {view.wall_time_s or 0:.1f} s; use the time slider to scrub.", kind)
+        if anim is not None:
+            self.t_slider.max = max(anim.duration, 0.01)
+            self.t_slider.disabled = False
+            self.btn_play.disabled = False
+            self.t_slider.value = 0.0
+            self._show_time(0.0)
+            self._playing = True
+            self.btn_play.label = "Pause"
+
+    def _animate(self, view: EpisodeView) -> _Animation:
+        t_all, q_all = view.executed_t, view.executed_q
+        n_frames = max(2, int(math.ceil((t_all[-1] - t_all[0]) * ANIMATION_HZ)) + 1)
+        t = np.linspace(t_all[0], t_all[-1], n_frames)
+        idx = np.clip(np.searchsorted(t_all, t), 0, len(t_all) - 1)
+        bodies: dict[str, list] = {}
+        for ti, i in zip(t, idx):
+            for name, (p, qw) in self._replay.body_poses(q_all[i], float(ti)).items():
+                bodies.setdefault(name, []).append(np.concatenate([p, qw]))
+        obstacles = {o.id: np.array([o.position_at(float(ti)) for ti in t]) for o in self._scene.moving_objects}
+        pidx = geo.subsample_indices(len(t_all), PLOT_SAMPLES)
+        clearance = np.array([self._replay.true_clearance(q_all[i], float(t_all[i])) for i in pidx])
+        return _Animation(t=t, bodies={k: np.array(v) for k, v in bodies.items()}, obstacles=obstacles,
+                          clearance_t=t_all[pidx], clearance_true=clearance)
+
+    def _update_plot(self, view: EpisodeView, anim: _Animation | None) -> None:
+        from robonav.world.simulator import CLEARANCE_RANGE_M
+
+        uplot = self._viser.uplot
+        if anim is None:
+            self.clearance_note.content = '<div style="font-size:0.8em;color:#666">Nothing was executed.</div>'
+            return
+        t, true_c = anim.clearance_t, anim.clearance_true
+        series = [uplot.Series(label="t [s]"),
+                  uplot.Series(label="true clearance [m]", stroke="#1a7f37", width=2)]
+        data = [t, true_c]
+        if view.believed is not None and len(view.believed[0]) >= 2:
+            bt, phi = (np.asarray(a, dtype=float) for a in view.believed)
+            data.append(np.interp(t, bt, phi))
+            series.append(uplot.Series(label="believed \u03c6 [m]", stroke="#0969da", width=1.5))
+        if view.delta_m is not None:
+            data.append(np.full(len(t), float(view.delta_m)))
+            series.append(uplot.Series(label="\u03b4 [m]", stroke="#cf222e", width=1.5, dash=(6.0, 4.0)))
+        top = max(float(np.nanmax(np.concatenate([np.atleast_1d(d) for d in data[1:]]))), 0.02)
+        self.plot.scales = {"x": uplot.Scale(time=False, auto=True),
+                            "y": uplot.Scale(auto=False, range=(min(0.0, float(np.min(true_c))), 1.1 * top))}
+        self.plot.series = tuple(series)
+        self.plot.data = tuple(np.asarray(d, dtype=float) for d in data)
+        rec_min = view.record.get("min_clearance_m")
+        note = (f"True clearance: robot to the real objects (MuJoCo signed distance, drawn up to 50 cm). "
+                f"Recorded minimum over every executed step: {panels.fmt_num(rec_min, 'mm', 1000.0, 1)} "
+                f"(the simulator reports distances up to {CLEARANCE_RANGE_M * 100:.0f} cm).")
+        if view.delta_m is not None:
+            note += f" Stop threshold \u03b4 = {view.delta_m * 100:.1f} cm (on the believed clearance \u03c6)."
+        self.clearance_note.content = f'<div id="robonav-clearance" style="font-size:0.78em;color:#444">{note}</div>'
+
+    # ------------------------------------------------------------------------------ animation
+    def _show_robot_q(self, q) -> None:
+        poses = self._replay.body_poses(q, 0.0)
+        with self.server.atomic():
+            for name, frame in self._robot_frames.items():
+                if name in poses:
+                    frame.position, frame.wxyz = poses[name]
+
+    def _move_obstacles(self, t: float) -> None:
+        for obj in self._scene.moving_objects:
+            node = self._object_nodes.get(obj.id)
+            if node is not None:
+                node.position = obj.position_at(t)
+
+    def _show_time(self, t: float) -> None:
+        anim = self._anim
+        if anim is None:
+            return
+        i = int(np.clip(np.searchsorted(anim.t, t), 0, len(anim.t) - 1))
+        with self.server.atomic():
+            for name, frame in self._robot_frames.items():
+                pose = anim.bodies.get(name)
+                if pose is not None:
+                    frame.position, frame.wxyz = pose[i, :3], pose[i, 3:]
+            for oid, pos in anim.obstacles.items():
+                node = self._object_nodes.get(oid)
+                if node is not None:
+                    node.position = pos[i]
+        j = int(np.clip(np.searchsorted(anim.clearance_t, t), 0, len(anim.clearance_t) - 1))
+        self.time_note.content = (f'<div style="font-size:0.78em;color:#444">t = {anim.t[i]:.2f} / {anim.duration:.2f} s'
+                                  f' \u00b7 true clearance {anim.clearance_true[j] * 1000:.1f} mm</div>')
+
+    def _toggle_play(self) -> None:
+        if self._anim is None:
+            return
+        if not self._playing and self.t_slider.value >= self._anim.duration - 1e-6:
+            self.t_slider.value = 0.0
+        self._playing = not self._playing
+        self.btn_play.label = "Pause" if self._playing else "Play"
+
+    def _playback_loop(self) -> None:
+        last = time.monotonic()
+        while not self._stop.wait(1.0 / PLAYBACK_HZ):
+            now = time.monotonic()
+            dt, last = now - last, now
+            anim = self._anim
+            if not self._playing or anim is None:
+                continue
+            try:
+                speed = float(self.speed_in.value.rstrip("x"))
+                t = float(self.t_slider.value) + dt * speed
+                if t >= anim.duration:
+                    if self.loop_in.value:
+                        t = 0.0
+                    else:
+                        t = anim.duration
+                        self._playing = False
+                        self.btn_play.label = "Play"
+                self.t_slider.value = round(t, 4)
+            except Exception as e:  # noqa: BLE001 - never let playback kill the app
+                self._playing = False
+                self._error(e)
+
+    def _apply_layers(self) -> None:
+        on = {k: cb.value for k, cb in self.layers.items()}
+        for node in self._object_nodes.values():
+            node.visible = on["true objects"]
+        for node in self._run_nodes:
+            name = node.name
+            if name.startswith("/perceived"):
+                node.visible = on["perceived objects"]
+            elif name.startswith("/envelopes"):
+                node.visible = on["inflated envelopes"]
+            elif name.startswith("/perception"):
+                node.visible = on["point cloud"]
+            elif name.startswith("/paths/planned"):
+                node.visible = on["planned path"]
+            elif name.startswith("/paths/executed"):
+                node.visible = on["executed path"]
+        self.camera_node.visible = on["camera"]
+        self.workspace_node.visible = on["workspace"]
+        for node in self._label_nodes.values():
+            node.visible = on["object labels"]
+
+
+def serve_forever(app: RoboNavGui) -> None:
+    """Block until Ctrl-C or SIGTERM, then stop the server."""
+    import signal
+
+    stop = threading.Event()
+
+    def on_signal(signum, frame):  # noqa: ARG001
+        stop.set()
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+    try:
+        while not stop.wait(0.5):
+            pass
+    finally:
+        app.stop()

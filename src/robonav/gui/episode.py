@@ -1,0 +1,303 @@
+"""The GUI's bridge to one agent episode.
+
+The GUI never re-implements the agent: :func:`run_episode` calls
+``robonav.agent.runner.run_scene``, the episode function ``robonav run`` calls, with the same
+:class:`~robonav.agent.runner.RunConfig`, and turns what it returns (the run record of
+shared/interfaces.md s.3 and the in-memory episode) into an :class:`EpisodeView`: the plain
+arrays the viewer draws. This module does not import viser.
+
+Where the viewer's extra layers come from:
+
+* perceived objects: the last scene report the agent planned with (``episode.state.report``);
+* inflated envelopes: the last plan call's primitives, each inflated by sigma_i from the planning
+  package's own :class:`~robonav.planning.margins.SafetyMargins` with that call's d_safe;
+* point cloud, camera image: the perception the agent ran, when the episode keeps it; otherwise
+  the agent's own ``EnvTool`` is re-run for the first perception at the start state, which
+  reproduces it exactly (same world state, same seed); ``cloud_note`` says which;
+* planned paths: each plan call's joint path (``TPEMOutcome.path``);
+* believed clearance phi and the stop threshold delta: from the outcomes, when TPEM reports them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from robonav.errors import InputError
+from robonav.world.scene import GoalPose, Scene
+
+#: Colours of perceived instances in the point cloud (RGB, uint8), cycled.
+INSTANCE_COLOURS = np.array([
+    [31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], [148, 103, 189], [140, 86, 75],
+    [227, 119, 194], [127, 127, 127], [188, 189, 34], [23, 190, 207]], dtype=np.uint8)
+
+
+@dataclass(frozen=True)
+class EpisodeRequest:
+    """One press of "Plan & execute": a scene, a goal and the run's options (``robonav run``'s)."""
+
+    scene: Scene
+    goal: GoalPose
+    agent: str = "rules"
+    seed: int = 0
+    velocity_scale: float | None = None   # override of the agent's velocity choice, or None
+    memory: str | None = None
+    scenario: str | None = None
+    detector: str = "geometric"
+    noise: bool = True
+    log: Callable[[str], None] | None = None
+
+
+@dataclass
+class EpisodeView:
+    """What the viewer shows of a finished episode (base frame, metres, seconds).
+
+    ``record`` is the run record (``robonav-result/1``); ``executed_t`` (N,) / ``executed_q``
+    (N, 7) the motion executed in the simulator; ``perceived`` the report objects of the last
+    perception (scene-file geometry fields); ``envelopes`` (primitive-like dict, sigma_i [m]) of the
+    planning scene of the last plan call; ``points`` (M, 3) / ``point_colors`` (M, 3) uint8 the point
+    cloud perception worked on (robot pixels removed); ``planned_paths`` joint waypoints (K, 7) of
+    each plan call; ``believed`` (t, phi) the monitor's clearance to the inflated obstacles on the
+    executed timeline, ``delta_m`` its stop threshold; ``rgb`` the camera image."""
+
+    record: dict
+    executed_t: np.ndarray
+    executed_q: np.ndarray
+    perceived: list[dict] = field(default_factory=list)
+    envelopes: list[tuple[dict, float]] = field(default_factory=list)
+    points: np.ndarray | None = None
+    point_colors: np.ndarray | None = None
+    planned_paths: list[np.ndarray] = field(default_factory=list)
+    believed: tuple[np.ndarray, np.ndarray] | None = None
+    delta_m: float | None = None
+    rgb: np.ndarray | None = None
+    points_include_floor: bool = True
+    cloud_note: str = ""
+    wall_time_s: float | None = None
+
+
+# ------------------------------------------------------------------------------ the agent's API
+
+
+def agent_names() -> tuple[str, ...]:
+    """The agent backends the agent package registers (``rules`` first)."""
+    try:
+        from robonav.agent.backends.base import BACKEND_NAMES
+    except ImportError:
+        return ("rules",)
+    return tuple(sorted(BACKEND_NAMES, key=lambda n: (n != "rules", n)))
+
+
+def check_agent(name: str) -> str:
+    names = agent_names()
+    key = str(name).strip().lower()
+    if key not in names:
+        raise InputError(f"--agent: unknown backend '{name}' (valid: {', '.join(names)})")
+    return key
+
+
+def velocity_override_field() -> str | None:
+    """The ``RunConfig`` field that forces the velocity scale, if the agent runner has one."""
+    try:
+        import dataclasses
+
+        from robonav.agent.runner import RunConfig
+    except ImportError:
+        return None
+    names = {f.name for f in dataclasses.fields(RunConfig)}
+    for candidate in ("velocity_scale_override", "velocity_override", "velocity_scale"):
+        if candidate in names:
+            return candidate
+    return None
+
+
+def run_config(request: EpisodeRequest):
+    """The ``RunConfig`` ``robonav run`` would build for these options (validated)."""
+    from robonav.agent.runner import RunConfig, validate_config
+
+    cfg = RunConfig(agent=check_agent(request.agent), seed=int(request.seed), detector=request.detector,
+                    noise=bool(request.noise), memory=request.memory)
+    if request.velocity_scale is not None:
+        name = velocity_override_field()
+        if name is None:
+            raise InputError("velocity override: this agent runner has no velocity override option; "
+                             "untick 'Override velocity' to let the agent choose")
+        setattr(cfg, name, float(request.velocity_scale))
+    validate_config(cfg)
+    return cfg
+
+
+def run_episode(request: EpisodeRequest) -> EpisodeView:
+    """Run one episode with the agent (``run_scene``, as ``robonav run`` does); return the view."""
+    try:
+        from robonav.agent.runner import run_scene
+    except ImportError as e:
+        raise RuntimeError(f"the agent package is not available ({e}); cannot plan and execute") from e
+    cfg = run_config(request)
+    record, ep = run_scene(request.scene, request.goal, cfg, scenario=request.scenario,
+                           log=request.log or (lambda msg: None))
+    return view_from_episode(record, ep, request, cfg)
+
+
+# --------------------------------------------------------------------------- episode -> view
+
+
+def _obj_dict(o) -> dict:
+    """Report object / primitive -> the scene-file geometry fields the viewer draws."""
+    if isinstance(o, dict):
+        return o
+    d = {"id": getattr(o, "id", ""), "label": getattr(o, "label", ""), "shape": o.shape,
+         "position": [float(v) for v in np.asarray(o.position, dtype=float)]}
+    dims = tuple(float(v) for v in o.dims)
+    if o.shape == "box":
+        d.update(size=list(dims), yaw=float(getattr(o, "yaw", 0.0)))
+    elif o.shape == "cylinder":
+        d.update(radius=dims[0], height=dims[1])
+    else:
+        d.update(radius=dims[0])
+    return d
+
+
+def _last_plan_input(record: dict) -> dict:
+    for d in reversed(record.get("decisions") or []):
+        if isinstance(d, dict) and d.get("tool") == "plan" and isinstance(d.get("input"), dict):
+            return d["input"]
+    return {}
+
+
+def envelopes(primitives, d_safe_m: float | None) -> list[tuple[dict, float]]:
+    """(object, sigma_i) of each primitive, inflated as the planning package does for ``d_safe_m``."""
+    if not primitives or d_safe_m is None:
+        return []
+    from robonav.planning.margins import SafetyMargins
+
+    margins = SafetyMargins(d_safe_m=float(d_safe_m))
+    return [(_obj_dict(p), float(margins.sigma(p))) for p in primitives]
+
+
+def cloud_from_perception(p) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points (M, 3) [m], colours (M, 3) uint8 and the RGB image of a Perception: every valid depth
+    pixel the self filter kept, perceived instances in their colour, the rest in the camera's RGB."""
+    from robonav.perception.cloud import organised_points
+
+    f = p.frame
+    pts = organised_points(f.depth_m, f.intrinsics, f.T_base_cam)
+    valid = (f.depth_m > 0) & np.all(np.isfinite(pts), axis=-1)
+    removed = getattr(getattr(p, "self_mask", None), "removed", None)
+    if removed is not None:
+        valid &= ~removed
+    cols = f.rgb.copy()
+    inst = getattr(p, "instance_mask", None)
+    if inst is not None:
+        on = inst >= 0
+        cols[on] = INSTANCE_COLOURS[inst[on] % len(INSTANCE_COLOURS)]
+    return pts[valid].astype(np.float32), cols[valid].astype(np.uint8), f.rgb
+
+
+def _kept_perception(ep):
+    """The last Perception object, if the episode keeps one."""
+    for holder in (getattr(ep, "state", None), ep):
+        for name in ("perception", "last_perception"):
+            p = getattr(holder, name, None)
+            if p is not None and hasattr(p, "frame"):
+                return p
+        ps = getattr(holder, "perceptions", None)
+        if ps:
+            return ps[-1]
+    return None
+
+
+def first_perception(scene: Scene, goal: GoalPose, cfg):
+    """The agent's first perception, reproduced with its own ``EnvTool`` at the start state
+    (same world state, same seed, so the same frame and report)."""
+    from robonav.agent.tools import EnvTool
+    from robonav.robot.model import load_robot
+    from robonav.world.simulator import SimWorld
+
+    world = SimWorld(scene)
+    world.reset(scene.start_q(load_robot()))
+    p, _, _, _ = EnvTool(world, detector=cfg.detector, noise=cfg.noise, seed=cfg.seed)(world.q, np.asarray(goal.position))
+    return p
+
+
+def _believed(outcomes, executed_t: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The monitor's believed clearance phi over the executed timeline, if TPEM reports it."""
+    ts, phis, t_end = [], [], None
+    for o in outcomes:
+        hist = None
+        for name in ("clearance_history", "monitor_history", "believed_clearance"):
+            hist = getattr(o, name, None)
+            if hist is not None:
+                break
+        if hist is None:
+            continue
+        if isinstance(hist, dict):
+            t = np.asarray(hist.get("t", []), dtype=float)
+            phi = np.asarray(hist.get("phi", hist.get("believed", hist.get("clearance", []))), dtype=float)
+        else:
+            arr = np.asarray(hist, dtype=float)
+            if arr.ndim != 2 or arr.shape[1] < 2:
+                continue
+            t, phi = arr[:, 0], arr[:, 1]
+        if len(t) == 0 or len(t) != len(phi):
+            continue
+        if t_end is not None and t[0] <= t_end:
+            t = t - t[0] + t_end + 1e-3
+        ts.append(t)
+        phis.append(phi)
+        t_end = float(t[-1])
+    if not ts:
+        return None
+    t, phi = np.concatenate(ts), np.concatenate(phis)
+    ok = np.isfinite(t) & np.isfinite(phi)
+    return (t[ok], phi[ok]) if ok.sum() >= 2 else None
+
+
+def _delta(outcomes) -> float | None:
+    for o in outcomes:
+        for name in ("delta_m", "stop_threshold_m", "monitor_delta_m"):
+            v = getattr(o, name, None)
+            if v is not None and math.isfinite(float(v)):
+                return float(v)
+    try:
+        import robonav.execution as ex
+    except ImportError:
+        return None
+    for name in ("DELTA_M", "STOP_THRESHOLD_M", "MONITOR_DELTA_M"):
+        v = getattr(ex, name, None)
+        if v is not None:
+            return float(v)
+    return None
+
+
+def view_from_episode(record: dict, ep, request: EpisodeRequest, cfg) -> EpisodeView:
+    st = getattr(ep, "state", None)
+    outcomes = list(getattr(st, "outcomes", []) or [])
+    view = EpisodeView(record=record, executed_t=np.asarray(ep.executed_t, dtype=float).reshape(-1),
+                       executed_q=np.asarray(ep.executed_q, dtype=float).reshape(-1, 7))
+    report = getattr(st, "report", None)
+    if report is not None:
+        rep = report if isinstance(report, dict) else report.model_dump(mode="json")
+        view.perceived = [o for o in rep.get("objects", []) if isinstance(o, dict)]
+    plan_in = _last_plan_input(record)
+    view.envelopes = envelopes(getattr(st, "primitives", None), plan_in.get("safety_margin_m"))
+    for o in outcomes:
+        path = getattr(o, "path", None)
+        if path is not None and len(path) >= 2:
+            view.planned_paths.append(np.asarray([np.asarray(w, dtype=float) for w in path]))
+    view.believed = _believed(outcomes, view.executed_t)
+    view.delta_m = _delta(outcomes)
+    p = _kept_perception(ep)
+    n_env = sum(1 for d in record.get("decisions") or [] if isinstance(d, dict) and d.get("tool") == "env")
+    if p is not None:
+        view.cloud_note = "point cloud and image of the agent's last perception"
+    elif n_env:
+        p = first_perception(request.scene, request.goal, cfg)
+        view.cloud_note = ("point cloud and image of the agent's first perception (reproduced at the start state)"
+                           + (f"; the agent perceived {n_env} times" if n_env > 1 else ""))
+    if p is not None:
+        view.points, view.point_colors, view.rgb = cloud_from_perception(p)
+    return view

@@ -1,0 +1,299 @@
+"""Geometry for the viewer, without viser: triangle meshes of MuJoCo primitives, the robot's visual
+geometry per body, obstacle envelopes (exact Minkowski sums, triangulated), the camera frustum,
+and the replay of an executed trajectory (body poses, moving obstacles, TCP trace, true clearance).
+
+Everything is in the base frame (metres, quaternions wxyz). Meshes are ``(vertices (V, 3) float32,
+faces (F, 3) uint32)`` with outward-facing counter-clockwise triangles. Nothing here imports viser,
+so it is usable (and tested) without the GUI extra installed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from robonav.robot.model import ARM_JOINTS, ROBOT_BODIES, TCP_SITE, VISUAL_GROUP
+from robonav.sensing.camera import CAMERA_PITCH_RAD, CAMERA_POSITION_M, CameraIntrinsics, T_base_optical
+
+Mesh = tuple[np.ndarray, np.ndarray]
+
+# ---------------------------------------------------------------------------- primitive meshes
+
+
+def _orient_outward(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Flip triangles of a convex mesh whose normal points towards its centroid."""
+    centre = vertices.mean(axis=0)
+    a, b, c = vertices[faces[:, 0]], vertices[faces[:, 1]], vertices[faces[:, 2]]
+    normal = np.cross(b - a, c - a)
+    inward = np.einsum("ij,ij->i", normal, (a + b + c) / 3.0 - centre) < 0
+    faces = faces.copy()
+    faces[inward] = faces[inward][:, ::-1]
+    return faces
+
+
+def convex_mesh(points: np.ndarray) -> Mesh:
+    """Triangulated convex hull of ``points`` (N, 3), outward-facing."""
+    hull = ConvexHull(np.asarray(points, dtype=float))
+    verts = hull.points[hull.vertices]
+    remap = np.full(len(hull.points), -1, dtype=np.int64)
+    remap[hull.vertices] = np.arange(len(hull.vertices))
+    faces = remap[hull.simplices]
+    faces = _orient_outward(verts, faces)
+    return verts.astype(np.float32), faces.astype(np.uint32)
+
+
+def sphere_points(radius: float, n_lat: int = 10, n_lon: int = 20) -> np.ndarray:
+    """Points on a sphere (poles + latitude rings), (N, 3)."""
+    pts = [np.array([0.0, 0.0, radius]), np.array([0.0, 0.0, -radius])]
+    for i in range(1, n_lat):
+        theta = math.pi * i / n_lat
+        for j in range(n_lon):
+            phi = 2 * math.pi * j / n_lon
+            pts.append(radius * np.array([math.sin(theta) * math.cos(phi), math.sin(theta) * math.sin(phi),
+                                          math.cos(theta)]))
+    return np.array(pts)
+
+
+def circle_points(radius: float, z: float, n: int = 32) -> np.ndarray:
+    a = np.linspace(0.0, 2 * math.pi, n, endpoint=False)
+    return np.stack([radius * np.cos(a), radius * np.sin(a), np.full(n, z)], axis=1)
+
+
+def box_mesh(half_extents) -> Mesh:
+    hx, hy, hz = (float(v) for v in half_extents)
+    corners = np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    # a box's hull triangulation is exact; flat shading keeps its faces crisp
+    return convex_mesh(corners)
+
+
+def cylinder_mesh(radius: float, half_height: float, n: int = 32) -> Mesh:
+    """Cylinder along local z, centred at the origin (MuJoCo's convention)."""
+    return convex_mesh(np.vstack([circle_points(radius, -half_height, n), circle_points(radius, half_height, n)]))
+
+
+def capsule_mesh(radius: float, half_length: float, n_lat: int = 12, n_lon: int = 24) -> Mesh:
+    """Capsule along local z: a cylinder of ``half_length`` capped by hemispheres."""
+    s = sphere_points(radius, n_lat, n_lon)
+    return convex_mesh(np.vstack([s + [0, 0, half_length], s - [0, 0, half_length]]))
+
+
+def sphere_mesh(radius: float, n_lat: int = 12, n_lon: int = 24) -> Mesh:
+    return convex_mesh(sphere_points(radius, n_lat, n_lon))
+
+
+def transform_points(points: np.ndarray, pos, quat_wxyz) -> np.ndarray:
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, np.asarray(quat_wxyz, dtype=float))
+    return np.asarray(points, dtype=float) @ R.reshape(3, 3).T + np.asarray(pos, dtype=float)
+
+
+def merge_meshes(meshes: list[Mesh]) -> Mesh:
+    verts, faces, offset = [], [], 0
+    for v, f in meshes:
+        verts.append(np.asarray(v, dtype=np.float32))
+        faces.append(np.asarray(f, dtype=np.int64) + offset)
+        offset += len(v)
+    return np.vstack(verts).astype(np.float32), np.vstack(faces).astype(np.uint32)
+
+
+def mujoco_geom_mesh(geom_type: int, size: np.ndarray) -> Mesh:
+    """Mesh of a MuJoCo primitive geom of ``geom_type`` with MuJoCo's ``size`` semantics."""
+    t = mujoco.mjtGeom
+    if geom_type == t.mjGEOM_BOX:
+        return box_mesh(size[:3])
+    if geom_type == t.mjGEOM_CYLINDER:
+        return cylinder_mesh(size[0], size[1])
+    if geom_type == t.mjGEOM_CAPSULE:
+        return capsule_mesh(size[0], size[1])
+    if geom_type == t.mjGEOM_SPHERE:
+        return sphere_mesh(size[0])
+    if geom_type == t.mjGEOM_ELLIPSOID:
+        v, f = sphere_mesh(1.0)
+        return (v * np.asarray(size[:3], dtype=np.float32)).astype(np.float32), f
+    raise ValueError(f"geom type {geom_type} has no viewer mesh (primitives only)")
+
+
+# ----------------------------------------------------------------------- obstacles / envelopes
+
+
+def quat_from_yaw(yaw: float) -> np.ndarray:
+    return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+
+
+def shape_points(shape: str, dims) -> np.ndarray:
+    """Vertices (N, 3) of an obstacle's convex shape in its own frame (origin = support point,
+    z up, before yaw): box (sx, sy, sz) full extents, cylinder (radius, height), sphere (radius,)."""
+    if shape == "box":
+        sx, sy, sz = dims
+        return np.array([[x, y, z] for x in (-sx / 2, sx / 2) for y in (-sy / 2, sy / 2) for z in (0.0, sz)])
+    if shape == "cylinder":
+        r, h = dims
+        return np.vstack([circle_points(r, 0.0, 40), circle_points(r, h, 40)])
+    if shape == "sphere":
+        (r,) = dims
+        return sphere_points(r, 14, 28) + [0, 0, r]
+    raise ValueError(f"unknown shape '{shape}' (valid: box, cylinder, sphere)")
+
+
+def obstacle_mesh(shape: str, dims, inflation_m: float = 0.0) -> Mesh:
+    """Mesh of an obstacle, or of its envelope: the exact Minkowski sum of the shape with a ball of
+    radius ``inflation_m`` (a rounded box / rounded cylinder / larger sphere), in the obstacle's
+    frame (origin = support point, before yaw). Triangulated from the hull of sampled points, so
+    it lies inside the true envelope by at most the chord error (< 1 mm at 5 cm)."""
+    base = shape_points(shape, dims)
+    if inflation_m <= 0:
+        if shape == "box":
+            v, f = box_mesh(np.asarray(dims) / 2)
+            return (v + np.float32([0, 0, dims[2] / 2])).astype(np.float32), f
+        return convex_mesh(base)
+    if shape == "sphere":
+        (r,) = dims
+        return convex_mesh(sphere_points(r + inflation_m, 14, 28) + [0, 0, r])
+    ball = sphere_points(inflation_m, 8, 16)
+    return convex_mesh((base[:, None, :] + ball[None, :, :]).reshape(-1, 3))
+
+
+def object_dims(obj) -> tuple[str, tuple[float, ...], float]:
+    """(shape, dims, yaw) of a scene object or a report object (dict) in Primitive conventions."""
+    get = obj.get if isinstance(obj, dict) else lambda k, d=None: getattr(obj, k, d)
+    shape = get("shape")
+    if shape == "box":
+        return "box", tuple(float(v) for v in get("size")), float(get("yaw", 0.0) or 0.0)
+    if shape == "cylinder":
+        return "cylinder", (float(get("radius")), float(get("height"))), 0.0
+    if shape == "sphere":
+        return "sphere", (float(get("radius")),), 0.0
+    raise ValueError(f"unknown shape {shape!r}")
+
+
+# ------------------------------------------------------------------------------------- camera
+
+
+@dataclass(frozen=True)
+class FrustumSpec:
+    """What viser's camera frustum needs: vertical fov [rad], aspect w/h, pose of the optical frame
+    (OpenCV: x right, y down, z forward, as viser's frustums)."""
+
+    fov_rad: float
+    aspect: float
+    position: np.ndarray
+    wxyz: np.ndarray
+
+
+def camera_frustum(intr: CameraIntrinsics = CameraIntrinsics(), position=CAMERA_POSITION_M,
+                   pitch: float = CAMERA_PITCH_RAD) -> FrustumSpec:
+    T = T_base_optical(position, pitch)
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, T[:3, :3].flatten())
+    return FrustumSpec(2.0 * math.atan(intr.height / (2.0 * intr.fy)), intr.width / intr.height, T[:3, 3].copy(), q)
+
+
+# -------------------------------------------------------------------------------------- robot
+
+
+@dataclass
+class BodyVisual:
+    """The visual geometry of one robot body, merged into one mesh per colour (body frame)."""
+
+    name: str
+    body_id: int
+    meshes: list[tuple[tuple[int, int, int], float, Mesh]] = field(default_factory=list)  # (rgb, alpha, mesh)
+
+
+def robot_visuals(model: mujoco.MjModel, group: int = VISUAL_GROUP) -> list[BodyVisual]:
+    """Visual geoms (``group``) of the robot's bodies, as meshes in each body's frame."""
+    out = []
+    for name in ROBOT_BODIES:
+        bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if bid < 0:
+            continue
+        by_colour: dict[tuple[int, int, int, int], list[Mesh]] = {}
+        for g in range(model.ngeom):
+            if model.geom_bodyid[g] != bid or model.geom_group[g] != group:
+                continue
+            v, f = mujoco_geom_mesh(int(model.geom_type[g]), model.geom_size[g])
+            v = transform_points(v, model.geom_pos[g], model.geom_quat[g])
+            rgba = tuple(int(round(255 * c)) for c in model.geom_rgba[g])
+            by_colour.setdefault(rgba, []).append((v.astype(np.float32), f))
+        bv = BodyVisual(name, bid)
+        for rgba, meshes in by_colour.items():
+            bv.meshes.append((rgba[:3], rgba[3] / 255.0, merge_meshes(meshes)))
+        out.append(bv)
+    return out
+
+
+class Replay:
+    """Kinematic replay of an executed motion in a world model (robot + true objects).
+
+    ``pose(q, t)`` puts the arm at ``q`` and every moving obstacle where its ``motion`` puts it
+    at execution time ``t`` [s], then reads body poses, the TCP and the true clearance (MuJoCo's
+    collision pass against the real objects, as the simulator measures it)."""
+
+    def __init__(self, world):
+        self.world = world
+        self.model = world.model
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.qadr = np.array([m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in ARM_JOINTS])
+        self.tcp = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, TCP_SITE)
+        self.body_ids = {n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) for n in ROBOT_BODIES}
+        self.body_ids = {n: b for n, b in self.body_ids.items() if b >= 0}
+        scene = world.scene
+        self.moving = list(scene.moving_objects) if scene is not None else []
+
+    def _set(self, q, t: float) -> None:
+        self.data.qpos[self.qadr] = np.asarray(q, dtype=float)
+        for obj in self.moving:
+            self.data.mocap_pos[self.world.object_mocap[obj.id]] = obj.position_at(t)
+
+    def body_poses(self, q, t: float = 0.0) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """{body name: (position (3,), quat wxyz (4,))} at ``q`` (7,) [rad]."""
+        self._set(q, t)
+        mujoco.mj_kinematics(self.model, self.data)
+        return {n: (self.data.xpos[b].copy(), self.data.xquat[b].copy()) for n, b in self.body_ids.items()}
+
+    def tcp_positions(self, qs: np.ndarray) -> np.ndarray:
+        """TCP positions (N, 3) [m] for joint vectors ``qs`` (N, 7)."""
+        out = np.zeros((len(qs), 3))
+        for i, q in enumerate(qs):
+            self.data.qpos[self.qadr] = q
+            mujoco.mj_kinematics(self.model, self.data)
+            out[i] = self.data.site_xpos[self.tcp]
+        return out
+
+    def true_clearance(self, q, t: float, distmax_m: float = 0.5) -> float:
+        """Smallest signed distance [m] from the robot's collision geoms to the true objects at
+        (q, t) (``mj_geomDistance``, exact for primitives; ``distmax_m`` if nothing is nearer;
+        negative = penetration)."""
+        self._set(q, t)
+        mujoco.mj_kinematics(self.model, self.data)
+        fromto = np.zeros(6)
+        best = distmax_m
+        for g_obj in self.world.object_geom.values():
+            for g_rob in self.world.robot_geoms:
+                best = min(best, mujoco.mj_geomDistance(self.model, self.data, g_rob, g_obj, distmax_m, fromto))
+        return float(best)
+
+
+def densify_joint_path(path: np.ndarray, max_step_rad: float = 0.02) -> np.ndarray:
+    """Joint waypoints (K, 7) linearly interpolated so no joint moves more than ``max_step_rad``."""
+    path = np.asarray(path, dtype=float)
+    if len(path) < 2:
+        return path
+    out = [path[0]]
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(1, int(math.ceil(np.max(np.abs(b - a)) / max_step_rad)))
+        for k in range(1, n + 1):
+            out.append(a + (b - a) * k / n)
+    return np.array(out)
+
+
+def subsample_indices(n: int, max_samples: int) -> np.ndarray:
+    """At most ``max_samples`` indices spread over ``range(n)``, first and last included."""
+    if n <= max_samples:
+        return np.arange(n)
+    return np.unique(np.round(np.linspace(0, n - 1, max_samples)).astype(int))

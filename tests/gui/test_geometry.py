@@ -1,0 +1,150 @@
+"""The viewer's geometry: meshes of primitives and exact envelopes, the robot's visual bodies, the
+camera frustum and the kinematic replay (TCP, moving obstacles, true clearance)."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from robonav.gui import geometry as geo
+from robonav.world.scenarios import generate_scenario
+from robonav.world.simulator import SimWorld
+
+
+def mesh_volume(v: np.ndarray, f: np.ndarray) -> float:
+    """Signed volume of a closed triangle mesh (positive when the triangles face outwards)."""
+    a, b, c = (v[f[:, k]].astype(float) for k in range(3))
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def is_closed(f: np.ndarray) -> bool:
+    """Every edge is shared by exactly two triangles, in opposite directions."""
+    edges = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    directed = {tuple(e) for e in edges.tolist()}
+    return len(directed) == len(edges) and all((b, a) in directed for a, b in directed)
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.01, 0.04])
+def test_box_envelope_is_the_minkowski_sum(sigma):
+    a, b, c = 0.20, 0.12, 0.30
+    v, f = geo.obstacle_mesh("box", (a, b, c), inflation_m=sigma)
+    assert is_closed(f)
+    exact = a * b * c + 2 * sigma * (a * b + b * c + c * a) + math.pi * sigma ** 2 * (a + b + c) + 4 / 3 * math.pi * sigma ** 3
+    vol = mesh_volume(v, f)
+    assert vol > 0                                   # outward-facing
+    assert 0.97 * exact <= vol <= exact * (1 + 1e-6)  # inscribed in the true envelope, within 3 %
+    # every vertex lies on the envelope: distance to the box = sigma (inside the box for sigma 0)
+    half = np.array([a / 2, b / 2, c / 2])
+    local = v.astype(float) - [0, 0, c / 2]
+    d = np.linalg.norm(np.maximum(np.abs(local) - half, 0.0), axis=1)
+    assert np.allclose(d, sigma, atol=1e-5)
+    assert v[:, 2].min() == pytest.approx(-sigma, abs=1e-6)   # support point at the origin, z up
+
+
+def test_cylinder_and_sphere_envelopes():
+    r, h, s = 0.04, 0.10, 0.03
+    v, f = geo.obstacle_mesh("cylinder", (r, h), inflation_m=s)
+    assert is_closed(f) and mesh_volume(v, f) > 0
+    rho = np.hypot(v[:, 0], v[:, 1]).astype(float)
+    z = v[:, 2].astype(float)
+    d = np.hypot(np.maximum(rho - r, 0.0), np.maximum(np.maximum(-z, z - h), 0.0))
+    # hull vertices lie in the envelope and no deeper inside it than the sampling's chord error
+    assert d.max() <= s + 1e-6 and d.min() >= 0.97 * s
+    exact = math.pi * r * r * h + 2 * s * math.pi * r * r + 2 * math.pi * r * s * h + math.pi * s * s * h \
+        + math.pi * math.pi * r * s * s + 4 / 3 * math.pi * s ** 3
+    assert 0.95 * exact <= mesh_volume(v, f) <= exact
+    v, f = geo.obstacle_mesh("sphere", (0.05,), inflation_m=0.02)
+    centre = np.array([0, 0, 0.05])
+    assert np.allclose(np.linalg.norm(v - centre, axis=1), 0.07, atol=1e-6)
+
+
+def test_primitive_meshes_follow_mujoco_conventions():
+    # capsule and cylinder along local z, centred; sizes as MuJoCo's (radius, half length)
+    v, _ = geo.mujoco_geom_mesh(mujoco.mjtGeom.mjGEOM_CAPSULE, np.array([0.05, 0.2, 0]))
+    assert v[:, 2].max() == pytest.approx(0.25, abs=1e-6) and np.hypot(v[:, 0], v[:, 1]).max() <= 0.05 + 1e-6
+    v, _ = geo.mujoco_geom_mesh(mujoco.mjtGeom.mjGEOM_CYLINDER, np.array([0.05, 0.2, 0]))
+    assert v[:, 2].min() == pytest.approx(-0.2, abs=1e-6)
+    v, _ = geo.mujoco_geom_mesh(mujoco.mjtGeom.mjGEOM_BOX, np.array([0.1, 0.2, 0.3]))
+    assert np.allclose(v.max(axis=0), [0.1, 0.2, 0.3])
+
+
+def test_robot_visuals_and_replay_match_kinematics(robot, kin):
+    bodies = geo.robot_visuals(robot.model)
+    names = [b.name for b in bodies]
+    assert names[0] == "base_link" and "gripper" in names
+    assert all(b.meshes for b in bodies if b.name != "end_effector_link")
+    world = SimWorld(generate_scenario("S4", 0))
+    rep = geo.Replay(world)
+    rng = np.random.default_rng(0)
+    qs = [robot.home] + [rng.uniform(robot.q_lower, robot.q_upper) for _ in range(5)]
+    tcp = rep.tcp_positions(np.array(qs))
+    for q, p in zip(qs, tcp):
+        assert np.allclose(p, kin.fk(q)[0], atol=1e-9)
+    # body poses are the world model's (the viewer draws each body's meshes at them)
+    poses = rep.body_poses(robot.home)
+    world.reset(robot.home)
+    for name, (pos, quat) in poses.items():
+        bid = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        assert np.allclose(pos, world.data.xpos[bid]) and np.allclose(quat, world.data.xquat[bid])
+
+
+def test_true_clearance_matches_the_simulator(robot, kin):
+    """Near contact, where clearance matters, the replay's exact distance (``mj_geomDistance``)
+    agrees with the simulator's collision pass. (Farther out MuJoCo's margin-based box-box
+    distances are approximate, which is why the viewer uses the exact one.)"""
+    scene = generate_scenario("S4", 1)
+    world = SimWorld(scene)
+    rep = geo.Replay(world)
+    rng = np.random.default_rng(3)
+    compared = 0
+    for _ in range(300):
+        q = rng.uniform(robot.q_lower, robot.q_upper)
+        world.reset(q)
+        sim = world.true_clearance()
+        mine = rep.true_clearance(q, 0.0)
+        if sim < 0.03:
+            assert mine == pytest.approx(sim, abs=5e-4)
+            compared += 1
+    assert compared >= 20
+
+
+def test_replay_moves_moving_obstacles():
+    scene = generate_scenario("S5", 0)
+    moving = scene.moving_objects
+    assert moving
+    world = SimWorld(scene)
+    rep = geo.Replay(world)
+    obj = moving[0]
+    t = 0.5 * (obj.motion.start_s + obj.motion.stop_s)
+    from robonav.robot.model import load_robot
+
+    rep.body_poses(load_robot().home, t)
+    mocap = world.object_mocap[obj.id]
+    assert np.allclose(rep.data.mocap_pos[mocap], obj.position_at(t))
+    assert not np.allclose(obj.position_at(t), obj.position)
+
+
+def test_camera_frustum_looks_along_the_camera_axis():
+    from robonav.sensing.camera import CAMERA_PITCH_RAD, CameraIntrinsics
+
+    f = geo.camera_frustum()
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, f.wxyz)
+    R = R.reshape(3, 3)
+    forward = np.array([math.cos(CAMERA_PITCH_RAD), 0, -math.sin(CAMERA_PITCH_RAD)])
+    assert np.allclose(R[:, 2], forward, atol=1e-9)      # optical z forward
+    assert np.allclose(R[:, 0], [0, -1, 0], atol=1e-9)   # optical x = image right = -y base
+    assert f.fov_rad == pytest.approx(math.radians(CameraIntrinsics().fovy_deg))
+    assert f.aspect == pytest.approx(640 / 480)
+
+
+def test_densify_and_subsample():
+    path = np.array([np.zeros(7), np.full(7, 0.1), np.full(7, -0.1)])
+    d = geo.densify_joint_path(path, 0.02)
+    assert np.all(np.max(np.abs(np.diff(d, axis=0)), axis=1) <= 0.02 + 1e-12)
+    assert np.allclose(d[0], path[0]) and np.allclose(d[-1], path[-1])
+    idx = geo.subsample_indices(1000, 37)
+    assert idx[0] == 0 and idx[-1] == 999 and len(idx) <= 37

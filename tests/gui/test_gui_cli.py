@@ -1,0 +1,48 @@
+"""``robonav gui`` refuses bad options with one line and exit code 2, before anything listens."""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+
+import pytest
+
+
+def robonav(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "robonav.cli", *args], capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--scene", "x.json", "--scenario", "S4"], "not both"),
+    (["--scenario", "S9"], "S9"),
+    (["--seed", "-1"], "--seed"),
+    (["--port", "70000"], "--port"),
+    (["--port", "-5"], "--port"),
+    (["--agent", "nosuch"], "nosuch"),
+    (["--host", "no-such-host.invalid"], "--host"),
+    (["--host", ""], "--host"),
+    (["--scene", "/nonexistent/scene.json"], "no such file"),
+])
+def test_bad_options_exit_2_with_one_line(args, needle):
+    p = robonav("gui", *args)
+    assert p.returncode == 2, (p.stdout, p.stderr)
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in p.stderr, p.stderr
+
+
+def test_bad_scene_file_names_the_field(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "robonav-scene/1", "name": "b", "objects": [{"id": "o1", "shape": "cone", "position": [0.4, 0, 0]}]}')
+    p = robonav("gui", "--scene", str(bad))
+    assert p.returncode == 2 and "objects[0]" in p.stderr and "cone" in p.stderr, p.stderr
+
+
+def test_port_in_use_is_refused():
+    """viser would move to the next free port silently; the GUI refuses instead."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen(1)
+        port = s.getsockname()[1]
+        p = robonav("gui", "--port", str(port))
+    assert p.returncode == 2 and f"--port {port}" in p.stderr and "in use" in p.stderr, p.stderr
