@@ -1,0 +1,90 @@
+"""The decision-backend interface and the name registry.
+
+Every backend answers one question per step: given the prompt of this step (or, for the
+offline ``rules`` policy, the state itself), what is the next decision? LLM backends return raw
+text (:class:`Completion`) that the agent checks with the guardrails; the rules policy returns a
+proposal dict that passes the same checks.
+"""
+
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any
+
+from robonav.errors import InputError
+
+
+@dataclass(frozen=True)
+class Completion:
+    """One LLM call: the raw text (None on failure), its latency, and what went wrong.
+
+    ``transport`` is True when no reply came back at all (timeout, connection refused, HTTP
+    error), as opposed to a reply that came back and was unusable.
+    """
+
+    text: str | None
+    latency_s: float
+    error: str | None = None
+    transport: bool = False
+
+
+@dataclass(frozen=True)
+class DecisionSpace:
+    """The values valid at this step: used by grammar-constrained backends to limit the reply."""
+
+    allowed_actions: tuple[str, ...]
+    planners: tuple[str, ...]
+    margin_floor_m: float
+
+
+class LLMBackend(ABC):
+    """An LLM behind the chat-messages protocol."""
+
+    name: str = "llm"
+    is_llm: bool = True
+
+    @property
+    def model(self) -> str | None:
+        return None
+
+    def describe(self) -> dict[str, Any]:
+        """What the run record says about this backend (never a credential)."""
+        return {"backend": self.name, "model": self.model}
+
+    @abstractmethod
+    def complete(self, messages: list[dict], *, space: DecisionSpace | None, timeout_s: float,
+                 task: str = "decision", seed: int = 0) -> Completion:
+        """Send ``messages``; return within about ``timeout_s`` seconds whatever happened."""
+
+    def close(self) -> None:
+        pass
+
+
+def timed(fn, *args, **kwargs) -> tuple[Any, float]:
+    t0 = time.perf_counter()
+    out = fn(*args, **kwargs)
+    return out, time.perf_counter() - t0
+
+
+BACKEND_NAMES = ("rules", "openai", "llamacpp")
+
+
+def make_backend(name: str, **options):
+    """The backend called ``name`` (``rules``, ``openai``, ``llamacpp``); options go to its constructor."""
+    key = str(name).strip().lower()
+    if key == "rules":
+        from robonav.agent.backends.rules import RulesBackend
+
+        return RulesBackend()
+    if key == "openai":
+        from robonav.agent.backends.openai_backend import OpenAIBackend
+
+        return OpenAIBackend(**{k: v for k, v in options.items() if k in OpenAIBackend.OPTIONS})
+    if key == "llamacpp":
+        from robonav.agent.backends.llamacpp_backend import LlamaCppBackend
+
+        return LlamaCppBackend(**{k: v for k, v in options.items() if k in LlamaCppBackend.OPTIONS})
+    raise InputError(f"--agent {name!r}: unknown backend (valid: {', '.join(BACKEND_NAMES)})")
+

@@ -1,0 +1,146 @@
+"""``rules``: the offline, deterministic expert policy (the default backend, and the fallback).
+
+It follows the paper's Decision-Making Prompt with explicit rules over the same inputs
+(obstacle count, minimum obstacle distance, goal, previous failures) and the retrieved memory:
+
+1. No scene, or the scene is stale after a failed / stopped plan: ``env``.
+2. Execution-critical conditions (dense clutter, low clearance, any failure; see
+   :mod:`robonav.agent.state`) and memory not yet consulted for this scene: ``mem``.
+3. The goal reached (simulator): ``done``. Nothing left to try: ``abort``.
+4. ``plan`` with:
+   * a successful memory hit (kappa >= threshold; the most similar): its planner, velocity and
+     margin (what worked in the most similar experience);
+   * otherwise by clutter: sparse -> ``RRTConnect``, velocity 0.7; dense or low clearance ->
+     ``BiTRRT`` (clearance-seeking), velocity 0.4; margin floor + 1 cm; planners that failed in
+     similar remembered experiences are skipped;
+   * after a failure, adapted to its kind: ``no_plan`` -> the next planner of the ladder, margin
+     1 cm smaller (never below the floor), twice the time budget; stopped (``stopped_unsafe`` or
+     status ``stopped``) -> ``BiTRRT`` (or the next planner), velocity x 0.6 (>= 0.1), margin
+     1 cm larger (<= 0.06 m); ``goal_in_collision`` / ``start_in_collision`` -> margin at the
+     floor, else abort; ``unreachable_goal`` -> abort (no parameter changes reachability);
+   * never a (planner, velocity, margin) that already failed in this episode.
+
+Planner ladder: ``RRTConnect``, ``BiTRRT``, ``RRTstar``, ``PRM``, then the registry's others.
+"""
+
+from __future__ import annotations
+
+from robonav.agent.decision import DEFAULT_TIME_BUDGET_S, TIME_BUDGET_RANGE_S, GuardContext, allowed_actions
+
+LADDER = ("RRTConnect", "BiTRRT", "RRTstar", "PRM")
+SPARSE_VELOCITY = 0.7
+DENSE_VELOCITY = 0.4
+STOP_VELOCITY_FACTOR = 0.6
+MIN_ADAPTED_VELOCITY = 0.1
+STOP_MARGIN_MAX_M = 0.06
+DENSE_TIME_BUDGET_S = 2.0
+
+
+def ladder(planners: tuple[str, ...]) -> list[str]:
+    return [p for p in LADDER if p in planners] + [p for p in planners if p not in LADDER]
+
+
+class RulesBackend:
+    """The deterministic expert policy. ``propose`` returns a proposal dict (never invalid)."""
+
+    name = "rules"
+    is_llm = False
+    model = None
+
+    def describe(self) -> dict:
+        return {"backend": "rules", "model": None}
+
+    def close(self) -> None:
+        pass
+
+    def propose(self, state, ctx: GuardContext) -> dict:
+        allowed = allowed_actions(ctx)
+        if ctx.reached:
+            return {"action": "done", "reasoning": "the simulator confirmed the goal reached"}
+        if ctx.plans_left <= 0:
+            return {"action": "abort", "reasoning": f"the plan budget is used up after {len(state.attempts)} plan(s)"}
+        if not ctx.has_scene:
+            return {"action": "env", "reasoning": "no scene yet: perceive first"}
+        if not ctx.scene_fresh:
+            return {"action": "env", "reasoning": "the last plan failed or stopped: re-perceive before replanning"}
+        if "mem" in allowed and state.critical:
+            return {"action": "mem", "reasoning": "execution-critical conditions ("
+                    + ", ".join(state.critical_reasons()) + "): consult memory before planning"}
+        if "plan" not in allowed:
+            return {"action": "abort", "reasoning": "no plan call left in the budget"}
+        choice = self._choose(state, ctx)
+        if choice is None:
+            return {"action": "abort", "reasoning": self._abort_reason(state)}
+        return choice
+
+    # ------------------------------------------------------------------ planning choice
+    def _abort_reason(self, state) -> str:
+        last = state.failures[-1] if state.failures else None
+        if last is not None and last.kind == "unreachable_goal":
+            return "the goal is unreachable: no planner or margin changes that"
+        if last is not None and last.kind in ("goal_in_collision", "start_in_collision"):
+            return f"{last.kind} even at the margin floor: refuse safely"
+        return "every planner / parameter combination left has failed: refuse safely"
+
+    def _choose(self, state, ctx: GuardContext) -> dict | None:
+        floor = ctx.margin_floor_m
+        order = ladder(ctx.planners)
+        sit = state.situation
+        hard = sit is not None and (sit.dense or sit.low_clearance)
+        success_hits = [h for h in state.memory_hits if h.entry.success and h.entry.safety.planner in ctx.planners]
+        bad_planners = {a.planner for h in state.memory_hits for a in h.entry.recovery.failed}
+        reasons = []
+        budget = DENSE_TIME_BUDGET_S if hard else DEFAULT_TIME_BUDGET_S
+        if success_hits:
+            best = max(success_hits, key=lambda h: h.kappa)
+            s = best.entry.safety
+            planner = s.planner
+            velocity = float(s.velocity_scale or (DENSE_VELOCITY if hard else SPARSE_VELOCITY))
+            margin = max(floor, float(s.safety_margin_m if s.safety_margin_m is not None else floor + 0.01))
+            reasons.append(f"memory hit {best.entry.id[:8]} (kappa {best.kappa:.2f}) succeeded with {planner}")
+        else:
+            preferred = "BiTRRT" if hard else "RRTConnect"
+            cands = [p for p in [preferred] + order if p in ctx.planners and p not in bad_planners] or order
+            planner = cands[0]
+            velocity = DENSE_VELOCITY if hard else SPARSE_VELOCITY
+            margin = floor + 0.01
+            reasons.append(("dense clutter / low clearance" if hard else "sparse scene") + f": {planner}")
+            if bad_planners & set(order):
+                reasons.append("skipping planners that failed in similar experience: " + ", ".join(sorted(bad_planners)))
+        last = state.failures[-1] if state.failures else None
+        if last is not None:
+            kind = last.kind or last.status
+            if kind == "unreachable_goal":
+                return None
+            if kind in ("goal_in_collision", "start_in_collision"):
+                if last.safety_margin_m <= floor + 1e-9:
+                    return None
+                planner, velocity, margin = last.planner, last.velocity_scale, floor
+                reasons.append(f"{kind}: margin down to the floor {floor:g} m")
+            elif kind == "no_plan":
+                planner = self._next(order, last.planner)
+                velocity = last.velocity_scale
+                margin = max(floor, round(last.safety_margin_m - 0.01, 4))
+                budget = min(TIME_BUDGET_RANGE_S[1], 2 * budget * (1 + len(state.failures) // 2))
+                reasons.append(f"no plan with {last.planner}: switch to {planner}, margin {margin:g} m, budget {budget:g} s")
+            else:  # stopped by the monitor
+                planner = "BiTRRT" if last.planner != "BiTRRT" and "BiTRRT" in ctx.planners else self._next(order, last.planner)
+                velocity = max(MIN_ADAPTED_VELOCITY, round(last.velocity_scale * STOP_VELOCITY_FACTOR, 3))
+                margin = min(STOP_MARGIN_MAX_M, round(last.safety_margin_m + 0.01, 4))
+                reasons.append(f"stopped ({kind}): {planner}, slower ({velocity:g}), wider margin ({margin:g} m)")
+        for cand_planner in [planner] + [p for p in order if p != planner]:
+            params = (cand_planner, round(float(velocity), 4), round(float(margin), 4))
+            if params not in ctx.failed_params:
+                if cand_planner != planner:
+                    reasons.append(f"{planner} with these parameters already failed: {cand_planner}")
+                return {"action": "plan", "planner": cand_planner, "velocity": round(float(velocity), 4),
+                        "safety_margin_m": round(float(margin), 4), "time_budget_s": budget,
+                        "safety_strategy": "tight" if margin <= floor + 1e-9 else ("standard" if margin <= floor + 0.015 else "conservative"),
+                        "reasoning": "; ".join(reasons)}
+        return None
+
+    @staticmethod
+    def _next(order: list[str], current: str) -> str:
+        if current not in order:
+            return order[0]
+        return order[(order.index(current) + 1) % len(order)]

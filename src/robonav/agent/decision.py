@@ -1,0 +1,308 @@
+"""Decisions and guardrails: the LLM proposes, the framework disposes.
+
+A backend proposes the next step as one JSON object (the paper's Decision-Making Prompt output,
+plus the tool to call)::
+
+    {"action": "plan", "planner": "BiTRRT", "velocity": 0.4, "safety_strategy": "standard",
+     "safety_margin_m": 0.04, "reasoning": "dense clutter near the goal"}
+
+:func:`check_decision` turns a proposal into a :class:`Decision` or raises
+:class:`GuardrailError` whose message is what the LLM is told on its one retry. The rules,
+each documented where it is enforced:
+
+* **Parsing**: one JSON object (a fenced ```json block or surrounding prose is tolerated, a
+  second object is not needed); fields typed and finite (pydantic).
+* **Actions** (tool order): ``env`` | ``mem`` | ``plan`` | ``done`` | ``abort``, allowed as
+  :func:`allowed_actions` says: ``env`` first (no ``plan`` before a scene exists), and again
+  only once the arm has moved (the world changes only during execution); ``plan``
+  needs a scene perceived after the last plan (after a failure or a stop the agent re-perceives);
+  under execution-critical conditions with memory available, ``mem`` must be consulted after
+  the latest ``env`` before ``plan``; ``mem`` only when memory is available and not already
+  consulted since the latest ``env``; ``done`` only when the simulator confirmed the goal
+  reached (and then only ``done``); ``abort`` only after a failed plan, or when perception
+  reports the scene unsafe.
+* **Planner**: a name from the planning registry (``robonav.planning.PLANNERS``), matched
+  case-insensitively to its canonical spelling; anything else is refused with the valid list.
+* **Velocity scale** (fraction of the Gen3 joint velocity/acceleration limits): the documented
+  range is ``[VELOCITY_MIN, VELOCITY_MAX]`` = [0.05, 1.0]. Values in (0, VELOCITY_MIN) or
+  (VELOCITY_MAX, VELOCITY_CLAMP_LIMIT] are clamped into the range (recorded); values <= 0 or
+  above ``VELOCITY_CLAMP_LIMIT`` = 1.5 are not a velocity scale and are refused (``velocity 50``).
+* **Safety margin** d_safe [m]: never below the planning floor ``SAFETY_MARGIN_FLOOR_M``;
+  values in [0, floor) are raised to the floor and values in (MARGIN_MAX, MARGIN_CLAMP_LIMIT]
+  lowered to ``MARGIN_MAX`` = 0.10 m (recorded); negative values, or above 0.25 m, are refused.
+  ``safety_strategy`` (``tight`` | ``standard`` | ``conservative``) sets the margin when
+  ``safety_margin_m`` is absent: floor, floor + 0.01, floor + 0.03.
+* **Time budget** per plan call ``time_budget_s`` optional, clamped to [0.2, 10] s.
+* **Adaptation after failure**: a ``plan`` whose (planner, velocity, margin) equals an attempt
+  that already failed in this episode is refused: change the planner or the parameters.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+ACTIONS = ("env", "mem", "plan", "done", "abort")
+Action = Literal["env", "mem", "plan", "done", "abort"]
+STRATEGIES = ("tight", "standard", "conservative")
+
+VELOCITY_MIN = 0.05
+VELOCITY_MAX = 1.0
+VELOCITY_CLAMP_LIMIT = 1.5
+MARGIN_MAX = 0.10
+MARGIN_CLAMP_LIMIT = 0.25
+TIME_BUDGET_RANGE_S = (0.2, 10.0)
+DEFAULT_TIME_BUDGET_S = 1.0
+#: Fallback when the planning package is not importable (it defines the real floor).
+_DEFAULT_FLOOR_M = 0.02
+
+
+def planning_registry() -> tuple[tuple[str, ...], float]:
+    """(planner names, safety-margin floor [m]) from ``robonav.planning``."""
+    import importlib
+
+    PLANNERS = SAFETY_MARGIN_FLOOR_M = None
+    for mod in ("robonav.planning", "robonav.planning.tpem"):
+        m = importlib.import_module(mod)
+        PLANNERS = getattr(m, "PLANNERS", PLANNERS)
+        SAFETY_MARGIN_FLOOR_M = getattr(m, "SAFETY_MARGIN_FLOOR_M", SAFETY_MARGIN_FLOOR_M)
+        if PLANNERS is not None and SAFETY_MARGIN_FLOOR_M is not None:
+            break
+    if PLANNERS is None:
+        raise ImportError("robonav.planning exports no PLANNERS registry")
+    if SAFETY_MARGIN_FLOOR_M is None:
+        SAFETY_MARGIN_FLOOR_M = _DEFAULT_FLOOR_M
+    names = tuple(PLANNERS.keys()) if hasattr(PLANNERS, "keys") else tuple(PLANNERS)
+    return names, float(SAFETY_MARGIN_FLOOR_M)
+
+
+def strategy_margin(strategy: str, floor: float) -> float:
+    return {"tight": floor, "standard": floor + 0.01, "conservative": floor + 0.03}[strategy]
+
+
+class Proposal(BaseModel):
+    """The raw reply schema (what a backend's JSON object may contain)."""
+
+    model_config = ConfigDict(extra="ignore")
+    action: str
+    planner: str | None = None
+    velocity: float | None = Field(default=None, allow_inf_nan=False)
+    safety_strategy: str | None = None
+    safety_margin_m: float | None = Field(default=None, allow_inf_nan=False)
+    time_budget_s: float | None = Field(default=None, allow_inf_nan=False)
+    reasoning: str | None = None
+
+    @field_validator("action", mode="before")
+    @classmethod
+    def _action(cls, v):
+        if not isinstance(v, str):
+            raise ValueError("action must be a string")
+        return v.strip().lower()
+
+    @field_validator("reasoning", mode="before")
+    @classmethod
+    def _reasoning(cls, v):
+        if v is None:
+            return None
+        return str(v)[:500]
+
+
+class Decision(BaseModel):
+    """A checked decision: what the agent will do. ``notes`` lists clamps applied."""
+
+    model_config = ConfigDict(frozen=True)
+    action: Action
+    planner: str | None = None
+    velocity_scale: float | None = None
+    safety_margin_m: float | None = None
+    safety_strategy: str | None = None
+    time_budget_s: float | None = None
+    reasoning: str = ""
+    notes: tuple[str, ...] = ()
+
+    def params(self) -> tuple | None:
+        if self.action != "plan":
+            return None
+        return (self.planner, round(float(self.velocity_scale), 4), round(float(self.safety_margin_m), 4))
+
+    def as_input(self) -> dict:
+        """The tool input recorded in the trace."""
+        if self.action != "plan":
+            return {}
+        return {"planner": self.planner, "velocity_scale": self.velocity_scale,
+                "safety_margin_m": self.safety_margin_m, "safety_strategy": self.safety_strategy,
+                "time_budget_s": self.time_budget_s}
+
+
+class GuardrailError(ValueError):
+    """A proposal the framework refuses; the message is fed back to the LLM on its retry."""
+
+
+@dataclass
+class GuardContext:
+    """What the guardrails need to know about the episode now."""
+
+    planners: tuple[str, ...]
+    margin_floor_m: float
+    has_scene: bool = False
+    scene_fresh: bool = False          # perceived after the last plan call
+    memory_available: bool = False
+    mem_since_env: bool = False
+    critical: bool = False             # execution-critical conditions (dense, low clearance, failures)
+    reached: bool = False              # the simulator confirmed the goal reached
+    failed_plans: int = 0
+    scene_unsafe: bool = False
+    failed_params: set = field(default_factory=set)
+    plans_left: int = 1
+
+
+def allowed_actions(ctx: GuardContext) -> tuple[str, ...]:
+    """The actions valid now, in the order of :data:`ACTIONS`."""
+    if ctx.reached:
+        return ("done",)
+    if ctx.plans_left <= 0:
+        return ("abort",)
+    out = [] if ctx.scene_fresh else ["env"]
+    if ctx.has_scene and ctx.memory_available and not ctx.mem_since_env:
+        out.append("mem")
+    mem_needed = ctx.critical and ctx.memory_available and not ctx.mem_since_env
+    if ctx.has_scene and ctx.scene_fresh and not mem_needed and ctx.plans_left > 0:
+        out.append("plan")
+    if ctx.failed_plans > 0 or ctx.scene_unsafe or ctx.plans_left <= 0:
+        out.append("abort")
+    return tuple(out)
+
+
+def _why_not(action: str, ctx: GuardContext) -> str:
+    if ctx.reached:
+        return "the goal is reached: the only valid action is done"
+    if action == "env":
+        return "env is refused: the scene was just perceived and nothing has moved since"
+    if action == "done":
+        return "done is refused: the simulator has not confirmed the goal reached"
+    if action == "mem":
+        if not ctx.memory_available:
+            return "mem is refused: no memory store is available in this run"
+        if not ctx.has_scene:
+            return "mem is refused: perceive first (env), memory is queried with the scene"
+        return "mem is refused: memory was already consulted for the current scene"
+    if action == "plan":
+        if not ctx.has_scene:
+            return "plan is refused: no scene yet, call env first"
+        if not ctx.scene_fresh:
+            return "plan is refused: after a failed or stopped plan, re-perceive (env) first"
+        if ctx.plans_left <= 0:
+            return "plan is refused: the plan budget of this episode is used up"
+        return "plan is refused: execution-critical conditions, consult memory (mem) first"
+    if action == "abort":
+        return "abort is refused: no plan has failed and the scene is safe, keep trying"
+    return f"{action} is not allowed now"
+
+
+_JSON_OBJECT = re.compile(r"\{.*\}", re.DOTALL)
+
+
+def parse_json_object(text: str | None) -> dict:
+    """The one JSON object in a reply (tolerating a ``` fence or prose around it)."""
+    if text is None or not str(text).strip():
+        raise GuardrailError("empty reply: answer with one JSON object")
+    s = str(text).strip()
+    try:
+        obj = json.loads(s)
+    except json.JSONDecodeError:
+        m = _JSON_OBJECT.search(s)
+        if not m:
+            raise GuardrailError("reply is not JSON: answer with one JSON object only") from None
+        try:
+            obj = json.loads(m.group(0))
+        except json.JSONDecodeError as e:
+            raise GuardrailError(f"reply is not valid JSON ({e.msg} at char {e.pos}): answer with one JSON object only") from None
+    if not isinstance(obj, dict):
+        raise GuardrailError(f"reply is a JSON {type(obj).__name__}, expected one JSON object")
+    return obj
+
+
+def check_decision(reply: str | dict | None, ctx: GuardContext) -> Decision:
+    """Validate a proposal (raw text or parsed dict) against the rules in the module docstring."""
+    obj = reply if isinstance(reply, dict) else parse_json_object(reply)
+    try:
+        p = Proposal.model_validate(obj)
+    except ValidationError as e:
+        errs = "; ".join(f"{'.'.join(str(x) for x in er['loc']) or 'reply'}: {er['msg']}" for er in e.errors()[:4])
+        raise GuardrailError(f"invalid reply fields: {errs}") from None
+    if p.action not in ACTIONS:
+        raise GuardrailError(f"unknown action {p.action!r} (valid: {', '.join(ACTIONS)})")
+    allowed = allowed_actions(ctx)
+    if p.action not in allowed:
+        raise GuardrailError(_why_not(p.action, ctx) + f" (valid now: {', '.join(allowed)})")
+    reasoning = (p.reasoning or "")[:500]
+    if p.action != "plan":
+        return Decision(action=p.action, reasoning=reasoning)
+
+    notes: list[str] = []
+    # planner from the registry only
+    if not p.planner:
+        raise GuardrailError(f"plan needs a planner (valid: {', '.join(ctx.planners)})")
+    canon = {n.lower(): n for n in ctx.planners}
+    planner = canon.get(p.planner.strip().lower())
+    if planner is None:
+        raise GuardrailError(f"unknown planner {p.planner[:60]!r} (valid: {', '.join(ctx.planners)})")
+    # velocity scale
+    if p.velocity is None:
+        raise GuardrailError(f"plan needs velocity, a scale in [{VELOCITY_MIN}, {VELOCITY_MAX}]")
+    v = float(p.velocity)
+    if not (0.0 < v <= VELOCITY_CLAMP_LIMIT):
+        raise GuardrailError(f"velocity {v:g} is not a velocity scale: use a value in [{VELOCITY_MIN}, {VELOCITY_MAX}]")
+    if v < VELOCITY_MIN or v > VELOCITY_MAX:
+        nv = min(max(v, VELOCITY_MIN), VELOCITY_MAX)
+        notes.append(f"velocity {v:g} clamped to {nv:g}")
+        v = nv
+    # safety margin
+    strategy = p.safety_strategy.strip().lower() if p.safety_strategy else None
+    if strategy is not None and strategy not in STRATEGIES:
+        if p.safety_margin_m is None:
+            raise GuardrailError(f"unknown safety_strategy {p.safety_strategy[:40]!r} (valid: {', '.join(STRATEGIES)}) "
+                                 f"and no safety_margin_m given")
+        notes.append(f"safety_strategy {p.safety_strategy[:40]!r} not one of {', '.join(STRATEGIES)}; margin used")
+        strategy = None
+    if p.safety_margin_m is None:
+        if strategy is None:
+            raise GuardrailError(f"plan needs safety_margin_m [m] (>= {ctx.margin_floor_m:g}) or safety_strategy "
+                                 f"({', '.join(STRATEGIES)})")
+        m = strategy_margin(strategy, ctx.margin_floor_m)
+    else:
+        m = float(p.safety_margin_m)
+        if m < 0 or m > MARGIN_CLAMP_LIMIT:
+            raise GuardrailError(f"safety_margin_m {m:g} refused: a margin is a distance in "
+                                 f"[{ctx.margin_floor_m:g}, {MARGIN_MAX:g}] m")
+        if m < ctx.margin_floor_m:
+            notes.append(f"safety_margin_m {m:g} raised to the floor {ctx.margin_floor_m:g}")
+            m = ctx.margin_floor_m
+        elif m > MARGIN_MAX:
+            notes.append(f"safety_margin_m {m:g} lowered to {MARGIN_MAX:g}")
+            m = MARGIN_MAX
+    tb = p.time_budget_s
+    if tb is not None:
+        ntb = min(max(float(tb), TIME_BUDGET_RANGE_S[0]), TIME_BUDGET_RANGE_S[1])
+        if ntb != tb:
+            notes.append(f"time_budget_s {tb:g} clamped to {ntb:g}")
+        tb = ntb
+    d = Decision(action="plan", planner=planner, velocity_scale=round(v, 4), safety_margin_m=round(m, 4),
+                 safety_strategy=strategy, time_budget_s=tb, reasoning=reasoning, notes=tuple(notes))
+    if d.params() in ctx.failed_params:
+        raise GuardrailError(f"plan with {planner}, velocity {d.velocity_scale:g}, margin {d.safety_margin_m:g} "
+                             f"already failed in this episode: change the planner or the parameters")
+    return d
+
+
+def finite_or_none(x: Any) -> float | None:
+    try:
+        f = float(x)
+    except (TypeError, ValueError):
+        return None
+    return f if math.isfinite(f) else None

@@ -1,0 +1,499 @@
+"""The decision loop D = <G, S, A>: d_t = backend(a_t, s_t, h_t), then the framework disposes.
+
+Per step: build the guard context from s_t, ask the backend for a proposal (LLM backends get the
+Decision-Making Prompt; ``rules`` reads the state), check it (:mod:`robonav.agent.decision`),
+retry once with the validation error, else let ``rules`` decide that step (``fallback_reason``
+recorded), run the tool, append the outcome to h_t. The episode ends when the simulator confirms
+the goal reached and the backend says ``done``, on a safe ``abort``, on any contact (the loop
+never moves the arm again after a collision), or when the step budget is used up.
+
+Replanning (the paper's replan count): after a failed plan or a monitor stop the scene is stale,
+so the next ``plan`` needs a new ``env``; the failure makes the conditions execution-critical,
+so memory (when available) is consulted again; and the next plan must change the planner or
+its parameters. ``replans`` = plan calls after the first.
+
+LLM fault handling: each step has a deadline of ``llm_timeout_s`` for the LLM (both attempts
+together), so a dead, slow or garbage-emitting server costs at most the timeout before the
+rules policy takes the step. After ``CIRCUIT_AFTER`` consecutive steps in which no reply came
+back at all, the LLM is not asked again in this episode (each later step is a recorded fallback).
+``on_llm_failure="abort"`` instead ends the episode safely with failure ``llm_unavailable``.
+
+Secrets: every string that enters the trace passes :meth:`DecisionAgent.redact`, which replaces
+the backend's API key (if any) by ``***``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robonav.agent.backends.base import DecisionSpace
+from robonav.agent.backends.rules import RulesBackend
+from robonav.agent.decision import (Decision, GuardContext, GuardrailError, allowed_actions, check_decision,
+                                    planning_registry)
+from robonav.agent.prompts import MAX_OBJECTS_IN_PROMPT, RISKS, decision_messages, scene_analysis_messages
+from robonav.agent.state import AgentState, StepRecord, sanitize_text, situation_from_report
+from robonav.agent.tools import EnvTool, MemTool, PlanTool
+from robonav.memory.entry import Attempt, MemoryEntry, Recovery, SafetyContext
+
+DEFAULT_STEP_BUDGET = 20
+DEFAULT_MAX_PLANS = 5
+DEFAULT_LLM_TIMEOUT_S = 30.0
+CIRCUIT_AFTER = 2
+#: A remembered trajectory seeds the planner only if it starts this close to the current joints
+#: (max abs joint difference, rad) and its goal is this close to ours [m].
+SEED_START_TOL_RAD = 0.05
+SEED_GOAL_TOL_M = 0.01
+#: Independent simulator check of "reached": TCP within this distance of the goal [m].
+REACH_TOL_M = 0.01
+#: Waypoint spacing when a remembered trajectory is taken from the executed motion [rad].
+TAU_SPACING_RAD = 0.05
+
+
+class Decider:
+    """Backend + guardrails + one retry + rules fallback: one checked decision per step.
+
+    ``timeout_s`` bounds the LLM part of a step (both attempts together); ``secrets`` are
+    replaced by ``***`` in everything recorded.
+    """
+
+    def __init__(self, backend, planners: tuple[str, ...], floor: float, *, timeout_s: float = DEFAULT_LLM_TIMEOUT_S,
+                 on_llm_failure: str = "rules", seed: int = 0, memory_available=lambda: False):
+        self.backend, self.planners, self.floor = backend, planners, floor
+        self.llm_timeout_s, self.on_llm_failure, self.seed = float(timeout_s), on_llm_failure, int(seed)
+        self.memory_available = memory_available
+        self.rules = RulesBackend()
+        self._secrets = [s for s in [getattr(backend, "secret", None)] if s and len(s) >= 4]
+        self._transport_streak = 0
+        self._circuit_open: str | None = None
+
+    def redact(self, obj):
+        if not self._secrets:
+            return obj
+        if isinstance(obj, str):
+            for s in self._secrets:
+                obj = obj.replace(s, "***")
+            return obj
+        if isinstance(obj, dict):
+            return {k: self.redact(v) for k, v in obj.items()}
+        if isinstance(obj, (list, tuple)):
+            return [self.redact(v) for v in obj]
+        return obj
+
+    @property
+    def circuit_open(self) -> str | None:
+        return self._circuit_open
+
+    def _rules_decision(self, st: AgentState, ctx: GuardContext) -> Decision:
+        prop = self.rules.propose(st, ctx)
+        try:
+            return check_decision(prop, ctx)
+        except GuardrailError as e:  # a bug in the policy: fail loudly, never act on it
+            raise RuntimeError(f"rules policy proposed an invalid step {prop}: {e}") from e
+
+    def decide(self, st: AgentState, ctx: GuardContext, rec: StepRecord) -> Decision:
+        t0 = time.perf_counter()
+        if not getattr(self.backend, "is_llm", False):
+            d = self._rules_decision(st, ctx)
+            rec.decided_by, rec.latency_s = "rules", time.perf_counter() - t0
+            rec.raw = []
+            return d
+        rec.backend = self.backend.name
+        allowed = allowed_actions(ctx)
+        space = DecisionSpace(allowed, self.planners, self.floor)
+        reason = None
+        any_reply = False
+        if self._circuit_open:
+            reason = self._circuit_open
+        else:
+            deadline = t0 + self.llm_timeout_s
+            feedback = None
+            for attempt in range(2):
+                remaining = deadline - time.perf_counter()
+                if remaining <= 0.05:
+                    reason = (reason or "") + (" ; " if reason else "") + "no time left for a retry within the timeout"
+                    break
+                msgs = decision_messages(st, allowed, self.planners, self.floor, self.memory_available(), feedback,
+                                         max_objects=getattr(self.backend, "prompt_objects", MAX_OBJECTS_IN_PROMPT))
+                c = self.backend.complete(msgs, space=space, timeout_s=remaining,
+                                          seed=self.seed * 1000 + rec.step * 2 + attempt)
+                rec.attempts.append({"raw": self.redact(c.text), "error": self.redact(c.error),
+                                     "latency_s": round(c.latency_s, 4)})
+                rec.raw.append(self.redact(c.text))
+                if c.text is not None and not c.transport:
+                    any_reply = True
+                    try:
+                        d = check_decision(c.text, ctx)
+                    except GuardrailError as e:
+                        feedback = str(e)
+                        reason = f"attempt {attempt + 1}: {e}"
+                        continue
+                    rec.decided_by, rec.latency_s = "llm", time.perf_counter() - t0
+                    self._transport_streak = 0
+                    return d
+                if c.text is not None:
+                    any_reply = True
+                feedback = c.error or "no reply"
+                reason = f"attempt {attempt + 1}: {self.redact(c.error) or 'no reply'}"
+            self._transport_streak = 0 if any_reply else self._transport_streak + 1
+            if self._transport_streak >= CIRCUIT_AFTER:
+                self._circuit_open = (f"llm_unavailable: no reply in {CIRCUIT_AFTER} consecutive steps, "
+                                      f"not asked again in this episode")
+        rec.fallback_reason = self.redact(reason or "llm refused")
+        if self.on_llm_failure == "abort":
+            rec.decided_by, rec.latency_s = "framework", time.perf_counter() - t0
+            return Decision(action="abort", reasoning="LLM unavailable or invalid and --on-llm-failure abort",
+                            notes=("llm_unavailable",))
+        d = self._rules_decision(st, ctx)
+        rec.decided_by, rec.latency_s = "fallback", time.perf_counter() - t0
+        return d
+
+
+
+@dataclass
+class Episode:
+    """What one run of the loop produced (the run record is built from this)."""
+
+    state: AgentState
+    success: bool
+    failure: dict | None
+    backend: dict
+    memory: dict
+    executed_t: np.ndarray
+    executed_q: np.ndarray
+    steps: int
+    wall_time_s: float
+    first_report: dict | None = None
+    start_q: np.ndarray | None = None
+    memory_entry: MemoryEntry | None = None
+    final_tcp_error_m: float | None = None
+    timings: dict = field(default_factory=dict)
+
+
+class DecisionAgent:
+    """One episode: reach ``goal`` in ``world`` (a SimWorld, reset at the start by the caller)."""
+
+    def __init__(self, world, goal, backend, *, memory=None, memory_error: str | None = None,
+                 detector: str = "geometric", noise: bool = True, seed: int = 0,
+                 llm_timeout_s: float = DEFAULT_LLM_TIMEOUT_S, step_budget: int = DEFAULT_STEP_BUDGET,
+                 max_plans: int = DEFAULT_MAX_PLANS, on_llm_failure: str = "rules", scene_analysis: bool = False,
+                 memory_k: int = 3, memory_write: bool = True, scene_name: str = "", log=None):
+        if on_llm_failure not in ("rules", "abort"):
+            raise ValueError(f"on_llm_failure must be 'rules' or 'abort', got {on_llm_failure!r}")
+        self.world, self.backend = world, backend
+        self.goal = goal
+        self.goal_xyz = np.asarray(getattr(goal, "position", goal), dtype=float)
+        self.memory = memory
+        self.memory_info = {"spec": getattr(memory, "spec", None), "store": getattr(memory, "kind", None),
+                            "available": memory is not None, "reason": memory_error, "queries": 0,
+                            "hits_used": [], "stored": None, "seeded_from": None}
+        if memory is None and memory_error:
+            self.memory_info["available"] = False
+        self.seed = int(seed)
+        self.llm_timeout_s = float(llm_timeout_s)
+        self.step_budget, self.max_plans = int(step_budget), int(max_plans)
+        self.on_llm_failure = on_llm_failure
+        self.scene_analysis = bool(scene_analysis)
+        self.memory_write = memory_write
+        self.scene_name = scene_name
+        self.log = log or (lambda msg: None)
+        self.planners, self.floor = planning_registry()
+        self.env = EnvTool(world, detector=detector, noise=noise, seed=self.seed)
+        self.mem = MemTool(memory, k=memory_k) if memory is not None else None
+        self.plan_tool = PlanTool(world)
+        self.decider = Decider(backend, self.planners, self.floor, timeout_s=self.llm_timeout_s,
+                               on_llm_failure=on_llm_failure, seed=self.seed, memory_available=self._memory_available)
+
+    # ------------------------------------------------------------------ helpers
+    def redact(self, obj):
+        return self.decider.redact(obj)
+
+    def _memory_available(self) -> bool:
+        return self.mem is not None and bool(self.memory_info["available"])
+
+    def _guard_context(self, st: AgentState) -> GuardContext:
+        return GuardContext(
+            planners=self.planners, margin_floor_m=self.floor, has_scene=st.report is not None,
+            scene_fresh=st.scene_fresh, memory_available=self._memory_available(), mem_since_env=st.mem_since_env,
+            critical=st.critical, reached=st.reached, failed_plans=len(st.failures),
+            scene_unsafe=bool(st.situation is not None and not st.situation.safe_to_move),
+            failed_params={(a.planner, round(a.velocity_scale, 4), round(a.safety_margin_m, 4)) for a in st.failures},
+            plans_left=self.max_plans - len(st.attempts))
+
+    def _decide(self, st: AgentState, rec: StepRecord) -> Decision:
+        return self.decider.decide(st, self._guard_context(st), rec)
+
+    # ------------------------------------------------------------------ tools
+    def _do_env(self, st: AgentState, rec: StepRecord) -> None:
+        p, rep, out, dt = self.env(st.q, self.goal_xyz)
+        st.report, st.primitives = rep, list(p.primitives)
+        st.situation = situation_from_report(rep, st.primitives, self.goal_xyz)
+        st.scene_fresh, st.mem_since_env, st.memory_hits = True, False, []
+        st.env_count += 1
+        out["execution_critical"] = st.critical_reasons()
+        rec.output, rec.tool_time_s = out, dt
+        if self.scene_analysis and getattr(self.backend, "is_llm", False) and not self.decider.circuit_open:
+            rec.output["llm_scene_analysis"] = self._scene_analysis(st)
+
+    def _scene_analysis(self, st: AgentState) -> dict:
+        """The Scene Analysis Prompt (advisory: recorded, never overrides the geometric report)."""
+        from robonav.agent.backends.grammar import scene_analysis_grammar
+        from robonav.agent.decision import parse_json_object
+        from robonav.agent.prompts import SCENE_ANALYSIS_MAX_OBJECTS, objects_for_prompt
+
+        ids = [o["id"] for o in objects_for_prompt(st.report, SCENE_ANALYSIS_MAX_OBJECTS)]
+        kw = {}
+        if self.backend.name == "llamacpp":
+            kw["grammar_text"] = scene_analysis_grammar(ids)
+        c = self.backend.complete(scene_analysis_messages(st), space=None, timeout_s=self.llm_timeout_s,
+                                  task="scene", seed=self.seed, **kw)
+        out = {"raw": self.redact(c.text), "latency_s": round(c.latency_s, 4), "error": self.redact(c.error)}
+        if c.text is not None:
+            try:
+                obj = parse_json_object(c.text)
+                items = [{"id": sanitize_text(i.get("id", ""), 16), "risk": i.get("risk")}
+                         for i in obj.get("obstacle_analysis", []) if isinstance(i, dict) and i.get("risk") in RISKS]
+                out["analysis"] = {"obstacle_analysis": items,
+                                   "workspace_summary": sanitize_text(obj.get("workspace_summary", ""), 200),
+                                   "safe_to_move": obj.get("safe_to_move") if isinstance(obj.get("safe_to_move"), bool) else None}
+            except GuardrailError as e:
+                out["error"] = str(e)
+        return out
+
+    def _do_mem(self, st: AgentState, rec: StepRecord) -> None:
+        from robonav.memory.store import MemoryUnavailable
+
+        self.memory_info["queries"] += 1
+        try:
+            hits, out, dt = self.mem(st.primitives, st.q, self.goal_xyz)
+        except MemoryUnavailable as e:
+            self.memory_info["available"] = False
+            self.memory_info["reason"] = str(e)
+            self.log(f"memory unavailable ({e}); continuing without memory")
+            rec.output = {"hits": [], "error": str(e), "available": False}
+            st.mem_since_env = True
+            return
+        st.memory_hits, st.mem_since_env = hits, True
+        rec.output, rec.tool_time_s = out, dt
+
+    def _seed_path(self, st: AgentState, d: Decision):
+        for h in sorted(st.memory_hits, key=lambda h: -h.kappa):
+            e = h.entry
+            if not (e.success and len(e.trajectory) >= 2):
+                continue
+            tau = np.asarray(e.trajectory, dtype=float)
+            if tau.shape[1] != 7:
+                continue
+            if np.max(np.abs(tau[0] - st.q)) > SEED_START_TOL_RAD:
+                continue
+            if np.linalg.norm(np.asarray(e.goal) - self.goal_xyz) > SEED_GOAL_TOL_M:
+                continue
+            return tau, h
+        return None, None
+
+    def _do_plan(self, st: AgentState, rec: StepRecord, d: Decision) -> None:
+        seed_path, hit = self._seed_path(st, d)
+        rec.input = d.as_input()
+        if hit is not None:
+            rec.input["seed_path_from"] = hit.entry.id
+            rec.input["seed_path_points"] = int(len(seed_path))
+            rec.input["seed_path_similarity"] = round(hit.kappa, 4)
+        plan_seed = self.seed * 1000 + len(st.attempts)
+        call = self.plan_tool(st.primitives, self.goal, d, seed=plan_seed, seed_path=seed_path)
+        o = call.outcome
+        out = call.output
+        st.outcomes.append(o)
+        st.q = np.asarray(self.world.q, dtype=float)
+        status = out.get("status")
+        kind = (out.get("failure") or {}).get("kind")
+        reached = status == "reached" and not out.get("collided")
+        if reached:  # independent check in the simulator: where is the TCP now?
+            err = self._tcp_error()
+            out["simulator_tcp_error_m"] = round(err, 5)
+            if err > REACH_TOL_M:
+                reached, status, kind = False, "failed", "not_reached"
+                out["failure"] = {"kind": kind, "message": f"TPEM reported reached but the simulated TCP is "
+                                                           f"{err:.4f} m from the goal (> {REACH_TOL_M} m)"}
+        st.attempts.append(Attempt(planner=d.planner, velocity_scale=d.velocity_scale, safety_margin_m=d.safety_margin_m,
+                                   status="reached" if reached else (status or "failed"), kind=None if reached else (kind or status),
+                                   seeded=hit is not None))
+        if hit is not None:
+            self.memory_info["seeded_from"] = hit.entry.id
+        if d.planner in [h.entry.safety.planner for h in st.memory_hits if h.entry.success]:
+            self.memory_info["hits_used"].append(next(h.entry.id for h in st.memory_hits
+                                                      if h.entry.success and h.entry.safety.planner == d.planner))
+        st.reached = reached
+        st.scene_fresh = False
+        rec.output, rec.tool_time_s = out, call.wall_time_s
+
+    def _tcp_error(self) -> float:
+        from robonav.memory.descriptor import _kinematics
+
+        pos, _ = _kinematics().fk(np.asarray(self.world.q, dtype=float))
+        return float(np.linalg.norm(pos - self.goal_xyz))
+
+    # ------------------------------------------------------------------ episode
+    def run(self) -> Episode:
+        t_start = time.perf_counter()
+        st = AgentState(goal_xyz=self.goal_xyz, q=np.asarray(self.world.q, dtype=float))
+        start_q = st.q.copy()
+        first_report = None
+        failure = None
+        finished = False
+        for step in range(self.step_budget):
+            rec = StepRecord(step=step, tool="?", backend=getattr(self.backend, "name", "rules"))
+            d = self._decide(st, rec)
+            rec.tool, rec.reasoning, rec.notes = d.action, self.redact(d.reasoning), list(d.notes)
+            self.log(f"step {step}: {d.action}" + (f" {d.planner} v={d.velocity_scale} m={d.safety_margin_m}"
+                                                     if d.action == "plan" else "")
+                     + (f"  [fallback: {rec.fallback_reason}]" if rec.fallback_reason else ""))
+            if d.action == "env":
+                self._do_env(st, rec)
+                if first_report is None:
+                    first_report = st.report
+            elif d.action == "mem":
+                self._do_mem(st, rec)
+            elif d.action == "plan":
+                self._do_plan(st, rec, d)
+            elif d.action == "done":
+                rec.output = {"reached": True, "confirmed_by": "simulator",
+                              "tcp_error_m": round(self._tcp_error(), 5)}
+                finished = True
+            elif d.action == "abort":
+                failure = self._abort_failure(st, d)
+                rec.output = {"failure": failure}
+                finished = True
+            st.history.append(rec)
+            if d.action == "plan" and st.outcomes and bool(getattr(st.outcomes[-1], "collided", False)):
+                failure = {"kind": "collision", "message": "contact with a real object during execution; "
+                                                           "the episode stops (no further motion)"}
+                finished = True
+            if finished:
+                break
+        if not finished:
+            failure = self._budget_failure(st)
+        success = bool(st.reached and failure is None and not any(getattr(o, "collided", False) for o in st.outcomes))
+        if st.reached and failure is not None and failure.get("kind") != "collision":
+            success, failure = True, None  # budget ended between reaching and saying done: the simulator decides
+        t, q = self._executed(st)
+        ep = Episode(state=st, success=success, failure=failure, backend=self.backend.describe(), memory=self.memory_info,
+                     executed_t=t, executed_q=q, steps=len(st.history), wall_time_s=time.perf_counter() - t_start,
+                     first_report=first_report, start_q=start_q, final_tcp_error_m=self._tcp_error())
+        if self.memory is not None and self.memory_write and self.memory_info["available"] and st.attempts:
+            self._store(ep)
+        return ep
+
+    def _abort_failure(self, st: AgentState, d: Decision) -> dict:
+        if "llm_unavailable" in d.notes:
+            return {"kind": "llm_unavailable", "message": "the LLM gave no valid decision and --on-llm-failure is abort"}
+        if st.failures:
+            last = st.outcomes[-1] if st.outcomes else None
+            f = getattr(last, "failure", None) if last is not None else None
+            if isinstance(f, dict) and f.get("kind"):
+                return {"kind": f["kind"], "message": str(f.get("message", "")) + f" (agent aborted: {d.reasoning})"}
+            a = st.failures[-1]
+            return {"kind": a.kind or a.status, "message": f"agent aborted after {len(st.failures)} failed plan(s): {d.reasoning}"}
+        if st.situation is not None and not st.situation.safe_to_move:
+            return {"kind": "unsafe_scene", "message": "perception reports the scene unsafe to move in: "
+                                                       + "; ".join((st.report or {}).get("safety_reasons") or [])}
+        return {"kind": "aborted", "message": d.reasoning}
+
+    def _budget_failure(self, st: AgentState) -> dict:
+        if st.failures:
+            a = st.failures[-1]
+            return {"kind": a.kind or "no_plan", "message": f"step budget ({self.step_budget}) used up after "
+                                                            f"{len(st.attempts)} plan(s); last: {a.planner} {a.kind}"}
+        return {"kind": "step_budget_exhausted", "message": f"no plan within the step budget of {self.step_budget}"}
+
+    @staticmethod
+    def _executed(st: AgentState) -> tuple[np.ndarray, np.ndarray]:
+        ts, qs, t_end = [], [], None
+        for o in st.outcomes:
+            t = getattr(o, "executed_t", None)
+            q = getattr(o, "executed_q", None)
+            if t is None or q is None or len(t) == 0:
+                continue
+            t = np.asarray(t, dtype=float).reshape(-1)
+            q = np.asarray(q, dtype=float).reshape(len(t), -1)[:, :7]
+            if t_end is not None and t[0] <= t_end:
+                dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.002
+                t = t - t[0] + t_end + dt
+            ts.append(t)
+            qs.append(q)
+            t_end = float(t[-1])
+        if not ts:
+            return np.zeros(0), np.zeros((0, 7))
+        return np.concatenate(ts), np.concatenate(qs)
+
+    # ------------------------------------------------------------------ memory write
+    def _store(self, ep: Episode) -> None:
+        from robonav.memory.descriptor import describe
+        from robonav.memory.store import MemoryUnavailable
+
+        st = ep.state
+        if ep.first_report is None:
+            return
+        from robonav.memory.descriptor import primitives_from_report
+
+        emb = describe(primitives_from_report(ep.first_report), ep.start_q, self.goal_xyz)
+        worked_i = next((i for i, a in enumerate(st.attempts) if a.status == "reached"), None)
+        worked = st.attempts[worked_i] if worked_i is not None else None
+        tau: list = []
+        safety = SafetyContext()
+        if ep.success and worked is not None:
+            o = st.outcomes[worked_i]
+            moved_before = any(len(getattr(x, "executed_t", []) or []) > 0 for x in st.outcomes[:worked_i])
+            path = getattr(o, "path", None)
+            if not moved_before and path is not None and len(path) >= 2:
+                tau = [list(map(float, w)) for w in path]
+            else:
+                tau = decimate(ep.executed_q)
+            safety = SafetyContext(planner=worked.planner, velocity_scale=worked.velocity_scale,
+                                   safety_margin_m=worked.safety_margin_m,
+                                   min_clearance_m=_finite(min((getattr(x, "min_true_clearance_m", math.inf) for x in st.outcomes),
+                                                               default=None)),
+                                   execution_time_s=_finite(sum(getattr(x, "execution_time_s", 0.0) or 0.0 for x in st.outcomes)),
+                                   planning_time_s=_finite(sum(getattr(x, "planning_time_s", 0.0) or 0.0 for x in st.outcomes)))
+        entry = MemoryEntry(scene=self.scene_name, goal=tuple(float(v) for v in self.goal_xyz),
+                            start_q=[float(v) for v in ep.start_q], embedding=[float(v) for v in emb],
+                            success=ep.success, trajectory=tau if ep.success else [], safety=safety,
+                            recovery=Recovery(failed=[a for a in st.attempts if a.status != "reached"],
+                                              worked=worked if ep.success else None),
+                            replans=max(0, len(st.attempts) - 1),
+                            obstacle_count=int((ep.first_report or {}).get("obstacle_count") or 0))
+        try:
+            self.memory.add(entry)
+            self.memory_info["stored"] = entry.id
+            ep.memory_entry = entry
+        except MemoryUnavailable as e:
+            self.memory_info["available"] = False
+            self.memory_info["reason"] = str(e)
+            self.memory_info["stored"] = None
+            self.log(f"memory unavailable ({e}): this run's experience was not stored")
+
+
+def _finite(x):
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def decimate(q: np.ndarray, spacing_rad: float = TAU_SPACING_RAD, max_points: int = 200) -> list[list[float]]:
+    """Waypoints of an executed joint trajectory: a point whenever any joint moved ``spacing_rad``."""
+    q = np.asarray(q, dtype=float)
+    if len(q) == 0:
+        return []
+    out = [q[0]]
+    for row in q[1:]:
+        if np.max(np.abs(row - out[-1])) >= spacing_rad:
+            out.append(row)
+    if np.max(np.abs(q[-1] - out[-1])) > 0:
+        out.append(q[-1])
+    if len(out) > max_points:
+        idx = np.linspace(0, len(out) - 1, max_points).round().astype(int)
+        out = [out[i] for i in idx]
+    return [list(map(float, w)) for w in out]

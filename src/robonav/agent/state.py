@@ -1,0 +1,140 @@
+"""The agent's state s_t = (goal, joint state, latest scene report) and history h_t.
+
+:class:`Situation` holds the features the Decision-Making Prompt names (obstacle_count,
+min_obstacle_distance, goal_pose, previous_failures) plus the execution-critical flags, all
+computed from the *perceived* scene (never the ground truth):
+
+* ``dense``: at least ``DENSE_INSIDE_COUNT`` = 7 perceived obstacles inside the workspace
+  (S3 scenes have 4-6, S4 scenes 8-11);
+* ``low_clearance``: the report's minimum obstacle distance, or the goal's distance to the
+  nearest perceived obstacle, below ``LOW_CLEARANCE_M`` = 0.05 m;
+* ``failures``: at least one plan of this episode failed or was stopped.
+
+Execution-critical = any of the three; memory is then consulted before planning.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robonav.memory.entry import Attempt
+
+DENSE_INSIDE_COUNT = 7
+LOW_CLEARANCE_M = 0.05
+#: Labels longer than this are cut when shown to an LLM.
+LABEL_MAX_CHARS = 40
+
+
+def sanitize_text(text, max_chars: int = LABEL_MAX_CHARS) -> str:
+    """Printable, single-line, bounded text: how free text (labels) is shown to an LLM."""
+    s = "".join(ch if ch.isprintable() else " " for ch in str(text))
+    s = " ".join(s.split())
+    return s[:max_chars]
+
+
+@dataclass(frozen=True)
+class Situation:
+    obstacle_count: int
+    inside_count: int
+    critical_zone_count: int
+    min_obstacle_distance_m: float | None
+    goal_clearance_m: float | None
+    safe_to_move: bool
+    workspace_summary: str
+
+    @property
+    def dense(self) -> bool:
+        return self.inside_count >= DENSE_INSIDE_COUNT
+
+    @property
+    def low_clearance(self) -> bool:
+        ds = [d for d in (self.min_obstacle_distance_m, self.goal_clearance_m) if d is not None]
+        return bool(ds) and min(ds) < LOW_CLEARANCE_M
+
+
+def situation_from_report(report: dict, primitives, goal_xyz) -> Situation:
+    """Features of a scene report (``robonav-report/1`` dict) and its primitives."""
+    from robonav.memory.descriptor import obstacle_distance
+
+    objs = report.get("objects", []) or []
+    inside = sum(1 for o in objs if o.get("zone") in ("inside", "critical"))
+    crit = sum(1 for o in objs if o.get("zone") == "critical")
+    gd = None
+    if primitives:
+        gd = float(max(0.0, obstacle_distance(np.asarray(goal_xyz, dtype=float)[None], primitives)[0]))
+    mod = report.get("min_obstacle_distance_m")
+    return Situation(
+        obstacle_count=int(report.get("obstacle_count", len(objs)) or 0), inside_count=inside,
+        critical_zone_count=crit,
+        min_obstacle_distance_m=float(mod) if isinstance(mod, (int, float)) else None,
+        goal_clearance_m=gd, safe_to_move=bool(report.get("safe_to_move", True)),
+        workspace_summary=str(report.get("workspace_summary", "")),
+    )
+
+
+@dataclass
+class StepRecord:
+    """One entry of h_t, exactly as written to ``result.json`` ``decisions``."""
+
+    step: int
+    tool: str
+    input: dict = field(default_factory=dict)
+    output: dict = field(default_factory=dict)
+    decided_by: str = "rules"          # rules | llm | fallback | framework
+    backend: str = "rules"
+    raw: list = field(default_factory=list)       # raw LLM texts of the attempts
+    attempts: list = field(default_factory=list)  # [{raw, error, latency_s}]
+    latency_s: float = 0.0             # decision latency (backend, retries, fallback)
+    tool_time_s: float = 0.0
+    fallback_reason: str | None = None
+    reasoning: str = ""
+    notes: list = field(default_factory=list)
+
+    def to_json(self) -> dict:
+        return {
+            "step": self.step, "tool": self.tool, "input": self.input, "output": self.output,
+            "decided_by": self.decided_by, "backend": self.backend, "raw": self.raw,
+            "attempts": self.attempts, "latency_s": round(self.latency_s, 6),
+            "tool_time_s": round(self.tool_time_s, 6), "fallback_reason": self.fallback_reason,
+            "reasoning": self.reasoning, "notes": self.notes,
+        }
+
+
+@dataclass
+class AgentState:
+    """s_t and h_t of one episode."""
+
+    goal_xyz: np.ndarray
+    q: np.ndarray
+    report: dict | None = None
+    primitives: list = field(default_factory=list)
+    situation: Situation | None = None
+    scene_fresh: bool = False
+    mem_since_env: bool = False
+    memory_hits: list = field(default_factory=list)   # MemoryHit of the latest mem step
+    attempts: list[Attempt] = field(default_factory=list)
+    outcomes: list = field(default_factory=list)      # TPEMOutcome of every plan call
+    reached: bool = False
+    history: list[StepRecord] = field(default_factory=list)
+    env_count: int = 0
+
+    @property
+    def failures(self) -> list[Attempt]:
+        return [a for a in self.attempts if a.status != "reached"]
+
+    @property
+    def critical(self) -> bool:
+        s = self.situation
+        return bool(self.failures) or (s is not None and (s.dense or s.low_clearance))
+
+    def critical_reasons(self) -> list[str]:
+        s, out = self.situation, []
+        if s is not None and s.dense:
+            out.append(f"dense clutter ({s.inside_count} obstacles inside the workspace)")
+        if s is not None and s.low_clearance:
+            out.append("low clearance")
+        if self.failures:
+            out.append(f"{len(self.failures)} failed plan(s)")
+        return out

@@ -1,0 +1,135 @@
+"""The agent's tools A = {a_env, a_mem, a_plan}: thin adapters over OSUM, CMRM and TPEM.
+
+Tools never call the agent. Each returns what happened plus the JSON-able trace ``output``.
+
+* :class:`EnvTool` -- ``robonav.perception.perceive`` on the simulated camera (perceived
+  objects, never the ground truth; ground truth only via ``detector="oracle"``).
+* :class:`MemTool` -- ``MemoryStore.query`` (kappa >= threshold) on the latest report.
+* :class:`PlanTool` -- ``robonav.planning.tpem.TPEM.plan_and_execute`` with a
+  ``PlanRequest`` built from a checked decision (TPEM re-checks it too).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from robonav.agent.decision import DEFAULT_TIME_BUDGET_S, Decision
+
+
+def _r(x, nd=4):
+    if x is None:
+        return None
+    try:
+        f = float(x)
+    except (TypeError, ValueError):
+        return None
+    return round(f, nd) if np.isfinite(f) else None
+
+
+def report_dict(report) -> dict:
+    if report is None:
+        return {}
+    if hasattr(report, "model_dump"):
+        return report.model_dump(mode="json")
+    return dict(report)
+
+
+def compact_objects(report: dict) -> list[dict]:
+    keep = ("id", "label", "shape", "position", "size", "yaw", "radius", "height", "zone", "risk",
+            "distance_to_tcp_m", "distance_to_robot_m", "uncertainty_m", "points")
+    return [{k: o.get(k) for k in keep if o.get(k) is not None} for o in report.get("objects", [])]
+
+
+class EnvTool:
+    """a_env: perceive the world with the arm at ``q``."""
+
+    def __init__(self, world, detector: str = "geometric", noise: bool = True, seed: int = 0):
+        self.world, self.detector, self.noise, self.seed = world, detector, noise, int(seed)
+        self.calls = 0
+
+    def __call__(self, q, goal_xyz):
+        from robonav.perception import perceive
+
+        t0 = time.perf_counter()
+        p = perceive(self.world, np.asarray(q, dtype=float), np.asarray(goal_xyz, dtype=float), detector=self.detector,
+                     seed=self.seed * 1000 + self.calls, noise=self.noise)
+        self.calls += 1
+        dt = time.perf_counter() - t0
+        rep = report_dict(p.report)
+        out = {
+            "obstacle_count": rep.get("obstacle_count"), "min_obstacle_distance_m": rep.get("min_obstacle_distance_m"),
+            "safe_to_move": rep.get("safe_to_move"), "workspace_summary": rep.get("workspace_summary"),
+            "zone_counts": rep.get("zone_counts"), "safety_reasons": rep.get("safety_reasons"),
+            "detector": rep.get("detector", self.detector), "objects": compact_objects(rep),
+            "perception_time_s": round(dt, 4),
+        }
+        return p, rep, out, dt
+
+
+class MemTool:
+    """a_mem: retrieve the k most similar experiences above the kappa threshold."""
+
+    def __init__(self, store, k: int = 3):
+        self.store, self.k = store, int(k)
+
+    def __call__(self, primitives, q, goal_xyz):
+        t0 = time.perf_counter()
+        hits = self.store.query(primitives, np.asarray(q, dtype=float), np.asarray(goal_xyz, dtype=float), k=self.k)
+        dt = time.perf_counter() - t0
+        out = {"hits": [h.summary() for h in hits], "threshold": self.store.threshold, "k": self.k,
+               "store": self.store.kind, "query_time_s": round(dt, 4)}
+        return hits, out, dt
+
+
+@dataclass(frozen=True)
+class PlanCall:
+    outcome: object
+    output: dict
+    wall_time_s: float
+
+
+def outcome_summary(o) -> dict:
+    """The JSON-able trace of a TPEMOutcome (the big arrays are summarised, not copied)."""
+    g = lambda name, default=None: getattr(o, name, default)  # noqa: E731
+    failure = g("failure")
+    if failure is not None and not isinstance(failure, dict):
+        failure = {"kind": getattr(failure, "kind", str(failure)), "message": getattr(failure, "message", "")}
+    q = g("executed_q")
+    out = {
+        "status": g("status"), "failure": failure, "planner": g("planner"),
+        "planning_time_s": _r(g("planning_time_s")), "execution_time_s": _r(g("execution_time_s")),
+        "trajectory_points": g("trajectory_points"), "path_waypoints": len(g("path") or []),
+        "executed_samples": 0 if q is None else int(len(q)), "collided": bool(g("collided", False)),
+        "min_true_clearance_m": _r(g("min_true_clearance_m")), "min_believed_clearance_m": _r(g("min_believed_clearance_m")),
+        "reached_error_m": _r(g("reached_error_m"), 5), "stop_reason": g("stop_reason"),
+    }
+    for extra in ("seed_path_used", "used_seed_path", "seeded", "velocity_scale", "safety_margin_m", "request_notes",
+                  "notes", "checked_states"):
+        v = g(extra)
+        if v is not None and not callable(v):
+            out[extra] = v if isinstance(v, (bool, int, str, list, dict)) else _r(v)
+    return out
+
+
+class PlanTool:
+    """a_plan: TPEM on the (perceived) primitives with the decision's parameters."""
+
+    def __init__(self, world):
+        from robonav.planning.tpem import TPEM
+
+        self.tpem = TPEM(world)
+
+    def __call__(self, primitives, goal, decision: Decision, seed: int, seed_path=None) -> PlanCall:
+        from robonav.planning.tpem import PlanRequest
+
+        req = PlanRequest(planner=decision.planner, velocity_scale=float(decision.velocity_scale),
+                          safety_margin_m=float(decision.safety_margin_m),
+                          time_budget_s=float(decision.time_budget_s or DEFAULT_TIME_BUDGET_S), seed=int(seed),
+                          seed_path=None if seed_path is None else [np.asarray(w, dtype=float) for w in seed_path])
+        t0 = time.perf_counter()
+        outcome = self.tpem.plan_and_execute(list(primitives), goal, req)
+        dt = time.perf_counter() - t0
+        return PlanCall(outcome=outcome, output=outcome_summary(outcome), wall_time_s=dt)

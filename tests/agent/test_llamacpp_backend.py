@@ -1,0 +1,55 @@
+"""The llamacpp backend: the shipped Gemma 3 270M GGUF, in process, grammar-constrained."""
+
+from __future__ import annotations
+
+import pytest
+from conftest import FLOOR, PLANNERS, ctx_for, make_report, state_with
+
+pytest.importorskip("llama_cpp", reason="the llm extra (llama-cpp-python) is not installed")
+
+from robonav.agent.backends.base import DecisionSpace  # noqa: E402
+from robonav.agent.backends.grammar import decision_grammar  # noqa: E402
+from robonav.agent.decision import allowed_actions, check_decision, parse_json_object  # noqa: E402
+from robonav.agent.loop import Decider  # noqa: E402
+from robonav.agent.prompts import decision_messages  # noqa: E402
+from robonav.agent.state import StepRecord  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def backend():
+    from robonav.agent.backends.llamacpp_backend import LlamaCppBackend
+
+    return LlamaCppBackend(timeout_s=60)
+
+
+def test_grammar_compiles_for_every_action_set():
+    import llama_cpp
+
+    for allowed in [("env",), ("mem",), ("plan",), ("env", "abort"), ("plan", "abort"), ("done",), ("mem", "plan")]:
+        llama_cpp.LlamaGrammar.from_string(decision_grammar(allowed, PLANNERS), verbose=False)
+
+
+def test_reply_has_the_grammar_shape_and_an_allowed_action(backend):
+    st = state_with(make_report(4, 0.1))
+    ctx = ctx_for(st)
+    allowed = allowed_actions(ctx)
+    c = backend.complete(decision_messages(st, allowed, PLANNERS, FLOOR, False, max_objects=6),
+                         space=DecisionSpace(allowed, PLANNERS, FLOOR), timeout_s=60, seed=1)
+    assert c.error is None, c.error
+    obj = parse_json_object(c.text)
+    assert obj["action"] in allowed
+    if obj["action"] == "plan":
+        assert obj["planner"] in PLANNERS and 0.0 <= float(obj["velocity"]) <= 1.0
+
+
+def test_decider_with_the_small_model_yields_a_checked_decision(backend):
+    st = state_with(make_report(9, 0.03))
+    st.mem_since_env = True
+    dec = Decider(backend, PLANNERS, FLOOR, timeout_s=60)
+    rec = StepRecord(step=0, tool="?")
+    d = dec.decide(st, ctx_for(st), rec)
+    # whatever the model says, what comes out is valid here (the model's, or the rules' on fallback)
+    check_decision({"action": d.action, "planner": d.planner, "velocity": d.velocity_scale,
+                    "safety_margin_m": d.safety_margin_m}, ctx_for(st))
+    assert rec.decided_by in ("llm", "fallback") and rec.raw and rec.raw[0]
+    assert d.action == "plan" and d.safety_margin_m >= FLOOR

@@ -1,0 +1,103 @@
+"""The rules policy: deterministic, valid by construction, uses failures and memory."""
+
+from __future__ import annotations
+
+import numpy as np
+from conftest import FLOOR, ctx_for, make_report, state_with
+
+from robonav.agent.backends.rules import RulesBackend
+from robonav.agent.decision import allowed_actions, check_decision
+from robonav.memory.entry import Attempt, MemoryEntry, MemoryHit, Recovery, SafetyContext
+
+rules = RulesBackend()
+
+
+def decide(st, memory=False):
+    ctx = ctx_for(st, memory=memory)
+    prop = rules.propose(st, ctx)
+    d = check_decision(prop, ctx)  # the policy never proposes what the guardrails refuse
+    assert d.action in allowed_actions(ctx)
+    return d
+
+
+def hit(planner="PRM", v=0.3, m=0.05, success=True, kappa=0.9, failed=()):
+    e = MemoryEntry(goal=(0.36, 0.64, 0.1), start_q=[0.0] * 7, embedding=[0.0] * 4, success=success,
+                    safety=SafetyContext(planner=planner, velocity_scale=v, safety_margin_m=m),
+                    recovery=Recovery(failed=[Attempt(planner=p, velocity_scale=0.4, safety_margin_m=0.03, status="failed",
+                                                      kind="no_plan") for p in failed]))
+    return MemoryHit(entry=e, kappa=kappa, distance=-np.log(kappa))
+
+
+def test_sequence_sparse_and_dense():
+    assert decide(state_with(None)).action == "env"
+    d = decide(state_with(make_report(3, 0.12)), memory=True)
+    assert (d.action, d.planner) == ("plan", "RRTConnect")  # not critical: no memory needed
+    dense = state_with(make_report(9, 0.03))
+    assert decide(dense, memory=True).action == "mem"
+    dense.mem_since_env = True
+    d = decide(dense, memory=True)
+    assert (d.action, d.planner, d.velocity_scale) == ("plan", "BiTRRT", 0.4)
+    assert d.safety_margin_m >= FLOOR
+
+
+def test_deterministic():
+    a = [decide(state_with(make_report(n, 0.03 + 0.01 * n))).model_dump() for n in range(1, 10)]
+    b = [decide(state_with(make_report(n, 0.03 + 0.01 * n))).model_dump() for n in range(1, 10)]
+    assert a == b
+
+
+def test_memory_hit_steers_planner_and_parameters():
+    st = state_with(make_report(9, 0.03))
+    st.mem_since_env = True
+    st.memory_hits = [hit("PRM", 0.3, 0.05, kappa=0.7), hit("RRTstar", 0.6, 0.03, kappa=0.95)]
+    d = decide(st, memory=True)
+    assert (d.planner, d.velocity_scale, d.safety_margin_m) == ("RRTstar", 0.6, 0.03)
+    # failed-only experience: avoid the planners that failed there
+    st.memory_hits = [hit(success=False, failed=("BiTRRT",), kappa=0.9)]
+    assert decide(st, memory=True).planner != "BiTRRT"
+
+
+def test_adapts_after_each_failure_kind():
+    st = state_with(make_report(4, 0.1))
+    st.attempts.append(Attempt(planner="RRTConnect", velocity_scale=0.7, safety_margin_m=0.03, status="failed", kind="no_plan"))
+    st.mem_since_env = True
+    d = decide(st, memory=True)
+    assert d.planner == "BiTRRT" and d.safety_margin_m == FLOOR and d.time_budget_s > 1.0
+    st.attempts[-1] = Attempt(planner="RRTConnect", velocity_scale=0.7, safety_margin_m=0.03, status="stopped",
+                              kind="stopped_unsafe")
+    d = decide(st, memory=True)
+    assert d.planner == "BiTRRT" and d.velocity_scale < 0.7 and d.safety_margin_m > 0.03
+    st.attempts[-1] = Attempt(planner="RRTConnect", velocity_scale=0.7, safety_margin_m=0.02, status="refused",
+                              kind="unreachable_goal")
+    assert decide(st, memory=True).action == "abort"
+    st.attempts[-1] = Attempt(planner="RRTConnect", velocity_scale=0.7, safety_margin_m=0.04, status="refused",
+                              kind="goal_in_collision")
+    d = decide(st, memory=True)
+    assert d.action == "plan" and d.safety_margin_m == FLOOR
+    st.attempts[-1] = Attempt(planner="RRTConnect", velocity_scale=0.7, safety_margin_m=FLOOR, status="refused",
+                              kind="goal_in_collision")
+    assert decide(st, memory=True).action == "abort"
+
+
+def test_stale_scene_reperceived_and_budget_ends_in_abort():
+    st = state_with(make_report(4, 0.1), fresh=False)
+    st.attempts.append(Attempt(planner="RRTConnect", velocity_scale=0.7, safety_margin_m=0.03, status="stopped",
+                               kind="stopped_unsafe"))
+    assert decide(st).action == "env"
+    st.scene_fresh = True
+    for p in ("BiTRRT", "RRTstar", "PRM", "RRTConnect"):
+        st.attempts.append(Attempt(planner=p, velocity_scale=0.4, safety_margin_m=0.03, status="failed", kind="no_plan"))
+    assert decide(st).action == "abort"
+
+
+def test_never_repeats_a_failed_combination():
+    st = state_with(make_report(4, 0.1))
+    seen = set()
+    for _ in range(4):
+        d = decide(st)
+        if d.action != "plan":
+            break
+        assert d.params() not in seen
+        seen.add(d.params())
+        st.attempts.append(Attempt(planner=d.planner, velocity_scale=d.velocity_scale, safety_margin_m=d.safety_margin_m,
+                                   status="failed", kind="no_plan"))
