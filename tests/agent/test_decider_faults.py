@@ -11,7 +11,7 @@ import json
 import time
 
 import pytest
-from conftest import FLOOR, PLANNERS, ctx_for, make_report, state_with
+from agent_helpers import FLOOR, PLANNERS, ctx_for, make_report, state_with
 from scripted_server import ScriptedChatServer, broken_body, reply, stall, status
 
 from robonav.agent.backends.openai_backend import OpenAIBackend

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from conftest import FLOOR, PLANNERS, ctx_for, make_report, state_with
+from agent_helpers import FLOOR, PLANNERS, ctx_for, make_report, state_with
 
 from robonav.agent.decision import (MARGIN_MAX, VELOCITY_MAX, VELOCITY_MIN, GuardrailError, allowed_actions,
                                     check_decision)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from conftest import FLOOR, PLANNERS, ctx_for, make_report, state_with
+from agent_helpers import FLOOR, PLANNERS, ctx_for, make_report, state_with
 
 pytest.importorskip("llama_cpp", reason="the llm extra (llama-cpp-python) is not installed")
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from conftest import FLOOR, ctx_for, make_report, state_with
+from agent_helpers import FLOOR, ctx_for, make_report, state_with
 
 from robonav.agent.backends.rules import RulesBackend
 from robonav.agent.decision import allowed_actions, check_decision

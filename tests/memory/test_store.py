@@ -99,7 +99,7 @@ def test_server_roundtrip(chroma_server, robot):
 
 
 def test_server_down_is_reported_quickly():
-    from conftest import free_port
+    from chroma_helpers import free_port
 
     t0 = time.perf_counter()
     with pytest.raises(MemoryUnavailable, match="not reachable"):
@@ -108,7 +108,7 @@ def test_server_down_is_reported_quickly():
 
 
 def test_server_dying_mid_session_raises_memory_unavailable(tmp_path, robot):
-    from conftest import ChromaServer
+    from chroma_helpers import ChromaServer
 
     srv = ChromaServer(tmp_path / "data").start()
     store = open_memory(srv.url, timeout_s=2.0)

@@ -180,7 +180,8 @@ class DecisionAgent:
                  detector: str = "geometric", noise: bool = True, seed: int = 0,
                  llm_timeout_s: float = DEFAULT_LLM_TIMEOUT_S, step_budget: int = DEFAULT_STEP_BUDGET,
                  max_plans: int = DEFAULT_MAX_PLANS, on_llm_failure: str = "rules", scene_analysis: bool = False,
-                 memory_k: int = 3, memory_write: bool = True, scene_name: str = "", log=None):
+                 memory_k: int = 3, memory_write: bool = True, scene_name: str = "", log=None,
+                 velocity_scale_override: float | None = None):
         if on_llm_failure not in ("rules", "abort"):
             raise ValueError(f"on_llm_failure must be 'rules' or 'abort', got {on_llm_failure!r}")
         self.world, self.backend = world, backend
@@ -197,6 +198,7 @@ class DecisionAgent:
         self.step_budget, self.max_plans = int(step_budget), int(max_plans)
         self.on_llm_failure = on_llm_failure
         self.scene_analysis = bool(scene_analysis)
+        self.velocity_scale_override = velocity_scale_override
         self.memory_write = memory_write
         self.scene_name = scene_name
         self.log = log or (lambda msg: None)
@@ -229,7 +231,7 @@ class DecisionAgent:
     # ------------------------------------------------------------------ tools
     def _do_env(self, st: AgentState, rec: StepRecord) -> None:
         p, rep, out, dt = self.env(st.q, self.goal_xyz)
-        st.report, st.primitives = rep, list(p.primitives)
+        st.report, st.primitives, st.perception = rep, list(p.primitives), p
         st.situation = situation_from_report(rep, st.primitives, self.goal_xyz)
         st.scene_fresh, st.mem_since_env, st.memory_hits = True, False, []
         st.env_count += 1
@@ -295,6 +297,14 @@ class DecisionAgent:
         return None, None
 
     def _do_plan(self, st: AgentState, rec: StepRecord, d: Decision) -> None:
+        if self.velocity_scale_override is not None:  # the user fixed the velocity (GUI / --velocity)
+            from robonav.agent.decision import VELOCITY_MAX, VELOCITY_MIN
+
+            v = min(max(float(self.velocity_scale_override), VELOCITY_MIN), VELOCITY_MAX)
+            if v != d.velocity_scale:
+                d = d.model_copy(update={"velocity_scale": v,
+                                         "notes": d.notes + (f"velocity {d.velocity_scale:g} overridden by the user: {v:g}",)})
+                rec.notes = list(d.notes)
         seed_path, hit = self._seed_path(st, d)
         rec.input = d.as_input()
         if hit is not None:

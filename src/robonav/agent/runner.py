@@ -36,6 +36,8 @@ class RunConfig:
     scene_analysis: bool = False
     max_steps: int = 20
     max_plans: int = 5
+    #: force the velocity scale of every plan (clamped to the documented range); None: the agent decides
+    velocity_scale_override: float | None = None
     extra: dict = field(default_factory=dict)
 
 
@@ -99,6 +101,11 @@ def validate_config(cfg: RunConfig) -> None:
     if cfg.kappa_threshold is not None and not (0.0 < cfg.kappa_threshold <= 1.0):
         raise InputError(f"--kappa-threshold must be in (0, 1], got {cfg.kappa_threshold}")
     check_memory_spec(cfg.memory)
+    if cfg.velocity_scale_override is not None:
+        from robonav.agent.decision import VELOCITY_MAX, VELOCITY_MIN
+
+        if not VELOCITY_MIN <= cfg.velocity_scale_override <= VELOCITY_MAX:
+            raise InputError(f"--velocity must be in [{VELOCITY_MIN}, {VELOCITY_MAX}], got {cfg.velocity_scale_override}")
 
 
 def run_scene(scene, goal, cfg: RunConfig, *, scenario: str | None = None, backend=None, memory=None,
@@ -127,7 +134,7 @@ def run_scene(scene, goal, cfg: RunConfig, *, scenario: str | None = None, backe
                               noise=cfg.noise, seed=cfg.seed, llm_timeout_s=cfg.llm_timeout_s,
                               step_budget=cfg.max_steps, max_plans=cfg.max_plans, on_llm_failure=cfg.on_llm_failure,
                               scene_analysis=cfg.scene_analysis, memory_k=cfg.memory_k, memory_write=cfg.memory_write,
-                              scene_name=scene.name, log=log)
+                              scene_name=scene.name, log=log, velocity_scale_override=cfg.velocity_scale_override)
         ep = agent.run()
         record = build_record(ep, scene_name=scene.name, goal_xyz=np.asarray(goal.position, dtype=float), seed=cfg.seed,
                               scenario=scenario, detector=cfg.detector, redact=agent.redact)

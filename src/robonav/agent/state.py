@@ -109,6 +109,7 @@ class AgentState:
     goal_xyz: np.ndarray
     q: np.ndarray
     report: dict | None = None
+    perception: object = None                        # the latest robonav.perception.Perception
     primitives: list = field(default_factory=list)
     situation: Situation | None = None
     scene_fresh: bool = False
