@@ -14,7 +14,9 @@ RECORD = {
         {"step": 0, "tool": "env", "input": {}, "output": {"obstacle_count": 9, "min_obstacle_distance_m": 0.05},
          "decided_by": "rules", "latency_s": 0.0001, "fallback_reason": None, "reasoning": "perceive first"},
         {"step": 1, "tool": "mem", "input": {}, "output": {"hits": [
-            {"id": "3f2a9c1b7d", "kappa": 0.91, "planner": "BiTRRT", "velocity_scale": 0.4, "safety_margin_m": 0.04}]},
+            {"id": "3f2a9c1b7d", "kappa": 0.91, "similarity": 0.91, "scene": "s4_seed2", "success": True,
+             "planner": "BiTRRT", "velocity_scale": 0.4, "safety_margin_m": 0.04,
+             "failed_planners": ["RRTConnect"], "failed_kinds": ["stopped_unsafe"]}]},
          "reasoning": "dense clutter: consult memory"},
         {"step": 2, "tool": "plan", "input": {"planner": "RRTConnect", "velocity_scale": 0.5, "safety_margin_m": 0.03},
          "output": {"status": "stopped", "failure": {"kind": "stopped_unsafe", "message": "phi < delta"}},
@@ -55,12 +57,13 @@ def test_decision_trace_rows_and_escaping():
     assert rows[3]["planner"] == "BiTRRT" and rows[3]["outcome"] == "reached"
     html = panels.decisions_html(RECORD)
     assert "<script>" not in html and "&lt;script&gt;" in html
-    assert "fallback: attempt 1: not JSON" in html and "1.250 s" in html
+    assert "fallback: attempt 1: not JSON" in html and "1.250 s" in html and "by rules" in html
 
 
 def test_memory_panel():
     html = panels.memory_html(RECORD)
     assert 'id="robonav-memory"' in html and "0.910" in html and "BiTRRT" in html and "4.0 cm" in html
+    assert "after RRTConnect (stopped_unsafe)" in html and "s4_seed2" in html and ">3f2a9c1b<" in html
     no_mem = dict(RECORD, decisions=[d for d in RECORD["decisions"] if d["tool"] != "mem"])
     assert "did not consult memory" in panels.memory_html(no_mem)
     empty = dict(RECORD, decisions=[{"step": 1, "tool": "mem", "output": {"hits": []}}])

@@ -35,6 +35,9 @@ from robonav.gui.episode import EpisodeRequest, EpisodeView, agent_names, run_ep
 from robonav.world.scene import GoalPose, Scene
 
 SCENARIOS = ("S1", "S2", "S3", "S4", "S5")
+#: The view a page opens with (base frame, metres): front-right of the robot, above the table.
+INITIAL_CAMERA_POSITION = (1.30, -1.10, 0.95)
+INITIAL_CAMERA_LOOK_AT = (0.30, 0.10, 0.12)
 SOURCE_SCENARIO, SOURCE_FILE = "scenario", "scene file"
 SPEEDS = ("0.25x", "0.5x", "1x", "2x", "4x")
 #: Playback frame rate of the precomputed animation [Hz] and of the playback thread.
@@ -135,8 +138,8 @@ class RoboNavGui:
         self.server.gui.configure_theme(control_width="medium", show_share_button=False, show_logo=False,
                                         brand_color=(30, 100, 200))
         self.server.scene.set_up_direction("+z")
-        self.server.initial_camera.position = (1.55, -1.45, 1.25)
-        self.server.initial_camera.look_at = (0.35, 0.0, 0.15)
+        self.server.initial_camera.position = INITIAL_CAMERA_POSITION
+        self.server.initial_camera.look_at = INITIAL_CAMERA_LOOK_AT
         self._build_controls()
         self._build_results()
         self._build_static_scene()
@@ -688,7 +691,8 @@ class RoboNavGui:
                 if node is not None:
                     node.position = pos[i]
         j = int(np.clip(np.searchsorted(anim.clearance_t, t), 0, len(anim.clearance_t) - 1))
-        self.time_note.content = (f'<div style="font-size:0.78em;color:#444">t = {anim.t[i]:.2f} / {anim.duration:.2f} s'
+        self.time_note.content = (f'<div id="robonav-time" data-t="{anim.t[i]:.4f}" data-duration="{anim.duration:.4f}" '
+                                  f'style="font-size:0.78em;color:#444">t = {anim.t[i]:.2f} / {anim.duration:.2f} s'
                                   f' \u00b7 true clearance {anim.clearance_true[j] * 1000:.1f} mm</div>')
 
     def _toggle_play(self) -> None:

@@ -11,9 +11,7 @@ Where the viewer's extra layers come from:
 * perceived objects: the last scene report the agent planned with (``episode.state.report``);
 * inflated envelopes: the last plan call's primitives, each inflated by sigma_i from the planning
   package's own :class:`~robonav.planning.margins.SafetyMargins` with that call's d_safe;
-* point cloud, camera image: the perception the agent ran, when the episode keeps it; otherwise
-  the agent's own ``EnvTool`` is re-run for the first perception at the start state, which
-  reproduces it exactly (same world state, same seed); ``cloud_note`` says which;
+* point cloud, camera image: the agent's latest perception (``episode.state.perception``);
 * planned paths: each plan call's joint path (``TPEMOutcome.path``);
 * believed clearance phi and the stop threshold delta: from the outcomes, when TPEM reports them.
 """
@@ -100,18 +98,14 @@ def check_agent(name: str) -> str:
 
 
 def velocity_override_field() -> str | None:
-    """The ``RunConfig`` field that forces the velocity scale, if the agent runner has one."""
+    """The ``RunConfig`` field that forces the velocity scale (None if the agent runner lacks it)."""
     try:
         import dataclasses
 
         from robonav.agent.runner import RunConfig
     except ImportError:
         return None
-    names = {f.name for f in dataclasses.fields(RunConfig)}
-    for candidate in ("velocity_scale_override", "velocity_override", "velocity_scale"):
-        if candidate in names:
-            return candidate
-    return None
+    return "velocity_scale_override" if "velocity_scale_override" in {f.name for f in dataclasses.fields(RunConfig)} else None
 
 
 def run_config(request: EpisodeRequest):
@@ -198,29 +192,9 @@ def cloud_from_perception(p) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _kept_perception(ep):
-    """The last Perception object, if the episode keeps one."""
-    for holder in (getattr(ep, "state", None), ep):
-        for name in ("perception", "last_perception"):
-            p = getattr(holder, name, None)
-            if p is not None and hasattr(p, "frame"):
-                return p
-        ps = getattr(holder, "perceptions", None)
-        if ps:
-            return ps[-1]
-    return None
-
-
-def first_perception(scene: Scene, goal: GoalPose, cfg):
-    """The agent's first perception, reproduced with its own ``EnvTool`` at the start state
-    (same world state, same seed, so the same frame and report)."""
-    from robonav.agent.tools import EnvTool
-    from robonav.robot.model import load_robot
-    from robonav.world.simulator import SimWorld
-
-    world = SimWorld(scene)
-    world.reset(scene.start_q(load_robot()))
-    p, _, _, _ = EnvTool(world, detector=cfg.detector, noise=cfg.noise, seed=cfg.seed)(world.q, np.asarray(goal.position))
-    return p
+    """The latest Perception of the episode (the agent keeps it in its state)."""
+    p = getattr(getattr(ep, "state", None), "perception", None)
+    return p if p is not None and hasattr(p, "frame") else None
 
 
 def _believed(outcomes, executed_t: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -291,13 +265,9 @@ def view_from_episode(record: dict, ep, request: EpisodeRequest, cfg) -> Episode
     view.believed = _believed(outcomes, view.executed_t)
     view.delta_m = _delta(outcomes)
     p = _kept_perception(ep)
-    n_env = sum(1 for d in record.get("decisions") or [] if isinstance(d, dict) and d.get("tool") == "env")
     if p is not None:
-        view.cloud_note = "point cloud and image of the agent's last perception"
-    elif n_env:
-        p = first_perception(request.scene, request.goal, cfg)
-        view.cloud_note = ("point cloud and image of the agent's first perception (reproduced at the start state)"
-                           + (f"; the agent perceived {n_env} times" if n_env > 1 else ""))
-    if p is not None:
+        n_env = sum(1 for d in record.get("decisions") or [] if isinstance(d, dict) and d.get("tool") == "env")
         view.points, view.point_colors, view.rgb = cloud_from_perception(p)
+        view.cloud_note = (f"Point cloud and camera image: the agent's last perception (of {n_env}); "
+                           "perceived instances coloured, robot pixels removed, floor points hidden.")
     return view

@@ -144,12 +144,15 @@ def decision_rows(record: dict | None) -> list[dict[str, str]]:
         if isinstance(fallback, bool):
             fallback = "yes" if fallback else None
         latency = _get(d, "latency_s", "decision_latency_s")
+        decided_by = _get(d, "decided_by")
         rows.append({
             "step": esc(d.get("step", i)), "tool": esc(d.get("tool")), "planner": esc(planner),
             "velocity": fmt_num(velocity, digits=2) if velocity is not None else "",
             "margin": fmt_num(margin, "cm", 100.0, 1) if margin is not None else "",
             "outcome": esc(outcome), "reasoning": esc(reasoning), "fallback": esc(fallback),
             "latency": fmt_num(latency, "s", 1.0, 3) if latency is not None else "",
+            "decided_by": esc(decided_by),
+            "notes": esc("; ".join(str(n) for n in d.get("notes") or []) if isinstance(d.get("notes"), list) else ""),
         })
     return rows
 
@@ -168,8 +171,11 @@ def decisions_html(record: dict | None) -> str:
             bits.append(r["reasoning"])
         if r["fallback"]:
             bits.append(f'<span style="color:#bc4c00">fallback: {r["fallback"]}</span>')
-        if r["latency"]:
-            bits.append(f'<span style="color:#666">{r["latency"]}</span>')
+        if r["notes"]:
+            bits.append(f'<span style="color:#0969da">{r["notes"]}</span>')
+        if r["decided_by"] or r["latency"]:
+            who = f"by {r['decided_by']}" if r["decided_by"] else ""
+            bits.append(f'<span style="color:#666">{" ".join(b for b in (who, r["latency"]) if b)}</span>')
         if bits:
             notes.append(f'<li><b>{r["step"]} {r["tool"]}</b>: ' + " \u00b7 ".join(bits) + "</li>")
     if notes:
@@ -207,15 +213,23 @@ def memory_html(record: dict | None) -> str:
     rows = []
     for h in hits:
         ctx = h.get("safety_context") if isinstance(h.get("safety_context"), dict) else {}
+        failed = [f"{p}" + (f" ({k})" if k else "") for p, k in zip(h.get("failed_planners") or [],
+                                                                   list(h.get("failed_kinds") or []) + [None] * 99)]
+        recovery = _get(h, "recovery", "recovery_strategy")
+        if recovery is None:
+            recovery = ("after " + ", ".join(failed)) if failed else "first try"
+        ok = h.get("success")
         rows.append([
-            esc(h["_step"]), esc(_get(h, "id", "entry_id"), 18),
-            fmt_num(_get(h, "similarity", "kappa", "score"), digits=3),
+            esc(h["_step"]), esc(str(_get(h, "id", "entry_id", default=""))[:8]),
+            fmt_num(_get(h, "kappa", "similarity", "score"), digits=3),
+            esc(_get(h, "scene"), 24), "\u2013" if ok is None else ("ok" if ok else "failed"),
             esc(_get(h, "planner") or _get(ctx, "planner")),
             fmt_num(_get(h, "velocity_scale") or _get(ctx, "velocity_scale", "velocity"), digits=2),
             fmt_num(_get(h, "safety_margin_m") or _get(ctx, "safety_margin_m"), "cm", 100.0, 1),
-            esc(_get(h, "recovery", "recovery_strategy", "outcome"), 80),
+            esc(recovery, 80),
         ])
-    return html_table(["step", "entry", "\u03ba", "planner", "vel", "margin", "recovery"], rows, "robonav-memory")
+    return html_table(["step", "entry", "\u03ba", "scene", "run", "planner", "vel", "margin", "recovery"], rows,
+                      "robonav-memory")
 
 
 def status_html(text: str, kind: str = "info") -> str:

@@ -1,0 +1,67 @@
+"""From the agent's episode to what the viewer draws: the point cloud of a real perception, the
+inflated envelopes of the planning package, the run configuration ``robonav run`` would use."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robonav.errors import InputError
+from robonav.gui import episode as epi
+from robonav.world.scenarios import generate_scenario
+
+
+@pytest.fixture(scope="module")
+def s4_perception(robot):
+    from robonav.perception import perceive
+    from robonav.world.simulator import SimWorld
+
+    scene = generate_scenario("S4", 3)
+    world = SimWorld(scene)
+    world.reset(scene.start_q(robot))
+    return scene, perceive(world, world.q, np.array([0.36, 0.64, 0.10]), seed=0)
+
+
+def test_cloud_is_the_perceived_frame_without_the_robot(s4_perception):
+    from robonav.perception.cloud import organised_points
+
+    _, p = s4_perception
+    pts, cols, rgb = epi.cloud_from_perception(p)
+    f = p.frame
+    keep = (f.depth_m > 0) & ~p.self_mask.removed
+    assert len(pts) == int(keep.sum()) and cols.shape == pts.shape and cols.dtype == np.uint8
+    assert rgb.shape == (f.intrinsics.height, f.intrinsics.width, 3)
+    # same back-projection as perception's own (base frame)
+    ref = organised_points(f.depth_m, f.intrinsics, f.T_base_cam)[keep]
+    assert np.allclose(pts, ref, atol=1e-5)
+    # the points of each perceived instance carry that instance's colour
+    inst = p.instance_mask[keep]
+    assert (inst >= 0).any()
+    on = inst >= 0
+    assert np.array_equal(cols[on], epi.INSTANCE_COLOURS[inst[on] % len(epi.INSTANCE_COLOURS)])
+
+
+def test_envelopes_use_the_planning_margins(s4_perception):
+    from robonav.planning.margins import SAFETY_MARGIN_FLOOR_M, SafetyMargins
+
+    _, p = s4_perception
+    env = epi.envelopes(p.primitives, 0.03)
+    assert len(env) == len(p.primitives)
+    for (obj, sigma), prim in zip(env, p.primitives):
+        assert sigma == pytest.approx(SafetyMargins(d_safe_m=0.03).sigma(prim))
+        assert sigma >= 0.03 and obj["shape"] == prim.shape
+    # a margin below the floor is raised to it, as planning does
+    low = epi.envelopes(p.primitives, 0.0)
+    assert all(s >= SAFETY_MARGIN_FLOOR_M for _, s in low)
+    assert epi.envelopes(p.primitives, None) == []
+
+
+def test_run_config_is_robonav_runs(s4_perception):
+    scene, _ = s4_perception
+    req = epi.EpisodeRequest(scene=scene, goal=scene.goal(0), agent="rules", seed=4, velocity_scale=0.35)
+    cfg = epi.run_config(req)
+    assert cfg.agent == "rules" and cfg.seed == 4 and cfg.velocity_scale_override == pytest.approx(0.35)
+    with pytest.raises(InputError, match="backend"):
+        epi.run_config(epi.EpisodeRequest(scene=scene, goal=scene.goal(0), agent="gpt-42"))
+    with pytest.raises(InputError):
+        epi.run_config(epi.EpisodeRequest(scene=scene, goal=scene.goal(0), velocity_scale=3.0))
