@@ -26,9 +26,22 @@ def _rays_cam(intr: CameraIntrinsics) -> np.ndarray:
     return rays
 
 
+_RAYS_BASE: dict = {}
+
+
 def rays_base(intr: CameraIntrinsics, T_base_cam: np.ndarray) -> np.ndarray:
-    """(H, W, 3) ray directions in the base frame, scaled so that depth z [m] gives the point offset."""
-    return _rays_cam(intr) @ np.asarray(T_base_cam)[:3, :3].T
+    """(H, W, 3) ray directions in the base frame, scaled so that depth z [m] gives the point offset
+    (cached per camera rotation; read-only)."""
+    R = np.asarray(T_base_cam, dtype=float)[:3, :3]
+    key = (intr, np.round(R, 12).tobytes())
+    rays = _RAYS_BASE.get(key)
+    if rays is None:
+        if len(_RAYS_BASE) > 8:
+            _RAYS_BASE.clear()
+        rays = _rays_cam(intr) @ R.T
+        rays.setflags(write=False)
+        _RAYS_BASE[key] = rays
+    return rays
 
 
 def organised_points(depth_m: np.ndarray, intr: CameraIntrinsics, T_base_cam: np.ndarray) -> np.ndarray:

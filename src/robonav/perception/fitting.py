@@ -12,20 +12,22 @@ sensor's per-point RMS depth error. Heights are measured above the fitted floor 
   cylinder (top disc + the visible arc of the side), so the unseen back side is completed by the
   symmetry of the fitted rectangle / circle:
 
-  - box: minimum-area rectangle of the convex hull of the XY projection (yaw from the rectangle's
-    axes, i.e. the principal axes of the footprint), with robust extents (0.5 / 99.5 percentiles
-    along each axis, half a noise sigma added back per side);
-  - cylinder: circle fitted by least squares to the side-surface points (soft-L1 loss), started
-    from the top disc (centre = disc centroid, radius from the disc's second moment);
-  - sphere: 3D sphere fit tangent to the floor (centre height = radius) when it rests on the floor.
+  - box: minimum-area rectangle of the convex hull of the XY projection of the top face (yaw from
+    the rectangle's axes, i.e. the principal axes of the footprint), with noise-corrected extents
+    (see ``fit_rectangle``); ``robonav.perception.occlusion`` then grows sides hidden by an occluder;
+  - cylinder: circle fitted by robust least squares (Gauss-Newton with Huber weights) to the
+    side-surface points, started from the top disc (centre = disc centroid, radius from the disc's
+    second moment);
+  - sphere: robust 3D sphere fit tangent to the floor (centre height = radius) when it rests on it.
 
 * **Dimensions** ``Delta_i``: an orientation-aware bounding volume (vertical axis, yaw from the
   footprint) from the floor to the top face (median height of the top band).
 * **Shape** ``g_i`` from fit residuals: every model is fitted, each point's distance to the fitted
   surface is measured, and the trimmed RMS over the object's points (normalised by its sensor
-  noise) scores the model. Box and cylinder are told apart by the *footprint residual*: the fraction
-  of the points outside the ellipse inscribed in the fitted rectangle (about 21 % for a filled
-  rectangle, near 0 for a disc).
+  noise) scores the model. Box and cylinder are told apart mainly by the *footprint residual*: the
+  fraction of the points outside the ellipse inscribed in the footprint rectangle (about 21 % for a
+  filled rectangle, near 0 for a disc); small spheres, which a cylinder fits within the noise, by
+  the image outline as well (``silhouette_fill``). See ``classify_shape`` and its constants.
 """
 
 from __future__ import annotations
@@ -44,10 +46,18 @@ PAPER_EPS_M = 0.01
 GROUNDED_TOL_M = 0.03
 #: Points used for least-squares fits (a seeded subsample beyond this).
 MAX_FIT_POINTS = 600
-#: Footprint "corner fraction" above which a flat-topped object is a box rather than a cylinder.
-BOX_CORNER_FRACTION = 0.09
-#: A sphere must explain the points this much better (ratio of scores) than the best other model.
-SPHERE_ADVANTAGE = 0.75
+#: Shape rule (tuned on S3/S4 seeds 0-19 with noise; the benchmark also runs held-out seeds):
+#: sphere when ln(sphere score / best flat-topped score) + SILHOUETTE_WEIGHT * (silhouette fill -
+#: SILHOUETTE_REF) < SPHERE_LOG_RATIO and the footprint is round (corner fraction <
+#: SPHERE_MAX_CORNER_FRACTION); otherwise box when corner_fraction - BOX_SCORE_WEIGHT *
+#: ln(box score / cylinder score) > BOX_CORNER_FRACTION, else cylinder. (Small spheres fit a
+#: cylinder within the noise; their round image outline tells them apart.)
+SPHERE_LOG_RATIO = -0.2
+SILHOUETTE_WEIGHT = 4.0
+SILHOUETTE_REF = 0.78
+SPHERE_MAX_CORNER_FRACTION = 0.11
+BOX_CORNER_FRACTION = 0.07
+BOX_SCORE_WEIGHT = 0.08
 
 
 @dataclass(frozen=True)
@@ -63,6 +73,7 @@ class ShapeFit:
     yaw: float
     residual_m: float
     score: float
+    features: dict = field(default_factory=dict)
 
     @property
     def height(self) -> float:
@@ -132,6 +143,12 @@ def primitive_sdf(points: np.ndarray, shape: str, position: np.ndarray, dims, ya
     raise ValueError(f"unknown shape {shape!r}")
 
 
+def _features(res: np.ndarray, sigma: float) -> dict:
+    a = np.abs(res) / sigma
+    return {"rms100": float(np.sqrt(np.mean(a ** 2))), "rms97": _trimmed_rms(a, 0.97), "p90": float(np.percentile(a, 90)),
+            "out2": float(np.mean(a > 2.0)), "out3": float(np.mean(a > 3.0))}
+
+
 def _trimmed_rms(res: np.ndarray, keep: float = 0.9) -> float:
     a = np.sort(np.abs(res))
     n = max(1, int(math.ceil(keep * len(a))))
@@ -156,19 +173,43 @@ def min_area_rectangle(xy: np.ndarray) -> tuple[float, np.ndarray]:
     return best, hull
 
 
-def fit_rectangle(xy: np.ndarray, sigma_xy: float) -> tuple[np.ndarray, np.ndarray, float]:
+def _edge_fraction(width: float, sigma: float) -> float:
+    """Mass of a uniform [0, width] distribution blurred by N(0, sigma^2) that lies beyond one edge."""
+    return float(np.clip(sigma / (max(width, 1e-6) * math.sqrt(2 * math.pi)), 0.0, 0.2))
+
+
+def fit_rectangle(xy: np.ndarray, sigma_xy: float, noise_dir_xy: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
     """Oriented footprint rectangle: centre (2,), full extents (2,), yaw [rad] of the first extent.
-    Yaw from the minimum-area rectangle of the hull; extents from the 0.5 / 99.5 percentiles along
-    its axes (robust to stray points), plus half a noise sigma per side (a noisy edge's percentile
-    sits about that far inside the true edge)."""
+
+    Yaw from the minimum-area rectangle of the hull. Extents along each axis from percentiles of
+    the points' coordinates: blurring a uniform face of width W by depth noise of RMS s along the
+    axis puts a mass s / (W sqrt(2 pi)) beyond each true edge, so the percentiles at that level
+    are unbiased edge estimates (two iterations, starting from the 1 / 99 percentiles). Depth noise
+    acts along the viewing ray: ``noise_dir_xy`` (2,) is the horizontal part of the unit ray, and the
+    noise along an axis a is ``sigma_xy * |noise_dir_xy . a|`` (isotropic when None)."""
     yaw, _ = min_area_rectangle(xy)
-    r = xy @ _rot(yaw)
-    lo, hi = np.percentile(r, [0.5, 99.5], axis=0)
-    lo, hi = lo - 0.5 * sigma_xy, hi + 0.5 * sigma_xy
+    R = _rot(yaw)
+    r = xy @ R
+    lo, hi = np.percentile(r, [1.0, 99.0], axis=0)
+    for k in range(2):
+        s_axis = sigma_xy if noise_dir_xy is None else sigma_xy * abs(float(noise_dir_xy @ R[:, k]))
+        for _ in range(2):
+            f = _edge_fraction(hi[k] - lo[k], s_axis)
+            lo[k], hi[k] = np.percentile(r[:, k], [100 * f, 100 * (1 - f)])
     ext = np.maximum(hi - lo, 0.01)
-    centre = _rot(yaw) @ ((lo + hi) / 2)
+    centre = R @ ((lo + hi) / 2)
     yaw = (yaw + math.pi / 2) % math.pi - math.pi / 2
     return centre, ext, float(yaw)
+
+
+def spread_rectangle(xy: np.ndarray, sigma_xy: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """The rectangle that holds the points' whole noisy spread (0.5 / 99.5 percentiles + half a
+    sigma per side), the reference for the footprint residual ``corner_fraction``."""
+    yaw, _ = min_area_rectangle(xy)
+    R = _rot(yaw)
+    lo, hi = np.percentile(xy @ R, [0.5, 99.5], axis=0)
+    lo, hi = lo - 0.5 * sigma_xy, hi + 0.5 * sigma_xy
+    return R @ ((lo + hi) / 2), np.maximum(hi - lo, 0.01), float(yaw)
 
 
 def corner_fraction(xy: np.ndarray, centre: np.ndarray, ext: np.ndarray, yaw: float) -> float:
@@ -250,7 +291,8 @@ def _fit_box(P: np.ndarray, top: float, bottom: float, sigma: float, rect) -> Sh
     local = np.column_stack([local_xy, P[:, 2] - (bottom + sz / 2)])
     res = box_sdf(local, np.array([ext[0] / 2, ext[1] / 2, sz / 2]))
     rms = _trimmed_rms(res)
-    return ShapeFit("box", centre, bottom, (float(ext[0]), float(ext[1]), float(sz)), yaw, rms, rms / sigma)
+    return ShapeFit("box", centre, bottom, (float(ext[0]), float(ext[1]), float(sz)), yaw, rms, rms / sigma,
+                    _features(res, sigma))
 
 
 def _fit_cylinder(P: np.ndarray, top: float, bottom: float, band: float, sigma: float) -> ShapeFit:
@@ -272,7 +314,7 @@ def _fit_cylinder(P: np.ndarray, top: float, bottom: float, band: float, sigma: 
     rho = np.hypot(P[:, 0] - c[0], P[:, 1] - c[1])
     res = cylinder_sdf(rho, P[:, 2] - (bottom + H / 2), r, H / 2)
     rms = _trimmed_rms(res)
-    return ShapeFit("cylinder", np.asarray(c, float), bottom, (r, float(H)), 0.0, rms, rms / sigma)
+    return ShapeFit("cylinder", np.asarray(c, float), bottom, (r, float(H)), 0.0, rms, rms / sigma, _features(res, sigma))
 
 
 def _fit_sphere(P: np.ndarray, top: float, bottom: float, grounded: bool, sigma: float, view_xy: np.ndarray) -> ShapeFit:
@@ -287,13 +329,45 @@ def _fit_sphere(P: np.ndarray, top: float, bottom: float, grounded: bool, sigma:
         c = x[:3]
     r = float(x[-1])
     cz = float(c[2])
-    rms = _trimmed_rms(np.linalg.norm(P - c, axis=1) - r)
-    return ShapeFit("sphere", np.array(x[:2], float), cz - r, (r,), 0.0, rms, rms / sigma)
+    res = np.linalg.norm(P - c, axis=1) - r
+    rms = _trimmed_rms(res)
+    return ShapeFit("sphere", np.array(x[:2], float), cz - r, (r,), 0.0, rms, rms / sigma, _features(res, sigma))
+
+
+def silhouette_fill(mask_v: np.ndarray, mask_u: np.ndarray) -> float:
+    """Area of the convex hull of an object's image mask over its minimum-area bounding rectangle
+    (rotated: the wide-angle camera tilts vertical edges): pi/4 = 0.785 for a sphere's elliptical
+    outline, about 0.9 for an upright cylinder (straight sides between two elliptic caps). NaN for
+    tiny masks."""
+    if len(mask_v) < 30:
+        return float("nan")
+    pts = np.column_stack([mask_u, mask_v]).astype(float)
+    try:
+        hull = ConvexHull(pts)
+    except (QhullError, ValueError):
+        return float("nan")
+    hp = pts[hull.vertices]
+    yaw, _ = min_area_rectangle(hp)
+    r = hp @ _rot(yaw)
+    bbox = (np.ptp(r[:, 0]) + 1) * (np.ptp(r[:, 1]) + 1)
+    return float(hull.volume / bbox)
+
+
+def classify_shape(box_score: float, cylinder_score: float, sphere_score: float, corner_frac: float,
+                   silhouette: float = float("nan")) -> str:
+    """Shape from the fit residual scores, the footprint residual and the image outline."""
+    flat = max(min(box_score, cylinder_score), 1e-9)
+    sil = silhouette if math.isfinite(silhouette) else SILHOUETTE_REF
+    sphere_evidence = math.log(max(sphere_score, 1e-9) / flat) + SILHOUETTE_WEIGHT * (sil - SILHOUETTE_REF)
+    if sphere_evidence < SPHERE_LOG_RATIO and corner_frac < SPHERE_MAX_CORNER_FRACTION:
+        return "sphere"
+    z = corner_frac - BOX_SCORE_WEIGHT * math.log(max(box_score, 1e-9) / max(cylinder_score, 1e-9))
+    return "box" if z > BOX_CORNER_FRACTION else "cylinder"
 
 
 def fit_object(points: np.ndarray, floor: Plane, sigma_m: np.ndarray, floor_threshold_m: float,
                camera_position: np.ndarray, rng: np.random.Generator,
-               shape_hint: str | None = None) -> ObjectGeometry:
+               shape_hint: str | None = None, silhouette: float = float("nan")) -> ObjectGeometry:
     """Fit one object. ``points`` (N, 3) base frame [m]; ``sigma_m`` (N,) RMS depth error [m];
     ``floor_threshold_m`` the height below which the detector treated points as floor here.
     ``shape_hint`` forces the model (e.g. from a label), else the residuals decide."""
@@ -318,25 +392,25 @@ def fit_object(points: np.ndarray, floor: Plane, sigma_m: np.ndarray, floor_thre
     top = float(np.median(h_all[h_all >= t0 - band]))
     top = max(top, bottom + 0.005)
 
-    rect = fit_rectangle(P[:, :2], sigma)
+    view = P[:, :3].mean(axis=0) - np.asarray(camera_position)
+    ray = view / max(np.linalg.norm(view), 1e-9)
+    top_xy = P[P[:, 2] > top - band, :2]
+    rect_xy = top_xy if len(top_xy) >= 40 else P[:, :2]
+    rect = fit_rectangle(rect_xy, sigma, ray[:2])
     box = _fit_box(P, top, bottom, sigma, rect)
     cyl = _fit_cylinder(P, top, bottom, band, sigma)
-    view = np.asarray(camera_position[:2]) - P[:, :2].mean(axis=0)
-    view_xy = view / max(np.linalg.norm(view), 1e-9)
+    view_xy = -ray[:2] / max(np.linalg.norm(ray[:2]), 1e-9)
     sph = _fit_sphere(P, t0, bottom, grounded, sigma, view_xy)
     fits = {"box": box, "cylinder": cyl, "sphere": sph}
 
-    cf = corner_fraction(P[:, :2], *rect)
+    cf = corner_fraction(P[:, :2], *spread_rectangle(P[:, :2], sigma))
     if shape_hint in fits:
         chosen = fits[shape_hint]
     else:
-        flat = min(box.score, cyl.score)
-        if sph.score < SPHERE_ADVANTAGE * flat:
-            chosen = sph
-        else:
-            chosen = box if cf > BOX_CORNER_FRACTION else cyl
+        chosen = classify_shape(box.score, cyl.score, sph.score, cf, silhouette)
+        chosen = fits[chosen]
     zf = float(floor.z_at(*chosen.center_xy)) if grounded else float(floor.z_at(*chosen.center_xy) + chosen.bottom_h)
     support_fp = np.array([chosen.center_xy[0], chosen.center_xy[1], zf])
     return ObjectGeometry(fit=chosen, alternatives=fits, points=int(len(points)), grounded=bool(grounded),
                           support_footprint=support_fp, support_paper=support_paper, sigma_m=sigma,
-                          corner_fraction=cf, top_h=top)
+                          corner_fraction=cf, top_h=top, extras={"silhouette_fill": silhouette})

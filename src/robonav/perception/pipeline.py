@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import time
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy import ndimage
@@ -25,9 +25,10 @@ from robonav.errors import InputError
 from robonav.perception.cloud import organised_points, project, rays_base
 from robonav.perception.detectors import DEFAULT_DETECTOR, make_detector
 from robonav.perception.detectors.base import DetectorInput
-from robonav.perception.fitting import ObjectGeometry, fit_object, primitive_sdf
+from robonav.perception.fitting import ObjectGeometry, fit_object, primitive_sdf, silhouette_fill
 from robonav.perception.floor import NOMINAL_FLOOR, Plane, fit_floor
 from robonav.perception.handoff import report_to_primitives
+from robonav.perception.occlusion import complete_box
 from robonav.perception.report import FloorEstimate, ObstacleAnalysis, ReportObject, SceneReport
 from robonav.perception.robot_distance import robot_obstacle_distances
 from robonav.perception.sanitize import sanitize_label
@@ -145,12 +146,12 @@ def _visible_fraction(frame: Frame, points: np.ndarray, usable: np.ndarray, heig
 def _occluded(mask: np.ndarray, depth: np.ndarray, removed: np.ndarray) -> bool:
     """Does the object's outline touch an occluder (the arm, or something clearly nearer)?"""
     vv, uu = np.nonzero(mask)
-    pad = 4
+    pad = 6
     v0, v1 = max(vv.min() - pad, 0), min(vv.max() + pad + 1, mask.shape[0])
     u0, u1 = max(uu.min() - pad, 0), min(uu.max() + pad + 1, mask.shape[1])
     m = mask[v0:v1, u0:u1]
     d = depth[v0:v1, u0:u1]
-    ring = ndimage.binary_dilation(m, iterations=3) & ~m
+    ring = ndimage.binary_dilation(m, iterations=pad) & ~m
     if not ring.any():
         return False
     near_obj = ndimage.grey_dilation(np.where(m, d, 0.0), size=7)
@@ -163,7 +164,6 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
              noise_model: DepthNoiseModel = D435, support_estimator: str = "footprint") -> Perception:
     """Perceive the scene of ``world`` (a SimWorld) with the arm at ``q`` (7,) [rad], for ``goal``
     (3,) [m] (or a GoalPose, or None). ``seed`` drives the sensor noise and every random choice."""
-    t_start = time.perf_counter()
     qa = _check_q(q)
     g = _check_goal(goal)
     if support_estimator not in SUPPORT_ESTIMATORS:
@@ -173,9 +173,14 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
     det = make_detector(detector, world)
     rng = np.random.default_rng([int(seed), 3])
     timings: dict[str, float] = {}
+    t = time.perf_counter()
+    renderer = _renderer(world)
+    self_filter()
+    setup_s = time.perf_counter() - t  # one-time: creating renderers (not part of a frame's time)
+    t_start = time.perf_counter()
 
     t = time.perf_counter()
-    frame = _renderer(world).render(world.data, rgb=True, depth=True, segmentation=det.needs_segmentation)
+    frame = renderer.render(world.data, rgb=True, depth=True, segmentation=det.needs_segmentation)
     timings["render"] = time.perf_counter() - t
     t = time.perf_counter()
     if noise:
@@ -212,7 +217,7 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
 
     t = time.perf_counter()
     dinp = DetectorInput(rgb=frame.rgb, depth_m=depth, points_base=pts, usable=usable, height_m=height,
-                         above_floor=above, self_removed=sm.removed, floor=plane, sigma_m=sigma,
+                         above_floor=above, floor_threshold_m=floor_thr, self_removed=sm.removed, floor=plane, sigma_m=sigma,
                          intrinsics=frame.intrinsics, T_base_cam=frame.T_base_cam,
                          segmentation=frame.segmentation if det.needs_segmentation else None)
     detections = det.detect(dinp)
@@ -220,6 +225,7 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
 
     t = time.perf_counter()
     cam_pos = frame.T_base_cam[:3, 3]
+    sigma_fn = noise_model.sigma_m if noise else (lambda z: np.full(np.shape(z), IDEAL_SIGMA_M))
     fitted = []
     for dtn in detections:
         m = dtn.mask & valid
@@ -227,8 +233,17 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
         if len(idx) < 10:
             continue
         P = pts.reshape(-1, 3)[idx]
-        geo = fit_object(P, plane, sigma.ravel()[idx], float(np.median(floor_thr.ravel()[idx])), cam_pos, rng)
+        mv, mu = np.divmod(idx, depth.shape[1])
+        geo = fit_object(P, plane, sigma.ravel()[idx], float(np.median(floor_thr.ravel()[idx])), cam_pos, rng,
+                         silhouette=silhouette_fill(mv, mu))
         occl = _occluded(m, depth, sm.removed)
+        if geo.fit.shape == "box":
+            fit2, grown = complete_box(geo.fit, plane, depth, frame.intrinsics, frame.T_base_cam, sigma_fn)
+            if grown > 0:
+                z0 = geo.support_footprint[2]
+                geo = replace(geo, fit=fit2, support_footprint=np.array([fit2.center_xy[0], fit2.center_xy[1], z0]),
+                              extras={**geo.extras, "completed_m": grown})
+                occl = True
         fitted.append((dtn, m, geo, occl))
     timings["fit"] = time.perf_counter() - t
 
@@ -287,6 +302,7 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
     summary = _summary(objects, counts, min_d, vis, view_blocked, g is not None)
     timings["report"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t_start
+    timings["setup"] = setup_s
     fl = FloorEstimate(normal=tuple(_r(plane.normal, 5)), offset_m=_r(plane.offset, 5), inliers=plane.inliers,
                        rms_m=_r(plane.rms_m, 5), fitted=floor_fitted)
     report = SceneReport(

@@ -32,6 +32,7 @@ class DetectorInput:
         height_m: (H, W) height above the fitted floor [m] (NaN without depth).
         above_floor: (H, W) bool, usable pixels higher above the floor than the noise allows
             for a floor point (candidate object pixels).
+        floor_threshold_m: (H, W) that height threshold [m] (grows with the depth noise).
         self_removed: (H, W) bool, the pixels the self filter removed (the arm and its padding).
         floor: the fitted support plane.
         sigma_m: (H, W) the sensor's RMS depth error at each pixel's depth [m].
@@ -46,6 +47,7 @@ class DetectorInput:
     usable: np.ndarray
     height_m: np.ndarray
     above_floor: np.ndarray
+    floor_threshold_m: np.ndarray
     self_removed: np.ndarray
     floor: Plane
     sigma_m: np.ndarray

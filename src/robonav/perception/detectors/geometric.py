@@ -11,8 +11,9 @@ Pipeline, on the measured frame only (never the simulator's segmentation):
    joining a neighbouring core's cluster (the same result as scikit-learn's weighted DBSCAN,
    several times faster here because scikit-learn sums the weights in a Python loop). Objects in
    the scenarios stand at least 3 cm apart, more than ``eps``.
-3. Clusters with fewer than ``MIN_POINTS`` pixels or lower than ``MIN_HEIGHT_M`` are dropped (depth
-   noise on the floor, dropout fringes).
+3. Clusters with fewer than ``MIN_POINTS`` pixels, or whose top (98th percentile of the height)
+   is below ``MIN_HEIGHT_M`` = 2 cm or below twice the local floor band (the floor's noise
+   threshold there), are dropped: correlated depth noise on the floor makes such low blobs.
 4. Occlusion repair: a nearer occluder (the arm, another object) can cut one object's image in
    two. Two clusters are merged when both border the same occluder region in the image, their tops
    are at the same height, and the footprint of the union covers no visible floor (free space
@@ -38,7 +39,7 @@ VOXEL_M = 0.006
 CLUSTER_EPS_M = 0.018
 MIN_WEIGHT = 6
 MIN_POINTS = 40
-MIN_HEIGHT_M = 0.015
+MIN_HEIGHT_M = 0.02
 #: Merge test: tops within this [m] (plus noise), union footprint at most this large [m].
 MERGE_TOP_TOL_M = 0.02
 MERGE_MAX_EXTENT_M = 0.45
@@ -70,20 +71,27 @@ class GeometricDetector:
         labels = labels_vox[inverse]
 
         h, w = cand.shape
-        label_img = np.full((h, w), -1, np.int32)
-        label_img[vv, uu] = labels
+        flat_px = vv * w + uu
+        order = np.argsort(labels, kind="stable")
+        bounds = np.searchsorted(labels[order], np.arange(-1, labels_vox.max() + 2))
+        hflat = frame.height_m.ravel()
         clusters = []
         for k in range(labels_vox.max() + 1):
-            sel = labels == k
-            n = int(sel.sum())
-            if n < MIN_POINTS:
+            sel = order[bounds[k + 1]:bounds[k + 2]]
+            if len(sel) < MIN_POINTS:
                 continue
-            hk = frame.height_m[vv[sel], uu[sel]]
-            if np.percentile(hk, 98) < MIN_HEIGHT_M:
+            px = flat_px[sel]
+            band = float(np.median(frame.floor_threshold_m.ravel()[px]))
+            if np.percentile(hflat[px], 98) < max(MIN_HEIGHT_M, 2.0 * band):
                 continue
-            clusters.append(label_img == k)
+            clusters.append(np.sort(flat_px[sel]))
         clusters = _merge_occlusion_splits(clusters, frame)
-        return [Detection(mask=m, label="", score=1.0, source=self.name) for m in clusters]
+        out = []
+        for idx in clusters:
+            m = np.zeros(h * w, bool)
+            m[idx] = True
+            out.append(Detection(mask=m.reshape(h, w), label="", score=1.0, source=self.name))
+        return out
 
 
 def weighted_dbscan(points: np.ndarray, weights: np.ndarray, eps: float, min_weight: float) -> np.ndarray:
@@ -150,33 +158,38 @@ def _floor_cells_inside(grid_info, centre, ext, yaw, shrink_m: float = 0.015) ->
     return int(np.sum((np.abs(lx) <= ax) & (np.abs(ly) <= ay)))
 
 
-def _ring(mask: np.ndarray, width: int) -> np.ndarray:
-    """Pixels within ``width`` of ``mask`` but not in it (computed on the mask's bounding box)."""
-    vv, uu = np.nonzero(mask)
-    v0, v1 = max(vv.min() - width, 0), min(vv.max() + width + 1, mask.shape[0])
-    u0, u1 = max(uu.min() - width, 0), min(uu.max() + width + 1, mask.shape[1])
-    sub = mask[v0:v1, u0:u1]
-    out = np.zeros_like(mask)
-    out[v0:v1, u0:u1] = ndimage.binary_dilation(sub, iterations=width) & ~sub
-    return out
+def _ring(idx: np.ndarray, shape: tuple[int, int], width: int) -> tuple[np.ndarray, np.ndarray]:
+    """Flat pixel indices within ``width`` of the pixels ``idx`` but not among them."""
+    h, w = shape
+    vv, uu = np.divmod(idx, w)
+    v0, v1 = max(vv.min() - width, 0), min(vv.max() + width + 1, h)
+    u0, u1 = max(uu.min() - width, 0), min(uu.max() + width + 1, w)
+    sub = np.zeros((v1 - v0, u1 - u0), bool)
+    sub[vv - v0, uu - u0] = True
+    ring = ndimage.binary_dilation(sub, iterations=width) & ~sub
+    rv, ru = np.nonzero(ring)
+    return (rv + v0) * w + (ru + u0)
 
 
 def _merge_occlusion_splits(clusters: list[np.ndarray], frame: DetectorInput) -> list[np.ndarray]:
+    """Merge clusters (flat pixel index arrays) that one occluder split (see the module docstring)."""
     if len(clusters) < 2:
         return clusters
-    # occluders: the arm (self-filtered pixels) and every cluster nearer than the pair
+    shape = frame.depth_m.shape
     arm_lab, _ = ndimage.label(ndimage.binary_dilation(frame.self_removed, iterations=2))
-    lab = np.full(clusters[0].shape, -1, np.int32)
-    for k, m in enumerate(clusters):
-        lab[m] = k
+    arm_flat = arm_lab.ravel()
+    lab = np.full(shape[0] * shape[1], -1, np.int32)
+    for k, idx in enumerate(clusters):
+        lab[idx] = k
+    hflat, dflat, sflat = frame.height_m.ravel(), frame.depth_m.ravel(), frame.sigma_m.ravel()
+    pflat = frame.points_base.reshape(-1, 3)
     stats = []
-    for m in clusters:
-        ring = _ring(m, 4)
-        arms = set(np.unique(arm_lab[ring]).tolist()) - {0}
-        neighbours = set(np.unique(lab[ring]).tolist()) - {-1}
-        hk = frame.height_m[m]
-        stats.append(dict(neighbours=neighbours, arms=arms, top=float(np.percentile(hk, 95)), pts=frame.points_base[m],
-                          sigma=float(np.median(frame.sigma_m[m])), depth=float(np.median(frame.depth_m[m]))))
+    for idx in clusters:
+        ring = _ring(idx, shape, 4)
+        stats.append(dict(arms=set(np.unique(arm_flat[ring]).tolist()) - {0},
+                          neighbours=set(np.unique(lab[ring]).tolist()) - {-1},
+                          top=float(np.percentile(hflat[idx], 95)), pts=pflat[idx],
+                          sigma=float(np.median(sflat[idx])), depth=float(np.median(dflat[idx]))))
     grid_info = None
     parent = list(range(len(clusters)))  # union-find
 
@@ -208,8 +221,7 @@ def _merge_occlusion_splits(clusters: list[np.ndarray], frame: DetectorInput) ->
             if _floor_cells_inside(grid_info, centre, ext, yaw) > 3:
                 continue
             parent[root(j)] = root(i)
-    groups: dict[int, np.ndarray] = {}
-    for i, m in enumerate(clusters):
-        r = root(i)
-        groups[r] = groups[r] | m if r in groups else m
-    return list(groups.values())
+    groups: dict[int, list[np.ndarray]] = {}
+    for i, idx in enumerate(clusters):
+        groups.setdefault(root(i), []).append(idx)
+    return [np.sort(np.concatenate(g)) for g in groups.values()]

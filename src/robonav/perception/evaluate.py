@@ -1,0 +1,385 @@
+"""Perception benchmark (``robonav perceive-eval``): reported objects against the truth.
+
+For each scenario and seed the scene is generated, the arm is put at the scene's start, and
+``perceive`` runs once (noise on unless told otherwise, goal = the scene's first goal). Then:
+
+* **visibility** of each true object = its pixels in the ideal segmentation of the full scene
+  (robot and other objects occluding) / its pixels when rendered alone (used to pick the objects
+  that are at least ``MIN_VISIBLE`` = 30 % visible);
+* **matching**: Hungarian assignment (scipy) on the XY distance between reported and true support
+  points, gated at max(true footprint radius, 5 cm);
+* **recall** (objects >= 30 % visible that are matched), **precision** (reported objects that
+  match a true object);
+* **support-point error**: 3D distance between the reported support point and the true one, for our
+  footprint estimator and for the paper's p_i (mean of the ground-support region), side by side;
+* **size error**: mean absolute error of the (long, short, height) extents of the primitive (a
+  cylinder's footprint is (2r, 2r), a sphere's (2r, 2r, 2r)), so it is defined across shapes;
+* **shape accuracy**, **zone accuracy** (true zone = the same rule on the true geometry);
+* **coverage**: fraction of each true object's volume (2000 seeded uniform samples) within
+  ``DEFAULT_INFLATION_M`` = 2 cm (the planning floor of d_safe) of the union of the reported
+  primitives; ``coverage_with_uncertainty`` adds each primitive's ``uncertainty_m`` (planning's
+  lambda_i);
+* **time per frame**: ``perceive`` wall time; ``ms_perception`` excludes the simulated sensor
+  (rendering and noise synthesis), i.e. what runs on a real camera's frame.
+
+Every row is kept (``rows.jsonl``); the summary has medians and 90th percentiles.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from robonav.perception.fitting import primitive_sdf
+from robonav.perception.zones import classify_zone
+from robonav.robot.model import COLLISION_GROUP, VISUAL_GROUP
+from robonav.sensing.camera import CAMERA_NAME, CameraIntrinsics
+from robonav.world.scene import BoxObject, CylinderObject
+
+MIN_VISIBLE = 0.30
+DEFAULT_INFLATION_M = 0.02
+MATCH_GATE_MIN_M = 0.05
+COVERAGE_SAMPLES = 2000
+_HIDDEN_GROUP = 5
+
+#: Targets of issue 3 on S3/S4 with noise on (metric -> (comparison, value)).
+TARGETS = {
+    "recall_visible30": (">=", 0.90),
+    "precision": (">=", 0.95),
+    "support_error_median_m": ("<=", 0.015),
+    "size_error_median_m": ("<=", 0.02),
+    "shape_accuracy": (">=", 0.90),
+    "coverage_mean": (">=", 0.95),
+    "ms_per_frame_median": ("<=", 150.0),
+}
+
+
+# ----------------------------------------------------------------------------- truth helpers
+def true_dims(obj) -> tuple[tuple[float, ...], float]:
+    if isinstance(obj, BoxObject):
+        return tuple(obj.size), float(obj.yaw)
+    if isinstance(obj, CylinderObject):
+        return (obj.radius, obj.height), 0.0
+    return (obj.radius,), 0.0
+
+
+def extents(shape: str, dims) -> np.ndarray:
+    """(long, short, height) extents [m] of a primitive."""
+    if shape == "box":
+        return np.array([max(dims[0], dims[1]), min(dims[0], dims[1]), dims[2]])
+    if shape == "cylinder":
+        return np.array([2 * dims[0], 2 * dims[0], dims[1]])
+    return np.array([2 * dims[0]] * 3)
+
+
+def sample_volume(obj, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` points uniform in a true object's volume (base frame) [m]."""
+    p = np.asarray(obj.position, dtype=float)
+    if isinstance(obj, BoxObject):
+        local = (rng.random((n, 3)) - 0.5) * np.asarray(obj.size)
+        local[:, 2] += obj.size[2] / 2
+        c, s = math.cos(obj.yaw), math.sin(obj.yaw)
+        xy = local[:, :2] @ np.array([[c, s], [-s, c]])
+        return np.column_stack([xy, local[:, 2]]) + p
+    if isinstance(obj, CylinderObject):
+        r = obj.radius * np.sqrt(rng.random(n))
+        t = rng.random(n) * 2 * math.pi
+        return np.column_stack([r * np.cos(t), r * np.sin(t), rng.random(n) * obj.height]) + p
+    d = rng.standard_normal((n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    d *= obj.radius * rng.random((n, 1)) ** (1 / 3)
+    return d + p + np.array([0, 0, obj.radius])
+
+
+class VisibilityRenderer:
+    """Ideal segmentation of a world's camera, for the benchmark's ground truth only."""
+
+    def __init__(self, world, intr: CameraIntrinsics = CameraIntrinsics()):
+        self.world = world
+        self.r = mujoco.Renderer(world.model, intr.height, intr.width)
+        self.cam = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA_NAME)
+
+    def _seg(self, option) -> np.ndarray:
+        self.r.update_scene(self.world.data, camera=self.cam, scene_option=option)
+        self.r.enable_segmentation_rendering()
+        s = self.r.render()
+        self.r.disable_segmentation_rendering()
+        return np.where(s[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), s[..., 0], -1)
+
+    def visible_fractions(self) -> dict[str, float]:
+        m = self.world.model
+        opt = mujoco.MjvOption()
+        opt.geomgroup[COLLISION_GROUP] = 0
+        opt.sitegroup[:] = 0
+        full = self._seg(opt)
+        out = {}
+        alone_opt = mujoco.MjvOption()
+        alone_opt.geomgroup[:] = 0
+        alone_opt.geomgroup[_HIDDEN_GROUP] = 1
+        alone_opt.sitegroup[:] = 0
+        for oid, g in self.world.object_geom.items():
+            saved = int(m.geom_group[g])
+            m.geom_group[g] = _HIDDEN_GROUP
+            alone = self._seg(alone_opt)
+            m.geom_group[g] = saved
+            n_alone = int((alone == g).sum())
+            out[oid] = float((full == g).sum()) / n_alone if n_alone else 0.0
+        return out
+
+    def close(self):
+        self.r.close()
+
+
+# ----------------------------------------------------------------------------- one scene
+def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed: int = 0, robot=None) -> tuple[dict, list[dict]]:
+    """Perceive one scene and compare with its truth: (frame row, object rows)."""
+    from robonav.perception.pipeline import perceive
+    from robonav.robot import load_robot
+    from robonav.world.simulator import SimWorld
+
+    robot = robot or load_robot()
+    world = SimWorld(scene)
+    q = scene.start_q(robot)
+    world.reset(q)
+    goal = np.array(scene.goal(0).position) if scene.goals else None
+    p = perceive(world, q, goal, detector=detector, seed=seed, noise=noise)
+    vis_r = VisibilityRenderer(world)
+    vis = vis_r.visible_fractions()
+    vis_r.close()
+    rep = p.report
+    tcp = np.array(rep.tcp_position)
+    truths = list(scene.objects)
+    objs = rep.objects
+
+    # matching
+    cost = np.full((len(truths), len(objs)), 1e3)
+    for i, t in enumerate(truths):
+        gate = max(t.footprint_radius, MATCH_GATE_MIN_M)
+        for j, o in enumerate(objs):
+            d = math.dist(t.position[:2], o.position[:2])
+            if d <= gate:
+                cost[i, j] = d
+    pairs = {}
+    if len(truths) and len(objs):
+        ri, ci = linear_sum_assignment(cost)
+        pairs = {int(i): int(j) for i, j in zip(ri, ci) if cost[i, j] < 1e3}
+
+    rng = np.random.default_rng([seed, 17])
+    rows = []
+    for i, t in enumerate(truths):
+        dims, yaw = true_dims(t)
+        tz = classify_zone(t.shape, t.position, dims, yaw, goal, tcp).zone
+        samples = sample_volume(t, COVERAGE_SAMPLES, rng)
+        sd = np.full(len(samples), np.inf)
+        sdu = np.full(len(samples), np.inf)
+        for o in objs:
+            d = primitive_sdf(samples, o.shape, o.position, o.dims, o.yaw)
+            sd = np.minimum(sd, d)
+            sdu = np.minimum(sdu, d - o.uncertainty_m)
+        row = dict(kind="truth", scene=scene.name, id=t.id, shape=t.shape, label=t.label, visible=round(vis.get(t.id, 0.0), 4),
+                   true_zone=tz, matched=i in pairs,
+                   coverage=float(np.mean(sd <= DEFAULT_INFLATION_M)),
+                   coverage_with_uncertainty=float(np.mean(sdu <= DEFAULT_INFLATION_M)),
+                   coverage_bare=float(np.mean(sd <= 0.0)))
+        if i in pairs:
+            o = objs[pairs[i]]
+            te, oe = extents(t.shape, dims), extents(o.shape, o.dims)
+            row.update(
+                report_id=o.id, reported_shape=o.shape, reported_zone=o.zone,
+                support_error_m=float(np.linalg.norm(np.array(o.position) - np.array(t.position))),
+                support_error_xy_m=float(math.dist(o.position[:2], t.position[:2])),
+                support_error_paper_m=float(np.linalg.norm(np.array(o.position_paper) - np.array(t.position))),
+                support_error_paper_xy_m=float(math.dist(o.position_paper[:2], t.position[:2])),
+                size_error_m=float(np.mean(np.abs(te - oe))),
+                shape_correct=o.shape == t.shape, zone_correct=o.zone == tz,
+                uncertainty_m=o.uncertainty_m, occluded=o.occluded, points=o.points)
+            if t.shape == "box" and o.shape == "box":
+                dyaw = (o.yaw - yaw) % (math.pi / 2)
+                row["yaw_error_rad"] = float(min(dyaw, math.pi / 2 - dyaw))
+        rows.append(row)
+    matched_reports = set(pairs.values())
+    for j, o in enumerate(objs):
+        if j not in matched_reports:
+            rows.append(dict(kind="false_positive", scene=scene.name, id=o.id, shape=o.shape, points=o.points,
+                             position=list(o.position), zone=o.zone))
+    ms = 1000 * rep.timing_s.get("total", 0.0)
+    ms_sensor = 1000 * (rep.timing_s.get("render", 0.0) + rep.timing_s.get("noise", 0.0))
+    frame = dict(kind="frame", scene=scene.name, reported=len(objs), truths=len(truths), ms=ms, ms_perception=ms - ms_sensor,
+                 timing_s=rep.timing_s, safe_to_move=rep.safe_to_move, visible_fraction=rep.workspace_visible_fraction)
+    return frame, rows
+
+
+# ----------------------------------------------------------------------------- summary
+def _pct(vals, q):
+    return float(np.percentile(vals, q)) if len(vals) else None
+
+
+def summarise(frames: list[dict], rows: list[dict]) -> dict:
+    truths = [r for r in rows if r["kind"] == "truth"]
+    vis30 = [r for r in truths if r["visible"] >= MIN_VISIBLE]
+    matched = [r for r in vis30 if r["matched"]]
+    fps = [r for r in rows if r["kind"] == "false_positive"]
+    n_rep = sum(f["reported"] for f in frames)
+    ms = [f["ms"] for f in frames]
+    msp = [f["ms_perception"] for f in frames]
+    out = dict(
+        frames=len(frames), true_objects=len(truths), visible30=len(vis30), reported=n_rep, false_positives=len(fps),
+        recall_visible30=len(matched) / len(vis30) if vis30 else None,
+        recall_all=sum(r["matched"] for r in truths) / len(truths) if truths else None,
+        precision=(n_rep - len(fps)) / n_rep if n_rep else None,
+        support_error_median_m=_pct([r["support_error_m"] for r in matched], 50),
+        support_error_p90_m=_pct([r["support_error_m"] for r in matched], 90),
+        support_error_paper_median_m=_pct([r["support_error_paper_m"] for r in matched], 50),
+        support_error_paper_p90_m=_pct([r["support_error_paper_m"] for r in matched], 90),
+        support_error_xy_median_m=_pct([r["support_error_xy_m"] for r in matched], 50),
+        support_error_paper_xy_median_m=_pct([r["support_error_paper_xy_m"] for r in matched], 50),
+        size_error_median_m=_pct([r["size_error_m"] for r in matched], 50),
+        size_error_p90_m=_pct([r["size_error_m"] for r in matched], 90),
+        yaw_error_median_rad=_pct([r["yaw_error_rad"] for r in matched if "yaw_error_rad" in r], 50),
+        shape_accuracy=float(np.mean([r["shape_correct"] for r in matched])) if matched else None,
+        zone_accuracy=float(np.mean([r["zone_correct"] for r in matched])) if matched else None,
+        coverage_mean=float(np.mean([r["coverage"] for r in vis30])) if vis30 else None,
+        coverage_p10=_pct([r["coverage"] for r in vis30], 10),
+        coverage_with_uncertainty_mean=float(np.mean([r["coverage_with_uncertainty"] for r in vis30])) if vis30 else None,
+        coverage_bare_mean=float(np.mean([r["coverage_bare"] for r in vis30])) if vis30 else None,
+        uncertainty_median_m=_pct([r["uncertainty_m"] for r in matched], 50),
+        ms_per_frame_median=_pct(ms, 50), ms_per_frame_p90=_pct(ms, 90),
+        ms_perception_median=_pct(msp, 50), ms_perception_p90=_pct(msp, 90),
+    )
+    return out
+
+
+@dataclass
+class BenchmarkResult:
+    config: dict
+    frames: list[dict] = field(default_factory=list)
+    rows: list[dict] = field(default_factory=list)
+    summary: dict = field(default_factory=dict)
+
+
+def run_benchmark(scenarios: list[str], n_scenes: int, detector: str = "geometric", noise: bool = True,
+                  first_seed: int = 0, progress: bool = False) -> BenchmarkResult:
+    from robonav.robot import load_robot
+    from robonav.world.scenarios import generate_scenario
+
+    robot = load_robot()
+    res = BenchmarkResult(config=dict(scenarios=scenarios, scenes=n_scenes, detector=detector, noise=noise,
+                                      first_seed=first_seed, min_visible=MIN_VISIBLE,
+                                      default_inflation_m=DEFAULT_INFLATION_M))
+    jobs = [(s, first_seed + k) for s in scenarios for k in range(n_scenes)]
+    bar = None
+    if progress:
+        from rich.progress import Progress
+
+        bar = Progress(transient=True)
+        bar.start()
+        task = bar.add_task("perceive-eval", total=len(jobs))
+    try:
+        for name, seed in jobs:
+            scene = generate_scenario(name, seed)
+            frame, rows = evaluate_scene(scene, detector=detector, noise=noise, seed=seed, robot=robot)
+            frame["scenario"] = name
+            for r in rows:
+                r["scenario"] = name
+            res.frames.append(frame)
+            res.rows.extend(rows)
+            if bar is not None:
+                bar.advance(task)
+    finally:
+        if bar is not None:
+            bar.stop()
+    groups = {s: s for s in scenarios}
+    for s in scenarios:
+        res.summary[s] = summarise([f for f in res.frames if f["scenario"] == s], [r for r in res.rows if r["scenario"] == s])
+    target_set = [s for s in scenarios if s in ("S3", "S4")]
+    if target_set:
+        key = "+".join(target_set)
+        res.summary[key] = summarise([f for f in res.frames if f["scenario"] in target_set],
+                                     [r for r in res.rows if r["scenario"] in target_set])
+        res.summary["targets"] = {"on": key, **{m: _judge(res.summary[key].get(m), *t) for m, t in TARGETS.items()}}
+    res.summary["all"] = summarise(res.frames, res.rows)
+    del groups
+    return res
+
+
+def _judge(value, op, target) -> dict:
+    ok = None if value is None else (value >= target if op == ">=" else value <= target)
+    return {"value": value, "target": f"{op} {target}", "met": ok}
+
+
+def write_results(res: BenchmarkResult, out: str | Path) -> None:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    from robonav.commands.common import to_jsonable
+
+    (out / "eval.json").write_text(json.dumps(to_jsonable({"config": res.config, "summary": res.summary}), indent=2) + "\n")
+    with (out / "rows.jsonl").open("w") as fh:
+        for r in res.frames + res.rows:
+            fh.write(json.dumps(to_jsonable(r)) + "\n")
+
+
+_ROWS = [
+    ("recall (>=30 % visible)", "recall_visible30", "{:.3f}"),
+    ("recall (all)", "recall_all", "{:.3f}"),
+    ("precision", "precision", "{:.3f}"),
+    ("support err median [cm] (ours)", "support_error_median_m", "cm"),
+    ("support err p90 [cm] (ours)", "support_error_p90_m", "cm"),
+    ("support err median [cm] (paper p_i)", "support_error_paper_median_m", "cm"),
+    ("support err p90 [cm] (paper p_i)", "support_error_paper_p90_m", "cm"),
+    ("size err median [cm]", "size_error_median_m", "cm"),
+    ("size err p90 [cm]", "size_error_p90_m", "cm"),
+    ("yaw err median [deg]", "yaw_error_median_rad", "deg"),
+    ("shape accuracy", "shape_accuracy", "{:.3f}"),
+    ("zone accuracy", "zone_accuracy", "{:.3f}"),
+    ("coverage (+2 cm) mean", "coverage_mean", "{:.3f}"),
+    ("coverage (+2 cm) p10", "coverage_p10", "{:.3f}"),
+    ("coverage (+2 cm + u_i) mean", "coverage_with_uncertainty_mean", "{:.3f}"),
+    ("uncertainty u_i median [cm]", "uncertainty_median_m", "cm"),
+    ("ms/frame median (all)", "ms_per_frame_median", "{:.0f}"),
+    ("ms/frame p90 (all)", "ms_per_frame_p90", "{:.0f}"),
+    ("ms/frame median (no sensor sim)", "ms_perception_median", "{:.0f}"),
+    ("objects >=30 % visible / reported", None, None),
+]
+
+
+def _fmt(v, f):
+    if v is None:
+        return "-"
+    if f == "cm":
+        return f"{100 * v:.2f}"
+    if f == "deg":
+        return f"{math.degrees(v):.1f}"
+    return f.format(v)
+
+
+def print_summary(res: BenchmarkResult) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    cols = [k for k in res.summary if k not in ("targets",)]
+    t = Table(title=f"perceive-eval: detector={res.config['detector']}, noise={'on' if res.config['noise'] else 'off'}, "
+                    f"{res.config['scenes']} scenes per scenario")
+    t.add_column("metric")
+    for c in cols:
+        t.add_column(c, justify="right")
+    targets = res.summary.get("targets", {})
+    if targets:
+        t.add_column(f"target ({targets['on']})", justify="right")
+    for name, key, f in _ROWS:
+        if key is None:
+            vals = [f"{res.summary[c]['visible30']} / {res.summary[c]['reported']}" for c in cols]
+            t.add_row(name, *vals, *([""] if targets else []))
+            continue
+        vals = [_fmt(res.summary[c].get(key), f) for c in cols]
+        extra = []
+        if targets:
+            tg = targets.get(key)
+            extra = [("" if tg is None else f"{tg['target']} {'ok' if tg['met'] else 'MISS'}")]
+        t.add_row(name, *vals, *extra)
+    Console().print(t)

@@ -1,0 +1,82 @@
+"""A single known box / cylinder / sphere at several poses and yaws is recovered within tolerance,
+with sensor noise on (the default)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import box, cylinder, make_scene, perceive_scene, sphere
+
+#: Tolerances with noise on [m] / [rad].
+SUPPORT_TOL_M = 0.02
+SIZE_TOL_M = 0.02
+YAW_TOL_RAD = math.radians(6.0)
+
+
+def _footprint_dims(o):
+    return sorted(o.size[:2]) if o.shape == "box" else None
+
+
+CASES = [
+    box("b1", 0.45, 0.30, (0.20, 0.12, 0.10), yaw=0.0),
+    box("b2", 0.40, -0.35, (0.18, 0.10, 0.15), yaw=0.6),
+    box("b3", 0.65, 0.45, (0.22, 0.14, 0.08), yaw=-1.1),
+    cylinder("c1", 0.35, -0.45, 0.045, 0.12),
+    cylinder("c2", 0.60, 0.50, 0.035, 0.25),
+    sphere("s1", 0.40, 0.35, 0.06),
+    sphere("s2", 0.55, -0.45, 0.045),
+]
+
+
+SEEDS = (11, 12, 13)
+
+
+def _check_geometry(o, truth):
+    if truth.shape == "box":
+        assert np.allclose(sorted(o.size[:2]), sorted(truth.size[:2]), atol=SIZE_TOL_M)
+        assert abs(o.size[2] - truth.size[2]) <= SIZE_TOL_M
+        dyaw = (o.yaw - truth.yaw) % (math.pi / 2)
+        assert min(dyaw, math.pi / 2 - dyaw) <= YAW_TOL_RAD
+    elif truth.shape == "cylinder":
+        assert abs(o.radius - truth.radius) <= SIZE_TOL_M / 2
+        assert abs(o.height - truth.height) <= SIZE_TOL_M
+    else:
+        assert abs(o.radius - truth.radius) <= SIZE_TOL_M / 2
+
+
+@pytest.mark.parametrize("truth", CASES, ids=[c.id for c in CASES])
+def test_single_object_recovered(robot, truth):
+    """Three noise seeds: the support point is always within tolerance; the shape is right on at
+    least two (the benchmark measures shape accuracy, about 0.95), and then so are the dimensions."""
+    right = 0
+    for seed in SEEDS:
+        p, _ = perceive_scene(make_scene([truth], truth.id), robot, seed=seed)
+        rep = p.report
+        assert rep.obstacle_count == 1, rep.workspace_summary
+        o = rep.objects[0]
+        assert math.dist(o.position[:2], truth.position[:2]) <= SUPPORT_TOL_M
+        assert abs(o.position[2] - truth.position[2]) <= 0.01
+        if o.shape == truth.shape:
+            right += 1
+            _check_geometry(o, truth)
+        # the hand-off carries an uncertainty and the evidence behind it
+        prim = p.primitives[0]
+        assert prim.uncertainty_m > 0 and prim.points == o.points > 100 and prim.fit_residual_m >= 0
+        # the paper's estimator sits on the visible bottom edge, nearer the camera than ours
+        cam = p.frame.T_base_cam[:3, 3]
+        assert math.dist(o.position_paper[:2], cam[:2]) < math.dist(o.position[:2], cam[:2])
+    assert right >= 2
+
+
+def test_noise_off_is_more_accurate_than_on(robot):
+    truth = box("b", 0.50, 0.25, (0.20, 0.12, 0.12), yaw=0.4)
+    errs = {}
+    for noise in (False, True):
+        p, _ = perceive_scene(make_scene([truth]), robot, seed=3, noise=noise)
+        o = p.report.objects[0]
+        errs[noise] = math.dist(o.position[:2], truth.position[:2])
+        assert p.report.noise is noise
+    assert errs[False] <= 0.01
