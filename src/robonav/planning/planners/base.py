@@ -1,0 +1,185 @@
+"""The planner interface: one ``solve`` per planner, one :func:`plan` that wraps it.
+
+``plan(start, goal_configs, scene, time_budget, seed, planner=...)`` runs, for every planner:
+
+1. input checks: the start must be valid (else ``invalid_start``); goal configurations that are
+   invalid in the scene are dropped (none left: ``invalid_goal``);
+2. a direct connection start -> goal (the certified straight segment) for each goal;
+3. the planner proper (``Planner.solve``) within what is left of the budget;
+4. simplification with OMPL's ``PathSimplifier`` (BiTRRT: on a scene tightened by the raw path's
+   clearance, so the shortcuts keep the clearance it found);
+5. validation of the final path with conservative advancement: a path that fails is never
+   returned as a solution (status ``invalid``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Protocol, Sequence
+
+import numpy as np
+
+from robonav.planning.scene import PlanningScene
+from robonav.planning.validation import ValidationReport, check_segment, validate_path
+
+#: Status values of a :class:`PlanResult`.
+STATUSES = ("exact", "invalid_start", "invalid_goal", "timeout", "invalid", "error")
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """What a planner returns.
+
+    Attributes:
+        planner: registry name.
+        status: one of ``STATUSES``; ``exact`` means ``path`` is a validated solution.
+        path: joint waypoints (list of (7,) [rad]) after simplification, start first; [] if none.
+        raw_path: the planner's path before simplification.
+        goal_index: index (into the goal configurations passed in) of the goal reached.
+        planning_time_s: wall time of the whole call [s] (planning + simplification + validation).
+        timings: per stage [s]: ``direct``, ``solve``, ``simplify``, ``validate``.
+        n_checked_states: collision passes during the call (all stages).
+        check_time_s: wall time spent in those passes [s].
+        path_length_rad: joint-space length of ``path``.
+        min_clearance_m: smallest believed clearance phi = d_i - sigma_i along ``path`` [m].
+        validation: the final :class:`ValidationReport`.
+        direct: the path is the direct segment (the planner was not needed).
+        message: human-readable detail.
+    """
+
+    planner: str
+    status: str
+    path: list = field(default_factory=list)
+    raw_path: list = field(default_factory=list)
+    goal_index: int | None = None
+    planning_time_s: float = 0.0
+    timings: dict = field(default_factory=dict)
+    n_checked_states: int = 0
+    check_time_s: float = 0.0
+    path_length_rad: float = 0.0
+    min_clearance_m: float = float("nan")
+    validation: ValidationReport | None = None
+    direct: bool = False
+    message: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "exact" and bool(self.path)
+
+    @property
+    def checked_states_per_s(self) -> float:
+        return self.n_checked_states / self.check_time_s if self.check_time_s > 0 else float("nan")
+
+
+class Planner(Protocol):
+    """A planner: finds a raw collision-free path (validity via ``scene``) within a deadline."""
+
+    name: str
+
+    def solve(self, start: np.ndarray, goals: Sequence[np.ndarray], scene: PlanningScene,
+              deadline: float, seed: int, max_checks: int | None) -> tuple[list[np.ndarray], int | None, str]:
+        """Raw path (start ... goal), index of the goal reached (None: no path), message."""
+
+    def simplify(self, path: list[np.ndarray], scene: PlanningScene, deadline: float, seed: int) -> list[np.ndarray]:
+        """A shorter valid path through the same free space."""
+
+
+def path_length(path: Sequence[np.ndarray]) -> float:
+    return float(sum(np.linalg.norm(np.asarray(b) - np.asarray(a)) for a, b in zip(path[:-1], path[1:])))
+
+
+def planning_bounds(scene: PlanningScene, start: np.ndarray, goals: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Joint bounds for sampling [rad]: the limits; for the continuous joints (+-2 pi) a window of
+    +-pi around the start and goals, which contains every motion that does not wind a joint."""
+    lo = scene.q_lower.copy()
+    hi = scene.q_upper.copy()
+    pts = np.vstack([start] + list(goals))
+    for j in range(7):
+        if hi[j] - lo[j] > 2 * math.pi + 1e-6:
+            lo[j] = max(lo[j], float(pts[:, j].min()) - math.pi)
+            hi[j] = min(hi[j], float(pts[:, j].max()) + math.pi)
+    return lo, hi
+
+
+def plan_with(planner: Planner, start, goal_configs, scene: PlanningScene, time_budget: float = 1.0,
+              seed: int = 0, max_checks: int | None = None, seed_path: Sequence[np.ndarray] | None = None,
+              try_direct: bool = True) -> PlanResult:
+    """Run ``planner`` with the common pre/post-processing (see module doc)."""
+    t0 = time.perf_counter()
+    deadline = t0 + max(float(time_budget), 1e-3)
+    n0, tc0 = scene.n_checked, scene.check_time_s
+    timings = {"direct": 0.0, "solve": 0.0, "simplify": 0.0, "validate": 0.0}
+    start = np.asarray(start, dtype=float)
+    goals_in = [np.asarray(g, dtype=float) for g in goal_configs]
+
+    def result(status, path=(), raw=(), gi=None, report=None, direct=False, message=""):
+        path = [np.asarray(q, dtype=float) for q in path]
+        return PlanResult(
+            planner=planner.name, status=status, path=path, raw_path=[np.asarray(q, dtype=float) for q in raw],
+            goal_index=gi, planning_time_s=time.perf_counter() - t0, timings=timings,
+            n_checked_states=scene.n_checked - n0, check_time_s=scene.check_time_s - tc0,
+            path_length_rad=path_length(path) if path else 0.0,
+            min_clearance_m=report.min_clearance_m if report is not None else float("nan"),
+            validation=report, direct=direct, message=message)
+
+    if not scene.is_valid(start):
+        bad = ", ".join(f"{k} ({v * 1000:.1f} mm)" for k, v in scene.violations(start)) or "uncertified"
+        return result("invalid_start", message=f"start configuration violates: {bad}")
+    valid_goals = [(i, g) for i, g in enumerate(goals_in) if scene.is_valid(g)]
+    if not valid_goals:
+        return result("invalid_goal", message=f"none of the {len(goals_in)} goal configurations is valid")
+
+    raw: list[np.ndarray] = []
+    gi: int | None = None
+    direct = False
+    # a remembered path first (from memory): start -> its interior -> nearest valid goal
+    if seed_path:
+        interior = [np.asarray(q, dtype=float) for q in list(seed_path)[1:-1]]
+        tail = np.asarray(seed_path[-1], dtype=float)
+        gi_s, g_s = min(valid_goals, key=lambda ig: float(np.linalg.norm(ig[1] - tail)))
+        cand = [start] + interior + [g_s]
+        ts = time.perf_counter()
+        if validate_path(scene, cand).ok:
+            raw, gi = cand, gi_s
+        timings["direct"] += time.perf_counter() - ts
+    if not raw and try_direct:
+        ts = time.perf_counter()
+        for i, g in sorted(valid_goals, key=lambda ig: float(np.linalg.norm(ig[1] - start))):
+            if check_segment(scene, start, g):
+                raw, gi, direct = [start, g], i, True
+                break
+        timings["direct"] += time.perf_counter() - ts
+    if not raw:
+        ts = time.perf_counter()
+        sub_goals = [g for _, g in valid_goals]
+        try:
+            raw, k, msg = planner.solve(start, sub_goals, scene, deadline, seed, max_checks)
+        except Exception as e:  # a planner bug must not turn into an unsafe path
+            timings["solve"] = time.perf_counter() - ts
+            return result("error", message=f"{planner.name} failed: {type(e).__name__}: {e}")
+        timings["solve"] = time.perf_counter() - ts
+        if k is None or not raw:
+            return result("timeout", message=msg or f"{planner.name} found no path within {time_budget:.2f} s")
+        gi = valid_goals[k][0]
+    path = list(raw)
+    if len(path) > 2:
+        ts = time.perf_counter()
+        try:
+            path = planner.simplify(list(raw), scene, max(deadline, time.perf_counter() + 0.25), seed)
+        except Exception:
+            path = list(raw)
+        timings["simplify"] = time.perf_counter() - ts
+    ts = time.perf_counter()
+    report = validate_path(scene, path)
+    if not report.ok and path is not raw:
+        # the simplified path failed the independent check: fall back to the raw path
+        report_raw = validate_path(scene, raw)
+        if report_raw.ok:
+            path, report = list(raw), report_raw
+    timings["validate"] = time.perf_counter() - ts
+    if not report.ok:
+        return result("invalid", raw=raw, gi=gi, report=report,
+                      message=f"path failed validation at segment {report.failed_index}: {report.reason}")
+    return result("exact", path=path, raw=raw, gi=gi, report=report, direct=direct)

@@ -1,0 +1,209 @@
+"""OMPL's geometric planners (RRTConnect, RRT*, PRM, ...) on the planning scene.
+
+State validity and motion validity are the scene's (exact clearance; conservative advancement
+for motions), plugged into OMPL as a ``StateValidityChecker`` and a ``MotionValidator`` subclass,
+so OMPL never accepts an edge by discrete sampling. Goals are several IK solutions
+(``ob.GoalStates``). Simplification is OMPL's ``PathSimplifier`` on the same validators.
+
+Determinism: OMPL seeds every random generator it creates from a global seed generator;
+``ou.RNG.setSeed`` re-seeds that generator (OMPL logs that sampling "will not be deterministic"
+because generators created earlier are unaffected; ours are all created after the call), so the
+same seed and scene give the same path, unless the wall-clock budget cuts a run short.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable, Sequence
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from robonav.planning.planners.base import planning_bounds
+from robonav.planning.scene import PlanningScene
+from robonav.planning.validation import check_segment
+
+ou.setLogLevel(ou.LOG_NONE)
+
+#: Default extension range [rad] of the tree planners (joint-space distance per extension).
+DEFAULT_RANGE_RAD = 1.0
+
+
+def _q(state) -> np.ndarray:
+    return np.array([state[0], state[1], state[2], state[3], state[4], state[5], state[6]])
+
+
+class _Validity(ob.StateValidityChecker):
+    def __init__(self, si, scene: PlanningScene):
+        super().__init__(si)
+        self.scene = scene
+
+    def isValid(self, state) -> bool:  # noqa: N802 (OMPL name)
+        return self.scene.is_valid(_q(state))
+
+    def clearance(self, state) -> float:
+        return self.scene.slack(_q(state))
+
+
+class _Motion(ob.MotionValidator):
+    def __init__(self, si, scene: PlanningScene):
+        super().__init__(si)
+        self.scene = scene
+
+    def checkMotion(self, s1, s2) -> bool:  # noqa: N802 (OMPL name)
+        return check_segment(self.scene, _q(s1), _q(s2))
+
+
+class _Problem:
+    """One OMPL problem: space, space information, validators, start and goal states."""
+
+    def __init__(self, scene: PlanningScene, start: np.ndarray, goals: Sequence[np.ndarray], seed: int,
+                 bounds: tuple[np.ndarray, np.ndarray] | None = None):
+        # re-seed OMPL's seed generator before anything allocates a random generator
+        ou.RNG.setSeed(int(seed) % 2_000_000_000 + 1)
+        lo, hi = bounds if bounds is not None else planning_bounds(scene, start, goals)
+        self.space = ob.RealVectorStateSpace(7)
+        b = ob.RealVectorBounds(7)
+        for j in range(7):
+            b.setLow(j, float(lo[j]))
+            b.setHigh(j, float(hi[j]))
+        self.space.setBounds(b)
+        self.si = ob.SpaceInformation(self.space)
+        self.validity = _Validity(self.si, scene)
+        self.motion = _Motion(self.si, scene)
+        self.si.setStateValidityChecker(self.validity)
+        self.si.setMotionValidator(self.motion)
+        self.si.setStateValidityCheckingResolution(0.005)
+        self.si.setup()
+        self.pdef = ob.ProblemDefinition(self.si)
+        self._states = []
+        self.pdef.addStartState(self.state(start))
+        self.goal = ob.GoalStates(self.si)
+        for g in goals:
+            self.goal.addState(self.state(g))
+        self.pdef.setGoal(self.goal)
+        self.goals = [np.asarray(g, dtype=float) for g in goals]
+
+    def state(self, q: np.ndarray):
+        s = self.si.allocState()
+        for j in range(7):
+            s[j] = float(q[j])
+        self._states.append(s)
+        return s
+
+    def path_from(self, path) -> list[np.ndarray]:
+        return [_q(path.getState(i)) for i in range(path.getStateCount())]
+
+    def path_to(self, qs: Sequence[np.ndarray]):
+        p = og.PathGeometric(self.si)
+        for q in qs:
+            p.append(self.state(q))
+        return p
+
+    def goal_index(self, q_end: np.ndarray) -> int | None:
+        d = [float(np.max(np.abs(q_end - g))) for g in self.goals]
+        k = int(np.argmin(d))
+        return k if d[k] < 1e-6 else None
+
+    def close(self) -> None:
+        # the Python wrappers own the states allocated here (freeing them too would double-free)
+        self._states = []
+
+
+def _terminator(deadline: float, scene: PlanningScene, max_checks: int | None) -> Callable[[], bool]:
+    n0 = scene.n_checked
+
+    def done() -> bool:
+        if time.perf_counter() >= deadline:
+            return True
+        return max_checks is not None and scene.n_checked - n0 >= max_checks
+
+    return done
+
+
+#: Collision passes the simplifier may spend beyond its first full round (deterministic budget).
+SIMPLIFY_MAX_CHECKS = 3000
+
+
+def ompl_simplify(scene: PlanningScene, path: list[np.ndarray], deadline: float, seed: int,
+                  bounds: tuple[np.ndarray, np.ndarray] | None = None,
+                  max_checks: int = SIMPLIFY_MAX_CHECKS) -> list[np.ndarray]:
+    """OMPL ``PathSimplifier.simplify`` (vertex reduction, shortcutting, vertex collapsing,
+    B-spline smoothing, check-and-repair) on ``path`` with the scene's validators.
+
+    It always completes one round; further rounds stop at ``deadline`` or after ``max_checks``
+    collision passes (a count, so the result does not depend on the machine's load)."""
+    if bounds is None:
+        bounds = (scene.q_lower, scene.q_upper)
+    prob = _Problem(scene, path[0], [path[-1]], seed + 7919, bounds)
+    try:
+        p = prob.path_to(path)
+        ps = og.PathSimplifier(prob.si, prob.goal)
+        t_end = max(deadline, time.perf_counter() + 0.05)
+        n_end = scene.n_checked + max_checks
+        ptc = ob.PlannerTerminationCondition(lambda: time.perf_counter() >= t_end or scene.n_checked >= n_end)
+        ps.simplify(p, ptc, True)
+        out = prob.path_from(p)
+        out[0] = np.asarray(path[0], dtype=float)
+        out[-1] = np.asarray(path[-1], dtype=float)
+        return out
+    finally:
+        prob.close()
+
+
+class OMPLPlanner:
+    """A registry entry for one OMPL geometric planner class."""
+
+    def __init__(self, name: str, factory: Callable, configure: Callable | None = None, anytime: bool = False):
+        self.name = name
+        self._factory = factory
+        self._configure = configure
+        #: asymptotically optimal planners use the whole budget (they keep improving the path)
+        self.anytime = anytime
+
+    def solve(self, start, goals, scene, deadline, seed, max_checks):
+        prob = _Problem(scene, start, goals, seed)
+        try:
+            planner = self._factory(prob.si)
+            if self._configure is not None:
+                self._configure(planner)
+            planner.setProblemDefinition(prob.pdef)
+            planner.setup()
+            planner.solve(ob.PlannerTerminationCondition(_terminator(deadline, scene, max_checks)))
+            if not prob.pdef.hasExactSolution():
+                return [], None, f"{self.name}: no exact solution within the budget"
+            path = prob.path_from(prob.pdef.getSolutionPath())
+            k = prob.goal_index(path[-1])
+            if k is None:
+                return [], None, f"{self.name}: the solution does not end at a goal configuration"
+            return path, k, ""
+        finally:
+            prob.close()
+
+    def simplify(self, path, scene, deadline, seed):
+        return ompl_simplify(scene, path, deadline, seed)
+
+
+def _ranged(r: float = DEFAULT_RANGE_RAD):
+    def cfg(p):
+        p.setRange(r)
+    return cfg
+
+
+def ompl_registry() -> dict[str, OMPLPlanner]:
+    """The OMPL planners worth having for a 7-DOF arm in clutter (all bound in OMPL's wheels)."""
+    entries = [
+        OMPLPlanner("RRTConnect", og.RRTConnect, _ranged()),
+        OMPLPlanner("RRT", og.RRT, _ranged()),
+        OMPLPlanner("KPIECE1", og.KPIECE1, _ranged()),
+        OMPLPlanner("BKPIECE1", og.BKPIECE1, _ranged()),
+        OMPLPlanner("PRM", og.PRM),
+        OMPLPlanner("RRTstar", og.RRTstar, _ranged(), anytime=True),
+        OMPLPlanner("InformedRRTstar", og.InformedRRTstar, _ranged(), anytime=True),
+        OMPLPlanner("PRMstar", og.PRMstar, anytime=True),
+        OMPLPlanner("BITstar", og.BITstar, anytime=True),
+        OMPLPlanner("AORRTC", og.AORRTC, anytime=True),
+    ]
+    return {e.name: e for e in entries}

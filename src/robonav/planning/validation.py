@@ -1,0 +1,330 @@
+"""Validation with a guarantee: conservative advancement (CA) on exact clearances.
+
+MuJoCo/MoveIt-style checking samples an edge at a fixed joint resolution and can step over a
+thin obstacle. Here a motion is accepted only if *every* configuration on it is valid:
+
+    At a checked configuration q, every pair (robot geom, obstacle / floor / other robot geom)
+    has slack e = distance - requirement >= 0 (exact, see :mod:`robonav.planning.scene`); a pair
+    farther than the look-ahead L has e >= L. Along a straight joint segment q(s) = qa + s (qb - qa),
+    s in [0, 1], a point of robot link k moves at most  s * sum_{j<=k} R[j, k] |qb_j - qa_j|  (and
+    relative to link a < b at most  s * sum_{a<j<=b} R[j, b] |dq_j|), see :class:`LeverArms`.
+    Distances between sets change no faster than their points move, so the pair stays valid for
+    ds <= e / rate_pair. CA steps s by  ds = min( L / max rate, min over reported pairs e / rate_pair )
+    from s = 0 until it reaches the interval certified from the end state s = 1.
+
+The guarantee: an accepted segment keeps distance >= sigma_i to every obstacle (and the floor and
+self requirements) at every s in [0, 1], not only at the checked states. A 1 cm wall inflated by
+sigma_i >= 2 cm is a 5 cm thick forbidden slab; no accepted motion crosses it, whatever the joint
+step. When the certified Cartesian advance falls below ``MIN_ADVANCE_M`` (the robot grazes the
+inflated surface) the motion is rejected: CA never accepts what it cannot certify.
+
+The same bound certifies timed trajectories sampled at the control rate (linear interpolation
+between samples, which is what the controller tracks): :func:`check_samples` jumps over as many
+samples as the slack allows, using prefix sums of the per-pair travel bound, and can move the
+obstacles along their predicted (constant-velocity) paths, adding their speed to the bound.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from robonav.planning.scene import FLOOR_ID, SELF_ID, PlanningScene
+
+#: CA rejects a motion when it cannot certify at least this much Cartesian travel [m] per step.
+MIN_ADVANCE_M = 1e-4
+#: CA gives up on a single motion after this many states (it then rejects it).
+MAX_STATES_PER_MOTION = 20000
+
+
+@dataclass(frozen=True)
+class ValidationReport:
+    """Result of validating a path or a trajectory.
+
+    Attributes:
+        ok: every configuration on it (continuously) satisfies every requirement.
+        n_states: states evaluated (collision passes).
+        min_slack_m: smallest distance-minus-requirement seen at a checked state [m] (any pair,
+            capped at the look-ahead).
+        min_clearance_m: smallest phi = d_i - sigma_i over obstacles at a checked state [m] (the
+            believed clearance to the inflated obstacles; capped at the look-ahead).
+        failed_index: index of the segment / sample where validation failed (None if ok).
+        failed_q: the configuration where it failed (None if ok).
+        reason: what failed (an obstacle id, "floor", "self", "limits", "uncertified"), "" if ok.
+    """
+
+    ok: bool
+    n_states: int
+    min_slack_m: float
+    min_clearance_m: float
+    failed_index: int | None = None
+    failed_q: np.ndarray | None = None
+    reason: str = ""
+
+    def __bool__(self) -> bool:
+        return self.ok
+
+
+@dataclass
+class _Tally:
+    n: int = 0
+    min_slack: float = float("inf")
+    min_clear: float = float("inf")
+    reason: str = ""
+    bad_q: np.ndarray | None = None
+
+    def take(self, scene: PlanningScene, r, q) -> float:
+        """Record one evaluation; returns its min slack (lookahead if nothing was reported)."""
+        self.n += 1
+        la = scene.lookahead_m
+        if r is None:
+            self.min_slack = min(self.min_slack, la)
+            self.min_clear = min(self.min_clear, la)
+            return la
+        slack, _, obstacle = r
+        ms = min(slack)
+        self.min_slack = min(self.min_slack, ms, la)
+        for s, o in zip(slack, obstacle):
+            if o >= 0 and s < self.min_clear:
+                self.min_clear = s
+        if ms < 0 and not self.reason:
+            k = slack.index(ms)
+            o = obstacle[k]
+            self.reason = scene.obstacles[o].id if o >= 0 else (FLOOR_ID if o == -2 else SELF_ID)
+            self.bad_q = np.array(q, dtype=float)
+        return ms
+
+    def report(self, ok: bool, scene: PlanningScene, index: int | None = None, q=None, reason: str = "") -> ValidationReport:
+        la = scene.lookahead_m
+        return ValidationReport(
+            ok=ok, n_states=self.n,
+            min_slack_m=float(min(self.min_slack, la)) if self.n else la,
+            min_clearance_m=float(min(self.min_clear, la)) if self.n else la,
+            failed_index=None if ok else index,
+            failed_q=None if ok else (self.bad_q if self.bad_q is not None else (None if q is None else np.asarray(q, dtype=float))),
+            reason="" if ok else (reason or self.reason or "uncertified"))
+
+
+def _step(r, rates: list, rmax: float, la: float) -> tuple[float, float]:
+    """(min slack, certified parameter step) for one evaluation under per-code ``rates``."""
+    ds = la / rmax
+    if r is None:
+        return la, ds
+    ms = la
+    for s, c in zip(r[0], r[1]):
+        if s < ms:
+            ms = s
+        rc = rates[c]
+        if rc > 0.0:
+            v = s / rc
+            if v < ds:
+                ds = v
+    return ms, ds
+
+
+def check_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _Tally | None = None,
+                  speed_bound_mps: float = 0.0, duration_s: float = 0.0) -> bool:
+    """True iff the straight joint segment qa -> qb is valid at every point (CA, see module doc).
+
+    ``speed_bound_mps`` * ``duration_s``: extra travel of the obstacles during the segment (for
+    timed checks against moving obstacles); 0 for geometric paths.
+    """
+    qa = np.asarray(qa, dtype=float)
+    qb = np.asarray(qb, dtype=float)
+    if not (scene.within_limits(qa) and scene.within_limits(qb)):
+        if tally is not None and not tally.reason:
+            tally.reason = "limits"
+            tally.bad_q = qa if not scene.within_limits(qa) else qb
+        return False
+    dq = qb - qa
+    rates_v = scene.levers.rates(np.abs(dq)) + speed_bound_mps * duration_s
+    rmax = float(rates_v.max())
+    la = scene.lookahead_m
+    ev = scene.evaluate
+    if rmax <= 0.0:
+        r = ev(qa)
+        ms = tally.take(scene, r, qa) if tally is not None else (la if r is None else min(r[0]))
+        return ms >= 0.0
+    rates = rates_v.tolist()
+    # end state first (cheap rejection), and the interval it certifies
+    r = ev(qb)
+    if tally is not None:
+        tally.take(scene, r, qb)
+    ms, ds = _step(r, rates, rmax, la)
+    if ms < 0.0:
+        return False
+    s_end = 1.0 - ds
+    s = 0.0
+    n = 0
+    while s < s_end:
+        q = qa + s * dq
+        r = ev(q)
+        if tally is not None:
+            tally.take(scene, r, q)
+        ms, ds = _step(r, rates, rmax, la)
+        if ms < 0.0:
+            return False
+        if ds * rmax < MIN_ADVANCE_M:
+            if tally is not None and not tally.reason:
+                tally.reason, tally.bad_q = "uncertified", q
+            return False
+        s += ds
+        n += 1
+        if n > MAX_STATES_PER_MOTION:
+            if tally is not None and not tally.reason:
+                tally.reason, tally.bad_q = "uncertified", q
+            return False
+    return True
+
+
+def check_curve(scene: PlanningScene, fn: Callable[[float], np.ndarray], deriv_bound: np.ndarray,
+                tally: _Tally | None = None) -> bool:
+    """CA along a smooth joint curve ``fn(u)``, u in [0, 1], with ``|d fn_j / du| <= deriv_bound_j``.
+
+    Same bound as :func:`check_segment`: over du a point of link k travels at most
+    ``du * sum_j R[j, k] deriv_bound_j``.
+    """
+    rates_v = scene.levers.rates(np.asarray(deriv_bound, dtype=float))
+    rmax = float(rates_v.max())
+    la = scene.lookahead_m
+    rates = rates_v.tolist()
+    u = 0.0
+    n = 0
+    while True:
+        q = np.asarray(fn(min(u, 1.0)), dtype=float)
+        if not scene.within_limits(q):
+            if tally is not None and not tally.reason:
+                tally.reason, tally.bad_q = "limits", q
+            return False
+        r = scene.evaluate(q)
+        if tally is not None:
+            tally.take(scene, r, q)
+        if rmax <= 0.0:
+            return (la if r is None else min(r[0])) >= 0.0
+        ms, du = _step(r, rates, rmax, la)
+        if ms < 0.0:
+            return False
+        if u >= 1.0:
+            return True
+        if du * rmax < MIN_ADVANCE_M or n > MAX_STATES_PER_MOTION:
+            if tally is not None and not tally.reason:
+                tally.reason, tally.bad_q = "uncertified", q
+            return False
+        u = min(1.0, u + du) if u + du < 1.0 else 1.0
+        n += 1
+        if u >= 1.0:
+            # the end point is certified by the previous step; evaluate it for the record only
+            return True
+
+
+def validate_path(scene: PlanningScene, path: Sequence[np.ndarray]) -> ValidationReport:
+    """Validate a piecewise-linear joint path (waypoints (N, 7) [rad]) with the CA guarantee."""
+    tally = _Tally()
+    Q = [np.asarray(q, dtype=float) for q in path]
+    if len(Q) == 0:
+        return ValidationReport(False, 0, 0.0, 0.0, 0, None, "empty path")
+    if len(Q) == 1:
+        ok = check_segment(scene, Q[0], Q[0], tally)
+        return tally.report(ok, scene, 0, Q[0])
+    for i in range(len(Q) - 1):
+        if not check_segment(scene, Q[i], Q[i + 1], tally):
+            return tally.report(False, scene, i, Q[i])
+    return tally.report(True, scene)
+
+
+@dataclass
+class ObstaclePrediction:
+    """Constant-velocity prediction of moving obstacles for time-indexed validation.
+
+    ``positions0``: obstacle index -> support point [m] at ``t0_s``; ``velocities``: index ->
+    velocity [m/s]. Positions at time t are ``positions0 + velocity (t - t0_s)``.
+    """
+
+    t0_s: float
+    positions0: dict[int, np.ndarray] = field(default_factory=dict)
+    velocities: dict[int, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def max_speed(self) -> float:
+        return max((float(np.linalg.norm(v)) for v in self.velocities.values()), default=0.0)
+
+    def at(self, t_s: float) -> dict[int, np.ndarray]:
+        dt = t_s - self.t0_s
+        return {i: p + dt * self.velocities.get(i, 0.0) for i, p in self.positions0.items()}
+
+
+def check_samples(scene: PlanningScene, Q: np.ndarray, t: np.ndarray | None = None,
+                  prediction: ObstaclePrediction | None = None, start: int = 0) -> ValidationReport:
+    """Validate consecutive samples ``Q`` (N, 7) [rad] (linearly interpolated) with CA.
+
+    With ``prediction`` (and sample times ``t`` [s]), obstacles are moved to their predicted
+    positions at each checked sample and their speed is added to the travel bound, so the check
+    covers the continuous motion of both the robot and the obstacles. ``start``: first sample.
+    """
+    Q = np.asarray(Q, dtype=float)
+    N = len(Q)
+    tally = _Tally()
+    la = scene.lookahead_m
+    if N - start <= 0:
+        return ValidationReport(False, 0, 0.0, 0.0, 0, None, "empty trajectory")
+    Qs = Q[start:]
+    if not (np.all(Qs >= scene.q_lower - 1e-6) and np.all(Qs <= scene.q_upper + 1e-6)):
+        bad = int(np.flatnonzero(np.any((Qs < scene.q_lower - 1e-6) | (Qs > scene.q_upper + 1e-6), axis=1))[0])
+        return tally.report(False, scene, start + bad, Qs[bad], "limits")
+    moving = prediction is not None and prediction.positions0 and t is not None
+    if N - start == 1:
+        if moving:
+            scene.set_obstacle_positions(prediction.at(float(t[start])))
+        r = scene.evaluate(Qs[0])
+        ms = tally.take(scene, r, Qs[0])
+        return tally.report(ms >= 0.0, scene, start, Qs[0])
+    absd = np.abs(np.diff(Qs, axis=0))                      # (M, 7)
+    R = absd @ scene.levers.W.T                              # (M, 64) travel bound per segment
+    if moving:
+        vmax = prediction.max_speed
+        extra = vmax * np.diff(np.asarray(t[start:], dtype=float))
+        R = R + extra[:, None]
+    C = np.vstack([np.zeros((1, 64)), np.cumsum(R, axis=0)]).T.copy()   # (64, M+1)
+    Cmax = np.concatenate([[0.0], np.cumsum(R.max(axis=1))])
+    k = 0
+    last = len(Qs) - 1
+    try:
+        while k < last:
+            if moving:
+                scene.set_obstacle_positions(prediction.at(float(t[start + k])))
+            r = scene.evaluate(Qs[k])
+            ms = tally.take(scene, r, Qs[k])
+            if ms < 0.0:
+                return tally.report(False, scene, start + k, Qs[k])
+            kk = int(np.searchsorted(Cmax, Cmax[k] + la, side="right")) - 1
+            if r is not None:
+                for s, c in zip(r[0], r[1]):
+                    row = C[c]
+                    if row[last] - row[k] <= s:
+                        continue
+                    kc = int(np.searchsorted(row, row[k] + s, side="right")) - 1
+                    if kc < kk:
+                        kk = kc
+            if kk >= last:
+                return tally.report(True, scene)
+            if kk <= k:
+                # this sample's slack does not reach the next one: subdivide the segment
+                dt = float(t[start + k + 1] - t[start + k]) if moving else 0.0
+                if moving:
+                    scene.set_obstacle_positions(prediction.at(float(t[start + k])))
+                if not check_segment(scene, Qs[k], Qs[k + 1], tally,
+                                     speed_bound_mps=prediction.max_speed if moving else 0.0, duration_s=dt):
+                    return tally.report(False, scene, start + k, Qs[k])
+                kk = k + 1
+            k = kk
+        # reached the last sample exactly: evaluate it
+        if moving:
+            scene.set_obstacle_positions(prediction.at(float(t[start + last])))
+        r = scene.evaluate(Qs[last])
+        ms = tally.take(scene, r, Qs[last])
+        return tally.report(ms >= 0.0, scene, start + last, Qs[last])
+    finally:
+        if moving:
+            scene.set_obstacle_positions(prediction.positions0)
