@@ -1,0 +1,93 @@
+"""Components: the detector registry, the clustering against scikit-learn, distances, RANSAC,
+occlusion completion."""
+
+from __future__ import annotations
+
+import inspect
+import math
+
+import numpy as np
+import pytest
+
+from conftest import box, make_scene, perceive_scene
+from robonav.errors import InputError
+
+
+def test_registry_default_is_geometric_and_unknown_names_are_refused():
+    from robonav.perception import DEFAULT_DETECTOR, DETECTORS, Detector, perceive
+    from robonav.perception.detectors import make_detector
+
+    assert DEFAULT_DETECTOR == "geometric" and list(DETECTORS)[0] == "geometric"
+    assert inspect.signature(perceive).parameters["detector"].default == "geometric"
+    assert set(DETECTORS) == {"geometric", "oracle"}
+    for name in DETECTORS:
+        class W:  # the oracle needs a world with object ids
+            object_geom = {}
+            scene = None
+        assert isinstance(make_detector(name, W()), Detector)
+    with pytest.raises(InputError, match="--detector.*valid: geometric, oracle"):
+        make_detector("yolo", None)
+
+
+def test_weighted_dbscan_matches_scikit_learn():
+    from sklearn.cluster import DBSCAN
+
+    from robonav.perception.detectors.geometric import weighted_dbscan
+
+    rng = np.random.default_rng(0)
+    pts = np.vstack([rng.normal(c, 0.01, (150, 3)) for c in ((0, 0, 0), (0.1, 0, 0), (0, 0.2, 0.05))]
+                    + [rng.uniform(-0.3, 0.3, (40, 3))])
+    w = rng.integers(1, 4, len(pts))
+    ours = weighted_dbscan(pts, w, 0.018, 6)
+    ref = DBSCAN(eps=0.018, min_samples=6).fit(pts, sample_weight=w).labels_
+    assert np.array_equal(ours == -1, ref == -1)
+    core = ref >= 0
+    # same partition up to label names
+    pairs = set(zip(ours[core].tolist(), ref[core].tolist()))
+    assert len(pairs) == len(set(ref[core].tolist())) == len(set(ours[core].tolist()))
+
+
+def test_primitive_sdf_signs_and_values():
+    from robonav.perception.fitting import primitive_sdf
+
+    pts = np.array([[0.0, 0.0, 0.05], [0.2, 0.0, 0.05], [0.0, 0.0, 0.3]])
+    d = primitive_sdf(pts, "box", (0, 0, 0), (0.2, 0.1, 0.1), 0.0)
+    assert d[0] < 0 and math.isclose(d[1], 0.1, abs_tol=1e-9) and math.isclose(d[2], 0.2, abs_tol=1e-9)
+    d = primitive_sdf(pts, "cylinder", (0, 0, 0), (0.05, 0.1))
+    assert d[0] < 0 and math.isclose(d[1], 0.15, abs_tol=1e-9)
+    d = primitive_sdf(np.array([[0, 0, 0.05], [0, 0, 0.2]]), "sphere", (0, 0, 0), (0.05,))
+    assert math.isclose(d[0], -0.05) and math.isclose(d[1], 0.1)
+    # yaw rotates the box about z
+    d = primitive_sdf(np.array([[0.0, 0.09, 0.05]]), "box", (0, 0, 0), (0.2, 0.02, 0.1), math.pi / 2)
+    assert d[0] < 0
+
+
+def test_ransac_floor_recovers_a_tilted_plane_with_outliers():
+    from robonav.perception.floor import fit_floor
+
+    rng = np.random.default_rng(1)
+    xy = rng.uniform(-1, 1, (6000, 2))
+    n = np.array([0.03, -0.02, 1.0])
+    n /= np.linalg.norm(n)
+    z = -(n[0] * xy[:, 0] + n[1] * xy[:, 1] + 0.01) / n[2] + rng.normal(0, 0.002, len(xy))
+    pts = np.column_stack([xy, z])
+    pts[:1500, 2] += rng.uniform(0.03, 0.25, 1500)   # objects above the floor
+    plane = fit_floor(pts, np.full(len(pts), 0.002), rng)
+    assert plane is not None and np.degrees(math.acos(abs(plane.normal @ n))) < 0.3
+    assert abs(plane.offset - 0.01 / 1.0) < 0.003
+
+
+def test_box_behind_the_arm_is_completed_and_covered(robot):
+    """The arm at home hides most of a box under the tool: the report marks it occluded and the
+    completed primitive (+ 2 cm) still covers most of the true box."""
+    from robonav.perception.evaluate import DEFAULT_INFLATION_M, sample_volume
+    from robonav.perception.fitting import primitive_sdf
+
+    truth = box("hidden", 0.566, 0.059, (0.199, 0.159, 0.127), yaw=-0.009)
+    p, _ = perceive_scene(make_scene([truth]), robot, seed=0)
+    assert p.report.obstacle_count == 1
+    o = p.report.objects[0]
+    assert o.occluded
+    pts = sample_volume(truth, 2000, np.random.default_rng(0))
+    cover = np.mean(primitive_sdf(pts, o.shape, o.position, o.dims, o.yaw) <= DEFAULT_INFLATION_M)
+    assert cover > 0.9

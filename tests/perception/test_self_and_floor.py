@@ -1,0 +1,100 @@
+"""The robot's own links never appear as obstacles; the floor never appears as an obstacle; the
+geometric detector never reads the simulator's segmentation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import box, make_scene, perceive_scene
+from robonav.sensing.render import CameraRenderer
+
+
+def _poses(robot):
+    rng = np.random.default_rng(5)
+    qs = [robot.home, robot.retract]
+    while len(qs) < 5:
+        q = rng.uniform(robot.q_lower, robot.q_upper)
+        q = np.clip(q, -2.5, 2.5)  # keep within the finite joint ranges
+        qs.append(q)
+    return qs
+
+
+def test_empty_scene_arm_and_floor_never_reported(robot):
+    from robonav.perception import perceive
+    from robonav.world.simulator import SimWorld
+
+    world = SimWorld(make_scene([], "empty"))
+    for i, q in enumerate(_poses(robot)):
+        world.reset(q)
+        if world.in_collision():
+            continue
+        for seed in (0, 1):
+            p = perceive(world, q, (0.36, 0.64, 0.10), seed=seed)
+            assert p.report.obstacle_count == 0, (i, seed, p.report.workspace_summary)
+            assert p.report.floor.fitted and p.report.floor.normal[2] > 0.999
+
+
+def test_self_mask_covers_the_robot_only_segmentation(robot):
+    """The self filter's robot pixels are the robot-only world's segmentation of the robot."""
+    from robonav.perception.selffilter import self_filter
+    from robonav.world.simulator import SimWorld
+
+    world = SimWorld(None)
+    r = CameraRenderer(world.model)
+    robot_geoms = {g for g in range(world.model.ngeom) if world.model.geom_bodyid[g] in world.robot_body_ids}
+    for q in _poses(robot)[:3]:
+        world.reset(q)
+        seg = r.render(world.data, rgb=False, depth=False).segmentation
+        truth = np.isin(seg, list(robot_geoms))
+        sm = self_filter().mask(q, np.zeros_like(seg, dtype=np.float32))
+        agree = (sm.robot == truth).mean()
+        assert agree > 0.999
+        assert np.all(sm.removed[truth])  # padded mask removes every robot pixel
+
+
+def test_object_in_front_of_the_arm_is_kept(robot):
+    """A box between the camera and the arm (behind the base, its image over the arm's) is not
+    filtered away with the arm."""
+    b = box("front", -0.22, 0.0, (0.10, 0.10, 0.35))
+    p, _ = perceive_scene(make_scene([b]), robot, seed=2)
+    m = p.instance_mask == 0
+    assert p.report.obstacle_count == 1
+    assert (m & p.self_mask.robot).sum() > 100  # it does cover the arm in the image
+    assert abs(p.report.objects[0].position[0] + 0.22) < 0.04 and p.report.objects[0].zone == "outside"
+
+
+def test_geometric_detector_never_sees_the_segmentation(robot, monkeypatch):
+    calls = []
+    original = CameraRenderer.render
+
+    def spy(self, data, rgb=True, depth=True, segmentation=True):
+        calls.append(segmentation)
+        return original(self, data, rgb=rgb, depth=depth, segmentation=segmentation)
+
+    monkeypatch.setattr(CameraRenderer, "render", spy)
+    from robonav.perception.detectors.geometric import GeometricDetector
+
+    seen = []
+    orig_detect = GeometricDetector.detect
+
+    def detect(self, frame):
+        seen.append(frame.segmentation)
+        return orig_detect(self, frame)
+
+    monkeypatch.setattr(GeometricDetector, "detect", detect)
+    p, _ = perceive_scene(make_scene([box("b", 0.5, 0.3, (0.15, 0.1, 0.1))]), robot, seed=0)
+    assert p.report.obstacle_count == 1
+    assert calls and not any(calls)          # no segmentation pass was rendered at all
+    assert seen == [None]
+    assert not np.any(p.frame.segmentation >= 0)
+
+
+@pytest.mark.parametrize("detector", ["oracle"])
+def test_oracle_uses_segmentation_but_geometry_from_noisy_depth(robot, detector):
+    b = box("b", 0.5, -0.3, (0.16, 0.10, 0.12), yaw=0.3, label="cereal box")
+    p_or, _ = perceive_scene(make_scene([b]), robot, seed=4, detector=detector)
+    o = p_or.report.objects[0]
+    assert o.label == "cereal box" and o.source == "oracle"
+    p_noiseless, _ = perceive_scene(make_scene([b]), robot, seed=4, detector=detector, noise=False)
+    assert o.position != p_noiseless.report.objects[0].position  # noise reaches the geometry
