@@ -69,6 +69,8 @@ class ExecutionResult:
     n_obstacle_updates: int = 0
     stop_index: int | None = None
     braking_s: float = 0.0
+    phi_t: list = field(default_factory=list)      # monitor times [s] ...
+    phi: list = field(default_factory=list)        # ... and phi there [m]
 
 
 def _braking_profile(traj: TimedTrajectory, k: int, a_max: np.ndarray, dt: float):
@@ -183,6 +185,8 @@ def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps
             phi = scene.clearance(world.q)
             res.n_monitor_checks += 1
             res.min_believed_clearance_m = min(res.min_believed_clearance_m, phi)
+            res.phi_t.append(world.t_exec)
+            res.phi.append(phi)
             if phi < stop_threshold_m:
                 res.stopped, res.stop_reason = True, "clearance"
                 res.stop_detail = f"phi = {phi * 1000:.1f} mm < {stop_threshold_m * 1000:.1f} mm at t = {world.t_exec:.3f} s"

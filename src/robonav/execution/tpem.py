@@ -67,6 +67,7 @@ class PlanRequest:
         seed: random seed (same seed, scene and state: same result).
         seed_path: a remembered joint path (list of (7,) [rad]) to try first.
         stop_threshold_m: the monitor stops when phi = d_i - sigma_i falls below this [m].
+        max_checks: optional planning budget in collision passes (machine-independent).
     """
 
     planner: str
@@ -76,6 +77,7 @@ class PlanRequest:
     seed: int = 0
     seed_path: list | None = None
     stop_threshold_m: float = STOP_THRESHOLD_M
+    max_checks: int | None = None
 
 
 @dataclass(frozen=True)
@@ -114,10 +116,32 @@ class TPEMOutcome:
     goal_config: np.ndarray | None = None
     trajectory: dict = field(default_factory=dict)
     escaped: bool = False
+    clearance_history: dict = field(default_factory=dict)
+    stop_threshold_m: float = STOP_THRESHOLD_M
 
     @property
     def success(self) -> bool:
         return self.status == "reached"
+
+    @property
+    def velocity_scale(self) -> float | None:
+        return self.request.get("velocity_scale")
+
+    @property
+    def safety_margin_m(self) -> float | None:
+        return self.request.get("safety_margin_m")
+
+    @property
+    def request_notes(self) -> list:
+        return list(self.adjustments)
+
+    @property
+    def checked_states(self) -> int | None:
+        return self.plan.get("n_checked_states")
+
+    @property
+    def seed_path_used(self) -> bool:
+        return bool(self.plan.get("seed_path_used", False))
 
     def to_dict(self) -> dict:
         """A JSON-friendly summary (arrays as lists)."""
@@ -186,9 +210,13 @@ def sanitize_request(request: PlanRequest) -> tuple[PlanRequest, list[str]]:
         except (ValueError, TypeError):
             notes.append("seed_path ignored: not a list of at least two 7-joint configurations")
             seed_path = None
+    max_checks = request.max_checks
+    if max_checks is not None and (not isinstance(max_checks, (int, np.integer)) or max_checks < 1):
+        notes.append(f"max_checks {max_checks!r} ignored: not a positive integer")
+        max_checks = None
     return PlanRequest(planner=planner, velocity_scale=float(vs), safety_margin_m=float(margin),
                        time_budget_s=float(budget), seed=int(seed), seed_path=seed_path,
-                       stop_threshold_m=float(thr)), notes
+                       stop_threshold_m=float(thr), max_checks=None if max_checks is None else int(max_checks)), notes
 
 
 class TPEM:
@@ -282,7 +310,7 @@ class TPEM:
             executed_t=np.zeros(0), executed_q=np.zeros((0, 7)), collided=False, min_true_clearance_m=dmin,
             min_believed_clearance_m=phi, reached_error_m=None, stop_reason=None, timings=timings,
             request=_req_dict(req), adjustments=notes, sigma_m=scene.sigmas if scene is not None else {},
-            plan=plan_stats or {})
+            plan=plan_stats or {}, stop_threshold_m=req.stop_threshold_m)
         self.last_outcome = out
         return out
 
@@ -330,7 +358,7 @@ class TPEM:
 
         # --- plan
         res: PlanResult = plan(q_plan, goals, scene, time_budget=req.time_budget_s, seed=req.seed, planner=req.planner,
-                               seed_path=req.seed_path)
+                               seed_path=req.seed_path, max_checks=req.max_checks)
         timings["plan"] = res.planning_time_s
         plan_stats = _plan_stats(res)
         if not res.ok:
@@ -423,7 +451,9 @@ class TPEM:
             trajectory={"duration_s": traj.duration_s, "time_optimal_s": traj.time_optimal_s,
                         "lower_bound_s": traj.lower_bound_s, "optimality_ratio": traj.optimality_ratio,
                         "velocity_scale": traj.velocity_scale, "blend_radii": traj.blend_radii},
-            escaped=escape is not None)
+            escaped=escape is not None,
+            clearance_history={"t": [t for r in results for t in r.phi_t], "phi": [p for r in results for p in r.phi]},
+            stop_threshold_m=req.stop_threshold_m)
         self.last_outcome = out
         return out
 
@@ -441,11 +471,12 @@ def _prediction(scene: PlanningScene, tracker: OracleObstacleTracker, t0: float)
 def _req_dict(req: PlanRequest) -> dict:
     return {"planner": req.planner, "velocity_scale": req.velocity_scale, "safety_margin_m": req.safety_margin_m,
             "time_budget_s": req.time_budget_s, "seed": req.seed, "seed_path": req.seed_path is not None,
-            "stop_threshold_m": req.stop_threshold_m}
+            "stop_threshold_m": req.stop_threshold_m, "max_checks": req.max_checks}
 
 
 def _plan_stats(res: PlanResult) -> dict:
-    return {"status": res.status, "planner": res.planner, "direct": res.direct, "goal_index": res.goal_index,
+    return {"status": res.status, "planner": res.planner, "direct": res.direct, "seed_path_used": res.seeded,
+            "goal_index": res.goal_index,
             "n_checked_states": res.n_checked_states, "checked_states_per_s": res.checked_states_per_s,
             "path_length_rad": res.path_length_rad, "waypoints": len(res.path), "min_clearance_m": res.min_clearance_m,
             "timings": dict(res.timings), "message": res.message}

@@ -277,6 +277,8 @@ class PlanningScene:
         self._apply_requirements()
         self.n_checked = 0
         self.check_time_s = 0.0
+        #: CA stagnation threshold [m] (see robonav.planning.validation); planning raises it.
+        self.min_advance_m = 1e-4
 
     # ------------------------------------------------------------------ building
     def _build_xml(self, prims: Sequence[Primitive], robot_xml_path) -> str:
@@ -435,6 +437,16 @@ class PlanningScene:
                 req[:, g] = np.minimum(req[:, g], r)
         self._req = req
         self._build_pair_table()
+
+    @contextmanager
+    def planning_mode(self, min_advance_m: float):
+        """Temporarily use a coarser CA stagnation threshold (planning); validation uses the fine one."""
+        saved = self.min_advance_m
+        self.min_advance_m = float(min_advance_m)
+        try:
+            yield self
+        finally:
+            self.min_advance_m = saved
 
     @contextmanager
     def tightened(self, extra_m: float):

@@ -33,8 +33,12 @@ import numpy as np
 
 from robonav.planning.scene import FLOOR_ID, SELF_ID, PlanningScene
 
-#: CA rejects a motion when it cannot certify at least this much Cartesian travel [m] per step.
+#: CA rejects a motion when it cannot certify at least this much Cartesian travel [m] per step
+#: (validation). Planning uses ``PLANNING_MIN_ADVANCE_M``: a motion that grazes the inflated
+#: surface closer than that is rejected early, which bounds the cost of a motion to
+#: (travel bound) / PLANNING_MIN_ADVANCE_M states; validation then certifies it with the finer one.
 MIN_ADVANCE_M = 1e-4
+PLANNING_MIN_ADVANCE_M = 2e-3
 #: CA gives up on a single motion after this many states (it then rejects it).
 MAX_STATES_PER_MOTION = 20000
 
@@ -139,6 +143,7 @@ def check_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _
             tally.bad_q = qa if not scene.within_limits(qa) else qb
         return False
     dq = qb - qa
+    min_adv = scene.min_advance_m
     rates_v = scene.levers.rates(np.abs(dq)) + speed_bound_mps * duration_s
     rmax = float(rates_v.max())
     la = scene.lookahead_m
@@ -166,7 +171,7 @@ def check_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _
         ms, ds = _step(r, rates, rmax, la)
         if ms < 0.0:
             return False
-        if ds * rmax < MIN_ADVANCE_M:
+        if ds * rmax < min_adv:
             if tally is not None and not tally.reason:
                 tally.reason, tally.bad_q = "uncertified", q
             return False
@@ -208,7 +213,7 @@ def check_curve(scene: PlanningScene, fn: Callable[[float], np.ndarray], deriv_b
             return False
         if u >= 1.0:
             return True
-        if du * rmax < MIN_ADVANCE_M or n > MAX_STATES_PER_MOTION:
+        if du * rmax < scene.min_advance_m or n > MAX_STATES_PER_MOTION:
             if tally is not None and not tally.reason:
                 tally.reason, tally.bad_q = "uncertified", q
             return False

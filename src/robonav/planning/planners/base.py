@@ -22,7 +22,7 @@ from typing import Protocol, Sequence
 import numpy as np
 
 from robonav.planning.scene import PlanningScene
-from robonav.planning.validation import ValidationReport, check_segment, validate_path
+from robonav.planning.validation import PLANNING_MIN_ADVANCE_M, ValidationReport, check_segment, validate_path
 
 #: Status values of a :class:`PlanResult`.
 STATUSES = ("exact", "invalid_start", "invalid_goal", "timeout", "invalid", "error")
@@ -62,6 +62,7 @@ class PlanResult:
     min_clearance_m: float = float("nan")
     validation: ValidationReport | None = None
     direct: bool = False
+    seeded: bool = False
     message: str = ""
 
     @property
@@ -106,13 +107,18 @@ def planning_bounds(scene: PlanningScene, start: np.ndarray, goals: Sequence[np.
 def plan_with(planner: Planner, start, goal_configs, scene: PlanningScene, time_budget: float = 1.0,
               seed: int = 0, max_checks: int | None = None, seed_path: Sequence[np.ndarray] | None = None,
               try_direct: bool = True) -> PlanResult:
-    """Run ``planner`` with the common pre/post-processing (see module doc)."""
+    """Run ``planner`` with the common pre/post-processing (see module doc).
+
+    Planning and simplification run with the coarser CA threshold ``PLANNING_MIN_ADVANCE_M``; the
+    final validation with the fine one (``scene.min_advance_m``)."""
     t0 = time.perf_counter()
     deadline = t0 + max(float(time_budget), 1e-3)
     n0, tc0 = scene.n_checked, scene.check_time_s
     timings = {"direct": 0.0, "solve": 0.0, "simplify": 0.0, "validate": 0.0}
     start = np.asarray(start, dtype=float)
     goals_in = [np.asarray(g, dtype=float) for g in goal_configs]
+
+    seeded = False
 
     def result(status, path=(), raw=(), gi=None, report=None, direct=False, message=""):
         path = [np.asarray(q, dtype=float) for q in path]
@@ -122,7 +128,7 @@ def plan_with(planner: Planner, start, goal_configs, scene: PlanningScene, time_
             n_checked_states=scene.n_checked - n0, check_time_s=scene.check_time_s - tc0,
             path_length_rad=path_length(path) if path else 0.0,
             min_clearance_m=report.min_clearance_m if report is not None else float("nan"),
-            validation=report, direct=direct, message=message)
+            validation=report, direct=direct, seeded=seeded, message=message)
 
     if not scene.is_valid(start):
         bad = ", ".join(f"{k} ({v * 1000:.1f} mm)" for k, v in scene.violations(start)) or "uncertified"
@@ -134,6 +140,43 @@ def plan_with(planner: Planner, start, goal_configs, scene: PlanningScene, time_
     raw: list[np.ndarray] = []
     gi: int | None = None
     direct = False
+    fine_threshold = scene.min_advance_m
+    scene.min_advance_m = max(fine_threshold, PLANNING_MIN_ADVANCE_M)
+    try:
+        raw, gi, direct, seeded, early = _search(planner, start, valid_goals, scene, deadline, seed, max_checks,
+                                                 seed_path, try_direct, timings, time_budget)
+        if early is not None:
+            return result(*early)
+        path = list(raw)
+        if len(path) > 2:
+            ts = time.perf_counter()
+            try:
+                path = planner.simplify(list(raw), scene, max(deadline, time.perf_counter() + 0.25), seed)
+            except Exception:
+                path = list(raw)
+            timings["simplify"] = time.perf_counter() - ts
+    finally:
+        scene.min_advance_m = fine_threshold
+    ts = time.perf_counter()
+    report = validate_path(scene, path)
+    if not report.ok and path is not raw:
+        # the simplified path failed the independent check: fall back to the raw path
+        report_raw = validate_path(scene, raw)
+        if report_raw.ok:
+            path, report = list(raw), report_raw
+    timings["validate"] = time.perf_counter() - ts
+    if not report.ok:
+        return result("invalid", raw=raw, gi=gi, report=report,
+                      message=f"path failed validation at segment {report.failed_index}: {report.reason}")
+    return result("exact", path=path, raw=raw, gi=gi, report=report, direct=direct)
+
+
+def _search(planner, start, valid_goals, scene, deadline, seed, max_checks, seed_path, try_direct, timings,
+            time_budget):
+    """(raw path, goal index, direct, seeded, early result args or None)."""
+    raw: list[np.ndarray] = []
+    gi = None
+    direct = seeded = False
     # a remembered path first (from memory): start -> its interior -> nearest valid goal
     if seed_path:
         interior = [np.asarray(q, dtype=float) for q in list(seed_path)[1:-1]]
@@ -142,7 +185,7 @@ def plan_with(planner: Planner, start, goal_configs, scene: PlanningScene, time_
         cand = [start] + interior + [g_s]
         ts = time.perf_counter()
         if validate_path(scene, cand).ok:
-            raw, gi = cand, gi_s
+            raw, gi, seeded = cand, gi_s, True
         timings["direct"] += time.perf_counter() - ts
     if not raw and try_direct:
         ts = time.perf_counter()
@@ -158,28 +201,10 @@ def plan_with(planner: Planner, start, goal_configs, scene: PlanningScene, time_
             raw, k, msg = planner.solve(start, sub_goals, scene, deadline, seed, max_checks)
         except Exception as e:  # a planner bug must not turn into an unsafe path
             timings["solve"] = time.perf_counter() - ts
-            return result("error", message=f"{planner.name} failed: {type(e).__name__}: {e}")
+            return [], None, False, False, ("error", (), (), None, None, False, f"{planner.name} failed: {type(e).__name__}: {e}")
         timings["solve"] = time.perf_counter() - ts
         if k is None or not raw:
-            return result("timeout", message=msg or f"{planner.name} found no path within {time_budget:.2f} s")
+            return [], None, False, False, ("timeout", (), (), None, None, False,
+                                            msg or f"{planner.name} found no path within {time_budget:.2f} s")
         gi = valid_goals[k][0]
-    path = list(raw)
-    if len(path) > 2:
-        ts = time.perf_counter()
-        try:
-            path = planner.simplify(list(raw), scene, max(deadline, time.perf_counter() + 0.25), seed)
-        except Exception:
-            path = list(raw)
-        timings["simplify"] = time.perf_counter() - ts
-    ts = time.perf_counter()
-    report = validate_path(scene, path)
-    if not report.ok and path is not raw:
-        # the simplified path failed the independent check: fall back to the raw path
-        report_raw = validate_path(scene, raw)
-        if report_raw.ok:
-            path, report = list(raw), report_raw
-    timings["validate"] = time.perf_counter() - ts
-    if not report.ok:
-        return result("invalid", raw=raw, gi=gi, report=report,
-                      message=f"path failed validation at segment {report.failed_index}: {report.reason}")
-    return result("exact", path=path, raw=raw, gi=gi, report=report, direct=direct)
+    return raw, gi, direct, seeded, None

@@ -21,7 +21,8 @@ passages. Its path is simplified by OMPL's ``PathSimplifier`` on the scene tight
 the raw path's minimum clearance, so shortcuts do not throw that clearance away.
 
 One deviation from OMPL, for speed: the new state's validity and cost come from one collision
-pass before the (longer) motion check, which only runs for states that are valid.
+pass, and the transition test runs before the (longer) certified motion check, which therefore
+only runs for valid states whose transition was accepted.
 """
 
 from __future__ import annotations
@@ -32,9 +33,9 @@ import time
 import numpy as np
 
 from robonav.planning.planners.base import planning_bounds
-from robonav.planning.planners.ompl_planners import ompl_simplify
 from robonav.planning.scene import PlanningScene
-from robonav.planning.validation import check_segment, validate_path
+from robonav.planning.simplify import simplify_path
+from robonav.planning.validation import check_segment
 
 _TRAPPED, _ADVANCED, _REACHED = 0, 1, 2
 
@@ -78,10 +79,12 @@ class BiTRRT:
     anytime = False
 
     def __init__(self, range_rad: float = 0.5, init_temperature: float = 100.0, temp_change_factor: float = 0.1,
+                 cooling: float = 0.3,
                  frontier_threshold: float | None = None, frontier_node_ratio: float = 0.1,
                  path_length_weight: float = 1e-5, connection_range_factor: float = 10.0,
                  clearance_keep: float = 0.8):
         self.range_rad = float(range_rad)
+        self.cooling = float(cooling)
         self.init_temperature = float(init_temperature)
         self.temp_change = math.exp(float(temp_change_factor))
         self.frontier_threshold = frontier_threshold
@@ -155,7 +158,7 @@ class BiTRRT:
         if math.exp(-dcost / self._temp) > 0.5:
             rng_c = self._worst - self._best
             if abs(rng_c) > 1e-4:
-                self._temp /= math.exp(dcost / (0.1 * rng_c))
+                self._temp /= math.exp(dcost / (self.cooling * rng_c))
             return True
         self._temp *= self.temp_change
         return False
@@ -177,9 +180,9 @@ class BiTRRT:
         # mechanical work: climbing the cost map in the direction of motion (start tree: near -> new)
         climb = (c_new - c_near) if from_start else (c_near - c_new)
         dcost = max(0.0, climb) + self.path_length_weight * d
-        if not check_segment(scene, q_near, target):
-            return _TRAPPED, -1
         if not self._transition(dcost):
+            return _TRAPPED, -1
+        if not check_segment(scene, q_near, target):
             return _TRAPPED, -1
         # minimum expansion control
         if d > frontier_threshold:
@@ -209,10 +212,5 @@ class BiTRRT:
 
     # ------------------------------------------------------------------ post-processing
     def simplify(self, path, scene: PlanningScene, deadline: float, seed: int):
-        """OMPL shortcutting that keeps ``clearance_keep`` of the raw path's clearance."""
-        report = validate_path(scene, path)
-        keep = max(0.0, self.clearance_keep * min(report.min_clearance_m, scene.lookahead_m))
-        if keep <= 1e-4:
-            return ompl_simplify(scene, path, deadline, seed)
-        with scene.tightened(keep):
-            return ompl_simplify(scene, path, deadline, seed)
+        """OMPL vertex reduction, then clearance-preserving shortcuts (see :mod:`robonav.planning.simplify`)."""
+        return simplify_path(scene, path, deadline, seed, preserve_clearance=True, keep_m=self.clearance_keep * scene.lookahead_m)

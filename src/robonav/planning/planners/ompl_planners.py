@@ -124,7 +124,7 @@ def _terminator(deadline: float, scene: PlanningScene, max_checks: int | None) -
 
 
 #: Collision passes the simplifier may spend beyond its first full round (deterministic budget).
-SIMPLIFY_MAX_CHECKS = 3000
+SIMPLIFY_MAX_CHECKS = 2500
 
 
 def ompl_simplify(scene: PlanningScene, path: list[np.ndarray], deadline: float, seed: int,
@@ -133,8 +133,8 @@ def ompl_simplify(scene: PlanningScene, path: list[np.ndarray], deadline: float,
     """OMPL ``PathSimplifier.simplify`` (vertex reduction, shortcutting, vertex collapsing,
     B-spline smoothing, check-and-repair) on ``path`` with the scene's validators.
 
-    It always completes one round; further rounds stop at ``deadline`` or after ``max_checks``
-    collision passes (a count, so the result does not depend on the machine's load)."""
+    It stops between its operations after ``max_checks`` collision passes (a count, so the result
+    does not depend on the machine's load) or at ``deadline``; every operation keeps the path valid."""
     if bounds is None:
         bounds = (scene.q_lower, scene.q_upper)
     prob = _Problem(scene, path[0], [path[-1]], seed + 7919, bounds)
@@ -144,7 +144,7 @@ def ompl_simplify(scene: PlanningScene, path: list[np.ndarray], deadline: float,
         t_end = max(deadline, time.perf_counter() + 0.05)
         n_end = scene.n_checked + max_checks
         ptc = ob.PlannerTerminationCondition(lambda: time.perf_counter() >= t_end or scene.n_checked >= n_end)
-        ps.simplify(p, ptc, True)
+        ps.simplify(p, ptc, False)
         out = prob.path_from(p)
         out[0] = np.asarray(path[0], dtype=float)
         out[-1] = np.asarray(path[-1], dtype=float)
@@ -183,7 +183,9 @@ class OMPLPlanner:
             prob.close()
 
     def simplify(self, path, scene, deadline, seed):
-        return ompl_simplify(scene, path, deadline, seed)
+        from robonav.planning.simplify import simplify_path
+
+        return simplify_path(scene, path, deadline, seed)
 
 
 def _ranged(r: float = DEFAULT_RANGE_RAD):
