@@ -45,9 +45,24 @@ def rays_base(intr: CameraIntrinsics, T_base_cam: np.ndarray) -> np.ndarray:
 
 
 def organised_points(depth_m: np.ndarray, intr: CameraIntrinsics, T_base_cam: np.ndarray) -> np.ndarray:
-    """``points_base`` (H, W, 3) [m]; NaN where ``depth_m`` is 0 / not finite."""
-    z = np.where(np.isfinite(depth_m) & (depth_m > 0), depth_m, np.nan).astype(np.float64)
-    return rays_base(intr, T_base_cam) * z[..., None] + np.asarray(T_base_cam)[:3, 3]
+    """``points_base`` (H, W, 3) float32 [m] (sub-micrometre resolution over the camera's range);
+    NaN where ``depth_m`` is 0 / not finite."""
+    z = np.where(np.isfinite(depth_m) & (depth_m > 0), depth_m, np.nan).astype(np.float32)
+    rays = _rays_base32(intr, T_base_cam)
+    out = rays * z[..., None]
+    out += np.asarray(T_base_cam, dtype=np.float32)[:3, 3]
+    return out
+
+
+def _rays_base32(intr: CameraIntrinsics, T_base_cam: np.ndarray) -> np.ndarray:
+    R = np.asarray(T_base_cam, dtype=float)[:3, :3]
+    key = ("f32", intr, np.round(R, 12).tobytes())
+    rays = _RAYS_BASE.get(key)
+    if rays is None:
+        rays = rays_base(intr, T_base_cam).astype(np.float32)
+        rays.setflags(write=False)
+        _RAYS_BASE[key] = rays
+    return rays
 
 
 def project(points_base: np.ndarray, intr: CameraIntrinsics, T_base_cam: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

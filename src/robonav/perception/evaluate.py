@@ -19,8 +19,10 @@ For each scenario and seed the scene is generated, the arm is put at the scene's
   ``DEFAULT_INFLATION_M`` = 2 cm (the planning floor of d_safe) of the union of the reported
   primitives; ``coverage_with_uncertainty`` adds each primitive's ``uncertainty_m`` (planning's
   lambda_i);
-* **time per frame**: ``perceive`` wall time; ``ms_perception`` excludes the simulated sensor
-  (rendering and noise synthesis), i.e. what runs on a real camera's frame.
+* **time per frame**: ``perceive`` wall time (steady state: each new world's renderer is warmed
+  up by one render first); ``ms_perception`` excludes the simulated sensor (rendering and noise
+  synthesis), i.e. what runs on a real camera's frame; ``ms_perception_cpu`` is that part's process
+  CPU time, which other jobs on the machine disturb less than wall time.
 
 Every row is kept (``rows.jsonl``); the summary has medians and 90th percentiles.
 """
@@ -148,6 +150,10 @@ def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed:
     q = scene.start_q(robot)
     world.reset(q)
     goal = np.array(scene.goal(0).position) if scene.goals else None
+    # steady state: the first frame of a new renderer pays one-time GL uploads (not a frame's cost)
+    from robonav.perception.pipeline import _renderer
+
+    _renderer(world).render(world.data, rgb=True, depth=True, segmentation=False)
     p = perceive(world, q, goal, detector=detector, seed=seed, noise=noise)
     vis_r = VisibilityRenderer(world)
     vis = vis_r.visible_fractions()
@@ -211,6 +217,7 @@ def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed:
     ms = 1000 * rep.timing_s.get("total", 0.0)
     ms_sensor = 1000 * (rep.timing_s.get("render", 0.0) + rep.timing_s.get("noise", 0.0))
     frame = dict(kind="frame", scene=scene.name, reported=len(objs), truths=len(truths), ms=ms, ms_perception=ms - ms_sensor,
+                 ms_perception_cpu=1000 * rep.timing_s.get("cpu_perception", 0.0),
                  timing_s=rep.timing_s, safe_to_move=rep.safe_to_move, visible_fraction=rep.workspace_visible_fraction)
     return frame, rows
 
@@ -228,6 +235,7 @@ def summarise(frames: list[dict], rows: list[dict]) -> dict:
     n_rep = sum(f["reported"] for f in frames)
     ms = [f["ms"] for f in frames]
     msp = [f["ms_perception"] for f in frames]
+    mscpu = [f["ms_perception_cpu"] for f in frames]
     out = dict(
         frames=len(frames), true_objects=len(truths), visible30=len(vis30), reported=n_rep, false_positives=len(fps),
         recall_visible30=len(matched) / len(vis30) if vis30 else None,
@@ -251,6 +259,7 @@ def summarise(frames: list[dict], rows: list[dict]) -> dict:
         uncertainty_median_m=_pct([r["uncertainty_m"] for r in matched], 50),
         ms_per_frame_median=_pct(ms, 50), ms_per_frame_p90=_pct(ms, 90),
         ms_perception_median=_pct(msp, 50), ms_perception_p90=_pct(msp, 90),
+        ms_perception_cpu_median=_pct(mscpu, 50), ms_perception_cpu_p90=_pct(mscpu, 90),
     )
     return out
 
@@ -344,6 +353,8 @@ _ROWS = [
     ("ms/frame median (all)", "ms_per_frame_median", "{:.0f}"),
     ("ms/frame p90 (all)", "ms_per_frame_p90", "{:.0f}"),
     ("ms/frame median (no sensor sim)", "ms_perception_median", "{:.0f}"),
+    ("ms/frame p90 (no sensor sim)", "ms_perception_p90", "{:.0f}"),
+    ("CPU ms/frame median (no sensor sim)", "ms_perception_cpu_median", "{:.0f}"),
     ("objects >=30 % visible / reported", None, None),
 ]
 
@@ -382,4 +393,11 @@ def print_summary(res: BenchmarkResult) -> None:
             tg = targets.get(key)
             extra = [("" if tg is None else f"{tg['target']} {'ok' if tg['met'] else 'MISS'}")]
         t.add_row(name, *vals, *extra)
-    Console().print(t)
+    c = Console()
+    if c.width < 120:
+        c = Console(width=160)
+    c.print(t)
+    import os
+
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    c.print(f"load average at the end: {load:.2f} on {os.cpu_count()} cores (wall times include other jobs' contention)")

@@ -45,7 +45,7 @@ PAPER_EPS_M = 0.01
 #: An object whose lowest visible point is within this of the floor threshold rests on the floor [m].
 GROUNDED_TOL_M = 0.03
 #: Points used for least-squares fits (a seeded subsample beyond this).
-MAX_FIT_POINTS = 600
+MAX_FIT_POINTS = 400
 #: Shape rule (tuned on S3/S4 seeds 0-19 with noise; the benchmark also runs held-out seeds):
 #: sphere when ln(sphere score / best flat-topped score) + SILHOUETTE_WEIGHT * (silhouette fill -
 #: SILHOUETTE_REF) < SPHERE_LOG_RATIO and the footprint is round (corner fraction <
@@ -144,9 +144,8 @@ def primitive_sdf(points: np.ndarray, shape: str, position: np.ndarray, dims, ya
 
 
 def _features(res: np.ndarray, sigma: float) -> dict:
-    a = np.abs(res) / sigma
-    return {"rms100": float(np.sqrt(np.mean(a ** 2))), "rms97": _trimmed_rms(a, 0.97), "p90": float(np.percentile(a, 90)),
-            "out2": float(np.mean(a > 2.0)), "out3": float(np.mean(a > 3.0))}
+    """Diagnostics of a fit: untrimmed RMS residual over the noise sigma."""
+    return {"rms100": float(np.sqrt(np.mean((res / sigma) ** 2)))}
 
 
 def _trimmed_rms(res: np.ndarray, keep: float = 0.9) -> float:
@@ -157,20 +156,19 @@ def _trimmed_rms(res: np.ndarray, keep: float = 0.9) -> float:
 
 # ----------------------------------------------------------------------------- footprints
 def min_area_rectangle(xy: np.ndarray) -> tuple[float, np.ndarray]:
-    """Yaw [rad] in [-pi/2, pi/2) of the minimum-area rectangle of points (N, 2), and its hull."""
+    """Yaw [rad] in [0, pi/2) of the minimum-area rectangle of points (N, 2), and their hull."""
     try:
         hull = xy[ConvexHull(xy).vertices]
     except (QhullError, ValueError):
         return 0.0, xy
     edges = np.diff(np.vstack([hull, hull[:1]]), axis=0)
     angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), math.pi / 2))
-    best, best_area = 0.0, math.inf
-    for a in angles:
-        r = hull @ _rot(a)
-        area = np.ptp(r[:, 0]) * np.ptp(r[:, 1])
-        if area < best_area:
-            best, best_area = float(a), area
-    return best, hull
+    c, s = np.cos(angles), np.sin(angles)
+    # hull points in every candidate frame at once: (K, H)
+    x = hull[:, 0][None, :] * c[:, None] + hull[:, 1][None, :] * s[:, None]
+    y = -hull[:, 0][None, :] * s[:, None] + hull[:, 1][None, :] * c[:, None]
+    area = np.ptp(x, axis=1) * np.ptp(y, axis=1)
+    return float(angles[int(np.argmin(area))]), hull
 
 
 def _edge_fraction(width: float, sigma: float) -> float:
@@ -341,7 +339,12 @@ def silhouette_fill(mask_v: np.ndarray, mask_u: np.ndarray) -> float:
     tiny masks."""
     if len(mask_v) < 30:
         return float("nan")
-    pts = np.column_stack([mask_u, mask_v]).astype(float)
+    # the hull of a mask is the hull of each row's leftmost and rightmost pixels (rows sorted)
+    order = np.lexsort((mask_u, mask_v))
+    v, u = mask_v[order], mask_u[order]
+    starts = np.flatnonzero(np.r_[True, np.diff(v) != 0])
+    ends = np.r_[starts[1:] - 1, len(v) - 1]
+    pts = np.column_stack([np.r_[u[starts], u[ends]], np.r_[v[starts], v[ends]]]).astype(float)
     try:
         hull = ConvexHull(pts)
     except (QhullError, ValueError):
@@ -371,6 +374,8 @@ def fit_object(points: np.ndarray, floor: Plane, sigma_m: np.ndarray, floor_thre
     """Fit one object. ``points`` (N, 3) base frame [m]; ``sigma_m`` (N,) RMS depth error [m];
     ``floor_threshold_m`` the height below which the detector treated points as floor here.
     ``shape_hint`` forces the model (e.g. from a label), else the residuals decide."""
+    points = np.asarray(points, dtype=np.float64)
+    sigma_m = np.asarray(sigma_m, dtype=np.float64)
     h_all = floor.height(points)
     P_full = np.column_stack([points[:, :2], h_all])
     sigma = float(max(np.median(sigma_m), 0.002))
@@ -399,16 +404,17 @@ def fit_object(points: np.ndarray, floor: Plane, sigma_m: np.ndarray, floor_thre
     rect = fit_rectangle(rect_xy, sigma, ray[:2])
     box = _fit_box(P, top, bottom, sigma, rect)
     cyl = _fit_cylinder(P, top, bottom, band, sigma)
-    view_xy = -ray[:2] / max(np.linalg.norm(ray[:2]), 1e-9)
-    sph = _fit_sphere(P, t0, bottom, grounded, sigma, view_xy)
-    fits = {"box": box, "cylinder": cyl, "sphere": sph}
-
+    fits = {"box": box, "cylinder": cyl}
     cf = corner_fraction(P[:, :2], *spread_rectangle(P[:, :2], sigma))
+    # the sphere rule needs a round footprint: with a square-cornered one the sphere is not fitted
+    if cf < SPHERE_MAX_CORNER_FRACTION or shape_hint == "sphere":
+        view_xy = -ray[:2] / max(np.linalg.norm(ray[:2]), 1e-9)
+        fits["sphere"] = _fit_sphere(P, t0, bottom, grounded, sigma, view_xy)
     if shape_hint in fits:
         chosen = fits[shape_hint]
     else:
-        chosen = classify_shape(box.score, cyl.score, sph.score, cf, silhouette)
-        chosen = fits[chosen]
+        sph_score = fits["sphere"].score if "sphere" in fits else math.inf
+        chosen = fits[classify_shape(box.score, cyl.score, sph_score, cf, silhouette)]
     zf = float(floor.z_at(*chosen.center_xy)) if grounded else float(floor.z_at(*chosen.center_xy) + chosen.bottom_h)
     support_fp = np.array([chosen.center_xy[0], chosen.center_xy[1], zf])
     return ObjectGeometry(fit=chosen, alternatives=fits, points=int(len(points)), grounded=bool(grounded),

@@ -48,6 +48,8 @@ def fit_floor(points: np.ndarray, sigma_m: np.ndarray, rng: np.random.Generator,
               max_height_m: float = 0.30, min_inliers: int = 500) -> Plane | None:
     """RANSAC/MSAC plane fit. ``points`` (N, 3) [m] base frame, ``sigma_m`` (N,) per-point depth
     noise [m] (sets the inlier threshold). Returns None when no plane has ``min_inliers`` support."""
+    points = np.asarray(points, dtype=np.float64)
+    sigma_m = np.asarray(sigma_m, dtype=np.float64)
     keep = np.abs(points[:, 2]) < max_height_m
     pts, sig = points[keep], sigma_m[keep]
     if len(pts) < max(min_inliers, 3):

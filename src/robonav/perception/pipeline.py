@@ -52,6 +52,8 @@ VIEW_BLOCKED_FRACTION = 0.25
 #: Workspace floor sampling for the visible fraction [m].
 VISIBILITY_STEP_M = 0.02
 SUPPORT_ESTIMATORS = ("footprint", "paper")
+#: Random usable pixels the floor is fitted to (seeded).
+FLOOR_FIT_PIXELS = 30000
 
 
 @dataclass(frozen=True)
@@ -143,13 +145,14 @@ def _visible_fraction(frame: Frame, points: np.ndarray, usable: np.ndarray, heig
     return float(seen.mean()) if len(seen) else 0.0
 
 
-def _occluded(mask: np.ndarray, depth: np.ndarray, removed: np.ndarray) -> bool:
-    """Does the object's outline touch an occluder (the arm, or something clearly nearer)?"""
-    vv, uu = np.nonzero(mask)
+def _occluded(vv: np.ndarray, uu: np.ndarray, depth: np.ndarray, removed: np.ndarray) -> bool:
+    """Does the object's outline (pixels ``vv``, ``uu``) touch an occluder (the arm, or something
+    clearly nearer)?"""
     pad = 6
-    v0, v1 = max(vv.min() - pad, 0), min(vv.max() + pad + 1, mask.shape[0])
-    u0, u1 = max(uu.min() - pad, 0), min(uu.max() + pad + 1, mask.shape[1])
-    m = mask[v0:v1, u0:u1]
+    v0, v1 = max(vv.min() - pad, 0), min(vv.max() + pad + 1, depth.shape[0])
+    u0, u1 = max(uu.min() - pad, 0), min(uu.max() + pad + 1, depth.shape[1])
+    m = np.zeros((v1 - v0, u1 - u0), bool)
+    m[vv - v0, uu - u0] = True
     d = depth[v0:v1, u0:u1]
     ring = ndimage.binary_dilation(m, iterations=pad) & ~m
     if not ring.any():
@@ -191,6 +194,7 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
                       .astype(np.float32), frame.segmentation, frame.intrinsics, frame.T_base_cam)
     timings["noise"] = time.perf_counter() - t
 
+    cpu0 = time.process_time()
     t = time.perf_counter()
     sm = self_filter().mask(qa, frame.depth_m)
     timings["self_filter"] = time.perf_counter() - t
@@ -199,18 +203,23 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
     depth = frame.depth_m
     pts = organised_points(depth, frame.intrinsics, frame.T_base_cam)
     valid = depth > 0
-    sigma = noise_model.sigma_m(depth) if noise else np.full(depth.shape, IDEAL_SIGMA_M)
-    sigma = np.maximum(sigma, IDEAL_SIGMA_M)
+    d32 = depth.astype(np.float32)
+    sigma = (np.float32(noise_model.subpixel_sigma_px / noise_model.fb) * d32 * d32 if noise
+             else np.zeros(depth.shape, np.float32))
+    sigma = np.maximum(sigma, np.float32(IDEAL_SIGMA_M))
     with np.errstate(invalid="ignore"):
         roi = (np.hypot(pts[..., 0], pts[..., 1]) <= ROI_RADIUS_M) & (pts[..., 2] >= ROI_Z_M[0]) & (pts[..., 2] <= ROI_Z_M[1])
     usable = valid & roi & ~sm.removed
-    plane = fit_floor(pts[usable], sigma[usable], rng)
+    usable_idx = np.flatnonzero(usable)
+    if len(usable_idx) > FLOOR_FIT_PIXELS:
+        usable_idx = rng.choice(usable_idx, FLOOR_FIT_PIXELS, replace=False)
+    plane = fit_floor(pts.reshape(-1, 3)[usable_idx], sigma.ravel()[usable_idx], rng)
     floor_fitted = plane is not None
     if plane is None:
         plane = NOMINAL_FLOOR
-    height = plane.height(pts)
-    ray_z = np.abs(rays_base(frame.intrinsics, frame.T_base_cam)[..., 2])
-    floor_thr = np.maximum(FLOOR_BAND_MIN_M, 3.0 * sigma * ray_z)
+    height = pts @ plane.normal.astype(np.float32) + np.float32(plane.offset)
+    ray_z = np.abs(rays_base(frame.intrinsics, frame.T_base_cam)[..., 2]).astype(np.float32)
+    floor_thr = np.maximum(np.float32(FLOOR_BAND_MIN_M), np.float32(3.0) * sigma * ray_z)
     with np.errstate(invalid="ignore"):
         above = usable & (height > floor_thr)
     timings["floor"] = time.perf_counter() - t
@@ -228,15 +237,15 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
     sigma_fn = noise_model.sigma_m if noise else (lambda z: np.full(np.shape(z), IDEAL_SIGMA_M))
     fitted = []
     for dtn in detections:
-        m = dtn.mask & valid
-        idx = np.flatnonzero(m)
+        idx = np.flatnonzero(dtn.mask.ravel())
+        idx = idx[valid.ravel()[idx]]
         if len(idx) < 10:
             continue
-        P = pts.reshape(-1, 3)[idx]
+        P = pts.reshape(-1, 3)[idx].astype(np.float64)
         mv, mu = np.divmod(idx, depth.shape[1])
         geo = fit_object(P, plane, sigma.ravel()[idx], float(np.median(floor_thr.ravel()[idx])), cam_pos, rng,
                          silhouette=silhouette_fill(mv, mu))
-        occl = _occluded(m, depth, sm.removed)
+        occl = _occluded(mv, mu, depth, sm.removed)
         if geo.fit.shape == "box":
             fit2, grown = complete_box(geo.fit, plane, depth, frame.intrinsics, frame.T_base_cam, sigma_fn)
             if grown > 0:
@@ -244,7 +253,7 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
                 geo = replace(geo, fit=fit2, support_footprint=np.array([fit2.center_xy[0], fit2.center_xy[1], z0]),
                               extras={**geo.extras, "completed_m": grown})
                 occl = True
-        fitted.append((dtn, m, geo, occl))
+        fitted.append((dtn, idx, geo, occl))
     timings["fit"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -282,7 +291,7 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
             **{k: (tuple(_r(x) for x in v) if isinstance(v, tuple) else _r(v)) for k, v in extra.items()}))
         analysis.append(ObstacleAnalysis(id=oid, label=label, zone=zr.zone, risk=risk, distance_to_tcp_m=_r(d_tcp),
                                          distance_to_robot_m=_r(dr), reason=_reason(shape, zr, dr, occl)))
-        instance[m] = i
+        instance.ravel()[m] = i
         geometries.append(geo)
 
     vis = _visible_fraction(frame, pts, usable, height, floor_thr, sm.removed)
@@ -302,6 +311,9 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
     summary = _summary(objects, counts, min_d, vis, view_blocked, g is not None)
     timings["report"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t_start
+    # CPU time of this process for everything after the simulated sensor (less sensitive to other
+    # processes on the machine than wall time; includes the renderer's threads for the self filter)
+    timings["cpu_perception"] = time.process_time() - cpu0
     timings["setup"] = setup_s
     fl = FloorEstimate(normal=tuple(_r(plane.normal, 5)), offset_m=_r(plane.offset, 5), inliers=plane.inliers,
                        rms_m=_r(plane.rms_m, 5), fitted=floor_fitted)

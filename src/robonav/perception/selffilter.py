@@ -76,10 +76,17 @@ class SelfFilter:
         background = self._background_depth(frame)
         robot = (zr < np.minimum(background, DEPTH_MAX_M * 20) - 0.005) & (zr > 0)
         k = 2 * self.dilate_px + 1
-        zr_near = ndimage.minimum_filter(np.where(robot, zr, np.inf), size=k, mode="nearest")
-        padded = np.isfinite(zr_near)
-        in_front = (depth_m > 0) & (depth_m < zr_near - self.depth_pad_m)
-        removed = padded & ~in_front
+        removed = np.zeros(robot.shape, bool)
+        vv, uu = np.nonzero(robot)
+        if len(vv):
+            p = self.dilate_px + 1
+            v0, v1 = max(vv.min() - p, 0), min(vv.max() + p + 1, robot.shape[0])
+            u0, u1 = max(uu.min() - p, 0), min(uu.max() + p + 1, robot.shape[1])
+            sub = np.where(robot[v0:v1, u0:u1], zr[v0:v1, u0:u1], np.inf)
+            zr_near = ndimage.minimum_filter(sub, size=k, mode="nearest")
+            d = depth_m[v0:v1, u0:u1]
+            in_front = (d > 0) & (d < zr_near - self.depth_pad_m)
+            removed[v0:v1, u0:u1] = np.isfinite(zr_near) & ~in_front
         return SelfMask(robot=robot, removed=removed, robot_depth_m=np.where(robot, zr, 0.0),
                         tcp_position=self.world.data.site_xpos[self._tcp].copy())
 

@@ -19,7 +19,8 @@ The renderer gives ideal depth. A real D435 measures *disparity* between two inf
    includes the sky) reads 0 = no return; valid depth is quantised to disparity steps of
    ``disparity_step_px`` (1/32 px) and then to the z16 depth unit ``depth_unit_m`` (1 mm).
 
-Colour gets independent Gaussian noise of ``rgb_sigma`` grey levels. Everything is driven by an
+Colour gets Gaussian intensity noise of ``rgb_sigma`` grey levels per pixel (the same on the three
+channels, as a luminance-dominated sensor noise). Everything is driven by an
 explicit ``numpy.random.Generator``: the same seed gives the same noisy frame. ``sigma_m(z)`` is the
 sensor's "spec sheet" that perception may use for thresholds (a real system knows its camera).
 """
@@ -127,7 +128,7 @@ class DepthNoiseModel:
         """Noisy copy of an RGB image (H, W, 3) uint8."""
         if self.rgb_sigma <= 0:
             return rgb.copy()
-        noise = rng.standard_normal(rgb.shape, dtype=np.float32) * np.float32(self.rgb_sigma)
+        noise = rng.standard_normal(rgb.shape[:2] + (1,), dtype=np.float32) * np.float32(self.rgb_sigma)
         return np.clip(rgb + noise, 0, 255).astype(np.uint8)
 
     def apply(self, frame, rng: np.random.Generator):

@@ -35,7 +35,7 @@ from scipy.spatial import cKDTree
 from robonav.perception.detectors.base import Detection, DetectorInput
 from robonav.perception.fitting import fit_rectangle
 
-VOXEL_M = 0.006
+VOXEL_M = 0.008
 CLUSTER_EPS_M = 0.018
 MIN_WEIGHT = 6
 MIN_POINTS = 40
@@ -210,7 +210,7 @@ def _merge_occlusion_splits(clusters: list[np.ndarray], frame: DetectorInput) ->
                 continue
             if abs(a["top"] - b["top"]) > MERGE_TOP_TOL_M + 3 * max(a["sigma"], b["sigma"]):
                 continue
-            xy = np.vstack([a["pts"][:, :2], b["pts"][:, :2]])
+            xy = np.vstack([a["pts"][::max(1, len(a["pts"]) // 400), :2], b["pts"][::max(1, len(b["pts"]) // 400), :2]])
             if np.ptp(xy[:, 0]) > MERGE_MAX_EXTENT_M * 1.5 or np.ptp(xy[:, 1]) > MERGE_MAX_EXTENT_M * 1.5:
                 continue
             centre, ext, yaw = fit_rectangle(xy, max(a["sigma"], b["sigma"]))
