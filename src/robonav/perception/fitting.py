@@ -56,6 +56,8 @@ SPHERE_LOG_RATIO = -0.2
 SILHOUETTE_WEIGHT = 4.0
 SILHOUETTE_REF = 0.78
 SPHERE_MAX_CORNER_FRACTION = 0.11
+#: A fitted sphere may be at most this times the points' smaller horizontal extent in radius.
+ROUND_MAX_RADIUS_PER_EXTENT = 0.75
 BOX_CORNER_FRACTION = 0.07
 BOX_SCORE_WEIGHT = 0.08
 
@@ -405,11 +407,16 @@ def fit_object(points: np.ndarray, floor: Plane, sigma_m: np.ndarray, floor_thre
     box = _fit_box(P, top, bottom, sigma, rect)
     cyl = _fit_cylinder(P, top, bottom, band, sigma)
     fits = {"box": box, "cylinder": cyl}
-    cf = corner_fraction(P[:, :2], *spread_rectangle(P[:, :2], sigma))
+    spread = spread_rectangle(P[:, :2], sigma)
+    cf = corner_fraction(P[:, :2], *spread)
     # the sphere rule needs a round footprint: with a square-cornered one the sphere is not fitted
     if cf < SPHERE_MAX_CORNER_FRACTION or shape_hint == "sphere":
         view_xy = -ray[:2] / max(np.linalg.norm(ray[:2]), 1e-9)
-        fits["sphere"] = _fit_sphere(P, t0, bottom, grounded, sigma, view_xy)
+        sph = _fit_sphere(P, t0, bottom, grounded, sigma, view_xy)
+        # a visible sphere's points span about its diameter; a far larger sphere fitted to a
+        # sliver (an object mostly hidden) is no explanation of it
+        if sph.dims[0] <= ROUND_MAX_RADIUS_PER_EXTENT * float(spread[1].min()) + 2 * sigma or shape_hint == "sphere":
+            fits["sphere"] = sph
     if shape_hint in fits:
         chosen = fits[shape_hint]
     else:
