@@ -91,3 +91,46 @@ def test_box_behind_the_arm_is_completed_and_covered(robot):
     pts = sample_volume(truth, 2000, np.random.default_rng(0))
     cover = np.mean(primitive_sdf(pts, o.shape, o.position, o.dims, o.yaw) <= DEFAULT_INFLATION_M)
     assert cover > 0.9
+
+
+def test_perceive_refuses_bad_inputs_naming_them(robot):
+    from robonav.perception import perceive
+    from robonav.world.simulator import SimWorld
+
+    world = SimWorld(make_scene([]))
+    world.reset(robot.home)
+    with pytest.raises(InputError, match="^q:"):
+        perceive(world, [0.0] * 6, None)
+    with pytest.raises(InputError, match="^goal:"):
+        perceive(world, robot.home, (0.3, float("nan"), 0.1))
+    with pytest.raises(InputError, match="--detector"):
+        perceive(world, robot.home, None, detector="sam")
+    with pytest.raises(InputError, match="--seed"):
+        perceive(world, robot.home, None, seed=-3)
+
+
+def test_no_goal_means_no_critical_zone(robot):
+    p, _ = perceive_scene(make_scene([box("b", 0.36, 0.50, (0.10, 0.08, 0.08))]), robot, goal=None, seed=0)
+    assert p.report.goal is None and p.report.objects[0].zone == "inside"
+    assert p.report.objects[0].distance_to_goal_m is None
+
+
+def test_decimation_keeps_surfaces_apart_and_the_pinhole_model():
+    from robonav.perception.cloud import organised_points
+    from robonav.perception.decimate import decimate_depth, decimated_intrinsics
+    from robonav.sensing.camera import CameraIntrinsics, T_base_optical
+
+    z = np.full((8, 8), 2.0, np.float32)
+    z[:, 3:] = 1.0          # an edge inside the 2x2 blocks of columns 2-3
+    z[0, 0] = 0.0           # one missing pixel
+    z[6:, 6:] = 0.0         # a block without depth
+    d = decimate_depth(z, 2)
+    assert d.shape == (4, 4)
+    assert set(np.unique(d).tolist()) <= {0.0, 1.0, 2.0}   # no depth between the two surfaces
+    assert d[0, 1] == 1.0 and d[0, 0] == 2.0 and d[3, 3] == 0.0
+    # a decimated pixel back-projects to the centre of its full-resolution block
+    intr = CameraIntrinsics()
+    T = T_base_optical()
+    full = organised_points(np.full((480, 640), 1.5, np.float32), intr, T)
+    half = organised_points(np.full((240, 320), 1.5, np.float32), decimated_intrinsics(intr, 2), T)
+    assert np.allclose(half[10, 20], full[20:22, 40:42].reshape(-1, 3).mean(axis=0), atol=1e-5)

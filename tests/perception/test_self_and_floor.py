@@ -60,7 +60,7 @@ def test_object_in_front_of_the_arm_is_kept(robot):
     p, _ = perceive_scene(make_scene([b]), robot, seed=2)
     m = p.instance_mask == 0
     assert p.report.obstacle_count == 1
-    assert (m & p.self_mask.robot).sum() > 100  # it does cover the arm in the image
+    assert (m & p.robot_mask).sum() > 100  # it does cover the arm in the image
     assert abs(p.report.objects[0].position[0] + 0.22) < 0.04 and p.report.objects[0].zone == "outside"
 
 

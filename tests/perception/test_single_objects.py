@@ -10,10 +10,19 @@ import pytest
 
 from conftest import box, cylinder, make_scene, perceive_scene, sphere
 
-#: Tolerances with noise on [m] / [rad].
+#: Tolerances with noise on [m] / [rad]. Sizes: 2 cm, or 2.5 depth-noise sigmas at the object's
+#: range when that is larger (the far edge of the workspace is 1.3 m from the camera, sigma 9 mm).
 SUPPORT_TOL_M = 0.02
 SIZE_TOL_M = 0.02
 YAW_TOL_RAD = math.radians(6.0)
+
+
+def size_tol(truth) -> float:
+    from robonav.sensing.camera import CAMERA_POSITION_M
+    from robonav.sensing.noise import D435
+
+    rng = float(np.linalg.norm(np.array(truth.position) - CAMERA_POSITION_M))
+    return max(SIZE_TOL_M, 2.5 * float(D435.sigma_m(rng)))
 
 
 def _footprint_dims(o):
@@ -35,16 +44,17 @@ SEEDS = (11, 12, 13)
 
 
 def _check_geometry(o, truth):
+    tol = size_tol(truth)
     if truth.shape == "box":
-        assert np.allclose(sorted(o.size[:2]), sorted(truth.size[:2]), atol=SIZE_TOL_M)
-        assert abs(o.size[2] - truth.size[2]) <= SIZE_TOL_M
+        assert np.allclose(sorted(o.size[:2]), sorted(truth.size[:2]), atol=tol)
+        assert abs(o.size[2] - truth.size[2]) <= tol
         dyaw = (o.yaw - truth.yaw) % (math.pi / 2)
         assert min(dyaw, math.pi / 2 - dyaw) <= YAW_TOL_RAD
     elif truth.shape == "cylinder":
-        assert abs(o.radius - truth.radius) <= SIZE_TOL_M / 2
-        assert abs(o.height - truth.height) <= SIZE_TOL_M
+        assert abs(o.radius - truth.radius) <= tol / 2
+        assert abs(o.height - truth.height) <= tol
     else:
-        assert abs(o.radius - truth.radius) <= SIZE_TOL_M / 2
+        assert abs(o.radius - truth.radius) <= tol / 2
 
 
 @pytest.mark.parametrize("truth", CASES, ids=[c.id for c in CASES])

@@ -181,13 +181,22 @@ def _edge_fraction(width: float, sigma: float) -> float:
 def fit_rectangle(xy: np.ndarray, sigma_xy: float, noise_dir_xy: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
     """Oriented footprint rectangle: centre (2,), full extents (2,), yaw [rad] of the first extent.
 
-    Yaw from the minimum-area rectangle of the hull. Extents along each axis from percentiles of
+    Yaw from the minimum-area rectangle of the hull, refined by the robust area. Extents along each axis from percentiles of
     the points' coordinates: blurring a uniform face of width W by depth noise of RMS s along the
     axis puts a mass s / (W sqrt(2 pi)) beyond each true edge, so the percentiles at that level
     are unbiased edge estimates (two iterations, starting from the 1 / 99 percentiles). Depth noise
     acts along the viewing ray: ``noise_dir_xy`` (2,) is the horizontal part of the unit ray, and the
     noise along an axis a is ``sigma_xy * |noise_dir_xy . a|`` (isotropic when None)."""
-    yaw, _ = min_area_rectangle(xy)
+    yaw0, _ = min_area_rectangle(xy)
+    # the hull's rectangle follows stray noisy points: refine the yaw by the robust (2 / 98
+    # percentile) area over +-4 deg, all candidate angles at once
+    cand = yaw0 + np.deg2rad(np.arange(-4.0, 4.01, 0.5))
+    c, s = np.cos(cand), np.sin(cand)
+    rx = xy[:, 0][None, :] * c[:, None] + xy[:, 1][None, :] * s[:, None]
+    ry = -xy[:, 0][None, :] * s[:, None] + xy[:, 1][None, :] * c[:, None]
+    qx = np.percentile(rx, [2.0, 98.0], axis=1)
+    qy = np.percentile(ry, [2.0, 98.0], axis=1)
+    yaw = float(cand[int(np.argmin((qx[1] - qx[0]) * (qy[1] - qy[0])))])
     R = _rot(yaw)
     r = xy @ R
     lo, hi = np.percentile(r, [1.0, 99.0], axis=0)

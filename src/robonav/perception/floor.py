@@ -44,7 +44,7 @@ NOMINAL_FLOOR = Plane(np.array([0.0, 0.0, 1.0]), 0.0, 0, 0.0)
 
 
 def fit_floor(points: np.ndarray, sigma_m: np.ndarray, rng: np.random.Generator, *,
-              n_hypotheses: int = 150, n_sample: int = 2500, max_tilt_rad: float = np.deg2rad(10.0),
+              n_hypotheses: int = 120, n_sample: int = 2000, max_tilt_rad: float = np.deg2rad(10.0),
               max_height_m: float = 0.30, min_inliers: int = 500) -> Plane | None:
     """RANSAC/MSAC plane fit. ``points`` (N, 3) [m] base frame, ``sigma_m`` (N,) per-point depth
     noise [m] (sets the inlier threshold). Returns None when no plane has ``min_inliers`` support."""
@@ -75,8 +75,8 @@ def fit_floor(points: np.ndarray, sigma_m: np.ndarray, rng: np.random.Generator,
     best = int(np.argmin(cost.sum(axis=0)))
 
     # least-squares refinement on the inliers of the best hypothesis (a larger random subset)
-    if len(pts) > 20000:
-        sub = rng.choice(len(pts), size=20000, replace=False)
+    if len(pts) > 8000:
+        sub = rng.choice(len(pts), size=8000, replace=False)
         pts, sig = pts[sub], sig[sub]
     nb, ob = n[best], off[best]
     for _ in range(2):

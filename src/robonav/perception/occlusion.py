@@ -58,8 +58,9 @@ def _edge_status(samples_base: np.ndarray, depth: np.ndarray, intr, T_base_cam, 
     hidden = valid & (d < z - tol)
     contra = valid & ~hidden
     shadowed = np.zeros(len(d), bool)
+    scan = max(2, int(round(SHADOW_SCAN_PX * intr.width / 640)))  # SHADOW_SCAN_PX is given at 640 px
     for k in np.flatnonzero(~valid):
-        row = depth[vi[k], ui[k] + 1: ui[k] + 1 + SHADOW_SCAN_PX]
+        row = depth[vi[k], ui[k] + 1: ui[k] + 1 + scan]
         nz = np.flatnonzero(row > 0)
         if len(nz) and row[nz[0]] < z[k] - max(SHADOW_TOL_M, 3.0 * float(sigma_fn(z[k]))):
             shadowed[k] = True

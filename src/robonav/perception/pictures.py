@@ -83,7 +83,7 @@ def overlay_figure(perception, scene=None, path: str | Path | None = None):
     frame = perception.frame
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(15, 6.2), gridspec_kw={"width_ratios": [1.35, 1]})
     ax0.imshow(frame.rgb)
-    robot = perception.self_mask.robot
+    robot = perception.robot_mask
     if robot.any():
         ax0.contour(robot, levels=[0.5], colors=["#ffcc00"], linewidths=0.8)
     for i, o in enumerate(rep.objects):
@@ -161,6 +161,6 @@ def write_pictures(perception, out_dir: str | Path, scene=None) -> dict[str, Pat
     paths = {k: out / f"{k}.png" for k in ("rgb", "depth", "masks", "overlay")}
     Image.fromarray(perception.frame.rgb).save(paths["rgb"])
     Image.fromarray(depth_image(perception.frame.depth_m)).save(paths["depth"])
-    Image.fromarray(mask_image(perception.instance_mask, perception.self_mask.robot)).save(paths["masks"])
+    Image.fromarray(mask_image(perception.instance_mask, perception.robot_mask)).save(paths["masks"])
     overlay_figure(perception, scene, paths["overlay"])
     return paths

@@ -1,7 +1,8 @@
 """``perceive``: one RGB-D frame of the fixed camera -> a planning-ready scene report (OSUM).
 
-    render (MuJoCo) -> sensor noise (D435 model) -> self filter (robot rendered at q) ->
-    organised cloud (base frame) -> RANSAC floor -> detector (instance masks) ->
+    render (MuJoCo) -> sensor noise (D435 model) -> [optional decimation, DECIMATION] ->
+    self filter (robot rendered at q) -> organised cloud (base frame) -> RANSAC floor ->
+    detector (instance masks) ->
     per-object geometry (support point, footprint, size, shape) -> zones, distances, risk ->
     SceneReport (robonav-report/1) + Primitives for planning
 
@@ -36,7 +37,9 @@ from robonav.perception.selffilter import SelfMask, self_filter
 from robonav.perception.uncertainty import object_uncertainty
 from robonav.perception.zones import classify_zone, footprint_radius, risk_level
 from robonav.sensing.noise import D435, DepthNoiseModel
+from robonav.sensing.camera import CameraIntrinsics
 from robonav.sensing.render import CameraRenderer, Frame
+from robonav.perception.decimate import decimate_depth, decimate_nearest, decimated_intrinsics, upsample_nearest
 from robonav.world import workspace as ws
 from robonav.world.primitives import Primitive
 
@@ -52,8 +55,12 @@ VIEW_BLOCKED_FRACTION = 0.25
 #: Workspace floor sampling for the visible fraction [m].
 VISIBILITY_STEP_M = 0.02
 SUPPORT_ESTIMATORS = ("footprint", "paper")
+#: Processing resolution: the measured frame can be decimated by this factor (the RealSense
+#: decimation filter). 2 saves about a fifth of the CPU time but lost precision (0.91 against
+#: 0.98) and coverage on the S3/S4 benchmark, so the default is the full 640 x 480.
+DECIMATION = 1
 #: Random usable pixels the floor is fitted to (seeded).
-FLOOR_FIT_PIXELS = 30000
+FLOOR_FIT_PIXELS = 20000
 
 
 @dataclass(frozen=True)
@@ -61,9 +68,11 @@ class Perception:
     """Result of :func:`perceive`.
 
     ``report``: the scene report; ``primitives``: its collision objects for planning;
-    ``frame``: the measured (noisy) frame; ``instance_mask`` (H, W) int32: index into
-    ``report.objects`` per pixel, -1 elsewhere; ``self_mask``: the self filter's output;
-    ``geometries``: per-object fits (same order as ``report.objects``); ``timings`` [s].
+    ``frame``: the measured (noisy) 640 x 480 frame; ``instance_mask`` (H, W) int32 at the frame's
+    resolution: index into ``report.objects`` per pixel, -1 elsewhere; ``robot_mask`` (H, W) the
+    self filter's robot pixels at that resolution; ``self_mask``: the self filter's output at the
+    processing resolution (``processing_depth_m``, ``processing_intrinsics``); ``geometries``:
+    per-object fits (same order as ``report.objects``); ``timings`` [s].
     """
 
     report: SceneReport
@@ -73,6 +82,9 @@ class Perception:
     self_mask: SelfMask
     geometries: list[ObjectGeometry]
     floor: Plane
+    robot_mask: np.ndarray
+    processing_depth_m: np.ndarray
+    processing_intrinsics: CameraIntrinsics
     timings: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -115,8 +127,8 @@ def _check_goal(goal) -> np.ndarray | None:
     return g
 
 
-def _visible_fraction(frame: Frame, points: np.ndarray, usable: np.ndarray, height: np.ndarray,
-                      floor_thr: np.ndarray, removed: np.ndarray) -> float:
+def _visible_fraction(intr: CameraIntrinsics, T_base_cam: np.ndarray, points: np.ndarray, usable: np.ndarray,
+                      height: np.ndarray, floor_thr: np.ndarray) -> float:
     """Fraction of workspace floor samples whose floor is seen, or that are covered by a seen
     obstacle standing inside the workspace (not hidden by the arm or by anything outside)."""
     step = VISIBILITY_STEP_M
@@ -127,20 +139,19 @@ def _visible_fraction(frame: Frame, points: np.ndarray, usable: np.ndarray, heig
     az = np.abs(np.arctan2(Y, X))
     sel = (r >= ws.R_MIN_M) & (r <= ws.R_MAX_M) & (az <= ws.AZIMUTH_MAX_RAD)
     samples = np.column_stack([X[sel], Y[sel], np.zeros(sel.sum())])
-    intr = frame.intrinsics
-    u, v, z = project(samples, intr, frame.T_base_cam)
+    u, v, z = project(samples, intr, T_base_cam)
     ui, vi = np.round(u).astype(int), np.round(v).astype(int)
     inimg = (z > 0) & (ui >= 0) & (ui < intr.width) & (vi >= 0) & (vi < intr.height)
     seen = np.zeros(len(samples), bool)
     ui, vi = ui[inimg], vi[inimg]
     ok = usable[vi, ui]
     floor_seen = ok & (np.abs(height[vi, ui]) <= np.maximum(floor_thr[vi, ui], 0.02))
+    # not the floor: is the measured surface at that pixel inside the workspace (an obstacle that
+    # stands there), or something outside it (the view is blocked)?
     p = points[vi, ui]
-    # vectorised workspace test of the measured point at the sample's pixel
-    pr = np.hypot(p[:, 0], p[:, 1])
-    paz = np.abs(np.arctan2(p[:, 1], p[:, 0]))
-    in_ws = (pr >= ws.R_MIN_M - 0.1) & (pr <= ws.R_MAX_M + 0.1) & (paz <= ws.AZIMUTH_MAX_RAD + 0.1) & (p[:, 2] <= ws.Z_MAX_M)
-    covered = ok & ~floor_seen & np.nan_to_num(in_ws, nan=0).astype(bool)
+    covered = np.zeros(len(p), bool)
+    for k in np.flatnonzero(ok & ~floor_seen):
+        covered[k] = ws.point_in_workspace(p[k])
     seen[np.flatnonzero(inimg)] = floor_seen | covered
     return float(seen.mean()) if len(seen) else 0.0
 
@@ -148,7 +159,7 @@ def _visible_fraction(frame: Frame, points: np.ndarray, usable: np.ndarray, heig
 def _occluded(vv: np.ndarray, uu: np.ndarray, depth: np.ndarray, removed: np.ndarray) -> bool:
     """Does the object's outline (pixels ``vv``, ``uu``) touch an occluder (the arm, or something
     clearly nearer)?"""
-    pad = 6
+    pad = max(3, int(round(6 * depth.shape[1] / 640)))
     v0, v1 = max(vv.min() - pad, 0), min(vv.max() + pad + 1, depth.shape[0])
     u0, u1 = max(uu.min() - pad, 0), min(uu.max() + pad + 1, depth.shape[1])
     m = np.zeros((v1 - v0, u1 - u0), bool)
@@ -178,7 +189,8 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
     timings: dict[str, float] = {}
     t = time.perf_counter()
     renderer = _renderer(world)
-    self_filter()
+    intr_p = decimated_intrinsics(renderer.intrinsics, DECIMATION)
+    self_filter(intr_p)
     setup_s = time.perf_counter() - t  # one-time: creating renderers (not part of a frame's time)
     t_start = time.perf_counter()
 
@@ -196,12 +208,15 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
 
     cpu0 = time.process_time()
     t = time.perf_counter()
-    sm = self_filter().mask(qa, frame.depth_m)
+    depth = decimate_depth(frame.depth_m, DECIMATION)
+    timings["decimate"] = time.perf_counter() - t
+    t = time.perf_counter()
+    sm = self_filter(intr_p).mask(qa, depth)
     timings["self_filter"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    depth = frame.depth_m
-    pts = organised_points(depth, frame.intrinsics, frame.T_base_cam)
+    T_cam = frame.T_base_cam
+    pts = organised_points(depth, intr_p, T_cam)
     valid = depth > 0
     d32 = depth.astype(np.float32)
     sigma = (np.float32(noise_model.subpixel_sigma_px / noise_model.fb) * d32 * d32 if noise
@@ -218,22 +233,22 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
     if plane is None:
         plane = NOMINAL_FLOOR
     height = pts @ plane.normal.astype(np.float32) + np.float32(plane.offset)
-    ray_z = np.abs(rays_base(frame.intrinsics, frame.T_base_cam)[..., 2]).astype(np.float32)
+    ray_z = np.abs(rays_base(intr_p, T_cam)[..., 2]).astype(np.float32)
     floor_thr = np.maximum(np.float32(FLOOR_BAND_MIN_M), np.float32(3.0) * sigma * ray_z)
     with np.errstate(invalid="ignore"):
         above = usable & (height > floor_thr)
     timings["floor"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    dinp = DetectorInput(rgb=frame.rgb, depth_m=depth, points_base=pts, usable=usable, height_m=height,
-                         above_floor=above, floor_threshold_m=floor_thr, self_removed=sm.removed, floor=plane, sigma_m=sigma,
-                         intrinsics=frame.intrinsics, T_base_cam=frame.T_base_cam,
-                         segmentation=frame.segmentation if det.needs_segmentation else None)
+    dinp = DetectorInput(rgb=decimate_nearest(frame.rgb, DECIMATION), depth_m=depth, points_base=pts, usable=usable,
+                         height_m=height, above_floor=above, floor_threshold_m=floor_thr, self_removed=sm.removed,
+                         floor=plane, sigma_m=sigma, intrinsics=intr_p, T_base_cam=T_cam,
+                         segmentation=decimate_nearest(frame.segmentation, DECIMATION) if det.needs_segmentation else None)
     detections = det.detect(dinp)
     timings["segment"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    cam_pos = frame.T_base_cam[:3, 3]
+    cam_pos = T_cam[:3, 3]
     sigma_fn = noise_model.sigma_m if noise else (lambda z: np.full(np.shape(z), IDEAL_SIGMA_M))
     fitted = []
     for dtn in detections:
@@ -247,7 +262,7 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
                          silhouette=silhouette_fill(mv, mu))
         occl = _occluded(mv, mu, depth, sm.removed)
         if geo.fit.shape == "box":
-            fit2, grown = complete_box(geo.fit, plane, depth, frame.intrinsics, frame.T_base_cam, sigma_fn)
+            fit2, grown = complete_box(geo.fit, plane, depth, intr_p, T_cam, sigma_fn)
             if grown > 0:
                 z0 = geo.support_footprint[2]
                 geo = replace(geo, fit=fit2, support_footprint=np.array([fit2.center_xy[0], fit2.center_xy[1], z0]),
@@ -276,7 +291,7 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
         dr = float(d_robot[i])
         risk = risk_level(zr.zone, dr)
         label = sanitize_label(dtn.label, fallback=shape) if dtn.label else shape
-        u = object_uncertainty(geo.sigma_m, geo.fit.residual_m, geo.points, occl)
+        u = object_uncertainty(geo.sigma_m, geo.fit.residual_m, geo.points * DECIMATION ** 2, occl)
         oid = f"p{i}"
         extra = dict(size=tuple(dims)) if shape == "box" else (
             dict(radius=dims[0], height=dims[1]) if shape == "cylinder" else dict(radius=dims[0]))
@@ -294,7 +309,7 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
         instance.ravel()[m] = i
         geometries.append(geo)
 
-    vis = _visible_fraction(frame, pts, usable, height, floor_thr, sm.removed)
+    vis = _visible_fraction(intr_p, T_cam, pts, usable, height, floor_thr)
     view_blocked = vis < VIEW_BLOCKED_FRACTION
     reasons = []
     if view_blocked:
@@ -324,9 +339,12 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
         goal=tuple(_r(g)) if g is not None else None, tcp_position=tuple(_r(tcp)), q=[float(v) for v in qa],
         workspace_visible_fraction=round(min(max(vis, 0.0), 1.0), 4), view_blocked=view_blocked, floor=fl,
         detector=det.name, noise=bool(noise), seed=int(seed), support_estimator=support_estimator,
-        image_size=(frame.intrinsics.width, frame.intrinsics.height))
-    return Perception(report=report, primitives=report_to_primitives(report), frame=frame, instance_mask=instance,
-                      self_mask=sm, geometries=geometries, floor=plane, timings=timings)
+        image_size=(frame.intrinsics.width, frame.intrinsics.height), processing_size=(intr_p.width, intr_p.height))
+    full = frame.depth_m.shape
+    return Perception(report=report, primitives=report_to_primitives(report), frame=frame,
+                      instance_mask=upsample_nearest(instance, DECIMATION, full), self_mask=sm, geometries=geometries,
+                      floor=plane, robot_mask=upsample_nearest(sm.robot, DECIMATION, full), processing_depth_m=depth,
+                      processing_intrinsics=intr_p, timings=timings)
 
 
 def _r(v, nd: int = 4):

@@ -44,7 +44,7 @@ class ReportObject(_Model):
     radius: Positive | None = None
     height: Positive | None = None
     zone: ZoneName
-    points: Annotated[int, Field(ge=0)]
+    points: Annotated[int, Field(ge=0)] = Field(..., description="depth pixels of the object at the processing resolution")
     distance_to_tcp_m: Finite
     risk: RiskName
     # --- beyond interfaces.md s.2 (optional extensions)
@@ -141,6 +141,7 @@ class SceneReport(_Model):
     seed: int = 0
     support_estimator: Literal["footprint", "paper"] = "footprint"
     image_size: tuple[int, int] = (640, 480)
+    processing_size: tuple[int, int] = (640, 480)
 
     @model_validator(mode="after")
     def _consistent(self) -> "SceneReport":

@@ -27,7 +27,7 @@ from scipy import ndimage
 
 from robonav.perception.cloud import rays_base
 from robonav.robot.model import TCP_SITE
-from robonav.sensing.camera import DEPTH_MAX_M
+from robonav.sensing.camera import DEPTH_MAX_M, CameraIntrinsics
 from robonav.sensing.render import CameraRenderer
 from robonav.world.simulator import SimWorld
 
@@ -48,12 +48,16 @@ class SelfMask:
 
 
 class SelfFilter:
-    """A robot-only world and its camera renderer (one per process; the renderer is not thread-safe)."""
+    """A robot-only world and its camera renderer at the processing resolution ``intrinsics``
+    (one per process and resolution; the renderer is not thread-safe). ``dilate_px`` is given at
+    640 x 480 and scaled to the resolution."""
 
-    def __init__(self, dilate_px: int = DILATE_PX, depth_pad_m: float = DEPTH_PAD_M):
+    def __init__(self, intrinsics: CameraIntrinsics = CameraIntrinsics(), dilate_px: int = DILATE_PX,
+                 depth_pad_m: float = DEPTH_PAD_M):
         self.world = SimWorld(None)
-        self.renderer = CameraRenderer(self.world.model)
-        self.dilate_px = int(dilate_px)
+        self.intrinsics = intrinsics
+        self.renderer = CameraRenderer(self.world.model, intrinsics)
+        self.dilate_px = max(1, int(round(dilate_px * intrinsics.width / CameraIntrinsics().width)))
         self.depth_pad_m = float(depth_pad_m)
         self._tcp = mujoco.mj_name2id(self.world.model, mujoco.mjtObj.mjOBJ_SITE, TCP_SITE)
         self._background: np.ndarray | None = None
@@ -91,12 +95,12 @@ class SelfFilter:
                         tcp_position=self.world.data.site_xpos[self._tcp].copy())
 
 
-_FILTER: SelfFilter | None = None
+_FILTERS: dict[CameraIntrinsics, SelfFilter] = {}
 
 
-def self_filter() -> SelfFilter:
-    """The process-wide self filter (created on first use: building a renderer costs ~0.4 s)."""
-    global _FILTER
-    if _FILTER is None:
-        _FILTER = SelfFilter()
-    return _FILTER
+def self_filter(intrinsics: CameraIntrinsics = CameraIntrinsics()) -> SelfFilter:
+    """The process-wide self filter for a resolution (created on first use: a renderer costs ~0.4 s)."""
+    f = _FILTERS.get(intrinsics)
+    if f is None:
+        f = _FILTERS[intrinsics] = SelfFilter(intrinsics)
+    return f

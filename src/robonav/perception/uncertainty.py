@@ -5,7 +5,7 @@ the reported primitive, for planning's extra clearance lambda_i.
 
 * ``sigma``: the sensor's RMS depth error at the object's range (``DepthNoiseModel.sigma_m``);
 * ``fit_residual``: trimmed RMS distance of the points to the fitted surface (model mismatch);
-* ``points``: pixels seen (few pixels: far, small or mostly hidden objects);
+* ``points``: pixels seen, counted at 640 x 480 (few: far, small or mostly hidden objects);
 * ``occluded``: the object's image outline touches an occluder (the arm, a nearer object), so part
   of it may be hidden and its footprint truncated.
 

@@ -11,13 +11,21 @@ Pipeline, on the measured frame only (never the simulator's segmentation):
    joining a neighbouring core's cluster (the same result as scikit-learn's weighted DBSCAN,
    several times faster here because scikit-learn sums the weights in a Python loop). Objects in
    the scenarios stand at least 3 cm apart, more than ``eps``.
-3. Clusters with fewer than ``MIN_POINTS`` pixels, or whose top (98th percentile of the height)
+3. Clusters with fewer than ``MIN_POINTS`` pixels (given at 640 x 480, scaled with the area of a
+   pixel at the processing resolution), or whose top (98th percentile of the height)
    is below ``MIN_HEIGHT_M`` = 2 cm or below twice the local floor band (the floor's noise
    threshold there), are dropped: correlated depth noise on the floor makes such low blobs.
 4. Occlusion repair: a nearer occluder (the arm, another object) can cut one object's image in
    two. Two clusters are merged when both border the same occluder region in the image, their tops
    are at the same height, and the footprint of the union covers no visible floor (free space
    seen through it would prove they are separate objects).
+
+5. Crease repair: far away (sparse points, edge dropouts along the top edge) a box's top face can
+   come apart from its sides. A *floating* cluster (its low end ``STACK_GAP_M`` above the other's)
+   whose low end is at the other cluster's top height (within ``STACK_GAP_M`` + noise), within
+   ``CREASE_XY_M`` of it horizontally, is merged with it when the union's footprint covers no
+   visible floor: one obstacle from the floor to the top (objects stacked on each other become one
+   envelope, which is conservative for planning).
 
 Labels are left to geometry ("label by shape").
 """
@@ -43,6 +51,8 @@ MIN_HEIGHT_M = 0.02
 #: Merge test: tops within this [m] (plus noise), union footprint at most this large [m].
 MERGE_TOP_TOL_M = 0.02
 MERGE_MAX_EXTENT_M = 0.45
+STACK_GAP_M = 0.03
+CREASE_XY_M = 0.04
 #: Visible floor grid for the free-space test: cell size [m].
 FLOOR_CELL_M = 0.01
 
@@ -56,8 +66,10 @@ class GeometricDetector:
 
     def detect(self, frame: DetectorInput) -> list[Detection]:
         cand = frame.above_floor
+        px = frame.intrinsics.width / 640.0  # pixel-unit constants are given at 640 x 480
+        min_points = max(8, int(round(MIN_POINTS * px * px)))
         vv, uu = np.nonzero(cand)
-        if len(vv) < MIN_POINTS:
+        if len(vv) < min_points:
             return []
         pts = frame.points_base[vv, uu]
         keys = np.floor(pts / VOXEL_M).astype(np.int64)
@@ -78,7 +90,7 @@ class GeometricDetector:
         clusters = []
         for k in range(labels_vox.max() + 1):
             sel = order[bounds[k + 1]:bounds[k + 2]]
-            if len(sel) < MIN_POINTS:
+            if len(sel) < min_points:
                 continue
             px = flat_px[sel]
             band = float(np.median(frame.floor_threshold_m.ravel()[px]))
@@ -126,9 +138,9 @@ def _floor_grid(frame: DetectorInput):
         return None
     lo = xy.min(axis=0)
     idx = np.floor((xy - lo) / FLOOR_CELL_M).astype(np.int64)
-    grid = np.zeros(idx.max(axis=0) + 1, np.int32)
-    np.add.at(grid, (idx[:, 0], idx[:, 1]), 1)
-    return grid >= 2, lo
+    shape = idx.max(axis=0) + 1
+    counts = np.bincount(idx[:, 0] * shape[1] + idx[:, 1], minlength=int(shape[0] * shape[1]))
+    return counts.reshape(shape) >= 2, lo
 
 
 def _floor_cells_inside(grid_info, centre, ext, yaw, shrink_m: float = 0.015) -> int:
@@ -176,7 +188,9 @@ def _merge_occlusion_splits(clusters: list[np.ndarray], frame: DetectorInput) ->
     if len(clusters) < 2:
         return clusters
     shape = frame.depth_m.shape
-    arm_lab, _ = ndimage.label(ndimage.binary_dilation(frame.self_removed, iterations=2))
+    px = frame.intrinsics.width / 640.0
+    ring_px = max(2, int(round(4 * px)))
+    arm_lab, _ = ndimage.label(ndimage.binary_dilation(frame.self_removed, iterations=max(1, int(round(2 * px)))))
     arm_flat = arm_lab.ravel()
     lab = np.full(shape[0] * shape[1], -1, np.int32)
     for k, idx in enumerate(clusters):
@@ -185,10 +199,12 @@ def _merge_occlusion_splits(clusters: list[np.ndarray], frame: DetectorInput) ->
     pflat = frame.points_base.reshape(-1, 3)
     stats = []
     for idx in clusters:
-        ring = _ring(idx, shape, 4)
+        ring = _ring(idx, shape, ring_px)
+        pts = pflat[idx]
         stats.append(dict(arms=set(np.unique(arm_flat[ring]).tolist()) - {0},
                           neighbours=set(np.unique(lab[ring]).tolist()) - {-1},
-                          top=float(np.percentile(hflat[idx], 95)), pts=pflat[idx],
+                          top=float(np.percentile(hflat[idx], 95)), low=float(np.percentile(hflat[idx], 5)),
+                          pts=pts, tree=cKDTree(pts[:: max(1, len(pts) // 300), :2]),
                           sigma=float(np.median(sflat[idx])), depth=float(np.median(dflat[idx]))))
     grid_info = None
     parent = list(range(len(clusters)))  # union-find
@@ -202,6 +218,17 @@ def _merge_occlusion_splits(clusters: list[np.ndarray], frame: DetectorInput) ->
     for i in range(len(clusters)):
         for j in range(i + 1, len(clusters)):
             a, b = stats[i], stats[j]
+            upper, lower = (a, b) if a["low"] > b["low"] else (b, a)
+            noise = 3 * max(a["sigma"], b["sigma"])
+            if (upper["low"] > lower["low"] + STACK_GAP_M and abs(upper["low"] - lower["top"]) < STACK_GAP_M + noise
+                    and upper["tree"].sparse_distance_matrix(lower["tree"], CREASE_XY_M).nnz > 0):
+                xy = np.vstack([a["pts"][::max(1, len(a["pts"]) // 400), :2], b["pts"][::max(1, len(b["pts"]) // 400), :2]])
+                centre, ext, yaw = fit_rectangle(xy, max(a["sigma"], b["sigma"]))
+                if grid_info is None:
+                    grid_info = _floor_grid(frame)
+                if _floor_cells_inside(grid_info, centre, ext, yaw) <= 3:
+                    parent[root(j)] = root(i)
+                    continue
             occluded = bool(a["arms"] & b["arms"])
             if not occluded:
                 nearer = min(a["depth"], b["depth"])
