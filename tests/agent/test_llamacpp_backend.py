@@ -7,11 +7,9 @@ from agent_helpers import FLOOR, PLANNERS, ctx_for, make_report, state_with
 
 pytest.importorskip("llama_cpp", reason="the llm extra (llama-cpp-python) is not installed")
 
-from robonav.agent.backends.base import DecisionSpace  # noqa: E402
 from robonav.agent.backends.grammar import decision_grammar  # noqa: E402
 from robonav.agent.decision import allowed_actions, check_decision, parse_json_object  # noqa: E402
 from robonav.agent.loop import Decider  # noqa: E402
-from robonav.agent.prompts import decision_messages  # noqa: E402
 from robonav.agent.state import StepRecord  # noqa: E402
 
 
@@ -29,19 +27,6 @@ def test_grammar_compiles_for_every_action_set():
         llama_cpp.LlamaGrammar.from_string(decision_grammar(allowed, PLANNERS), verbose=False)
 
 
-def test_reply_has_the_grammar_shape_and_an_allowed_action(backend):
-    st = state_with(make_report(4, 0.1))
-    ctx = ctx_for(st)
-    allowed = allowed_actions(ctx)
-    c = backend.complete(decision_messages(st, allowed, PLANNERS, FLOOR, False, max_objects=6),
-                         space=DecisionSpace(allowed, PLANNERS, FLOOR), timeout_s=60, seed=1)
-    assert c.error is None, c.error
-    obj = parse_json_object(c.text)
-    assert obj["action"] in allowed
-    if obj["action"] == "plan":
-        assert obj["planner"] in PLANNERS and 0.0 <= float(obj["velocity"]) <= 1.0
-
-
 def test_decider_with_the_small_model_yields_a_checked_decision(backend):
     st = state_with(make_report(9, 0.03))
     st.mem_since_env = True
@@ -53,3 +38,8 @@ def test_decider_with_the_small_model_yields_a_checked_decision(backend):
                     "safety_margin_m": d.safety_margin_m}, ctx_for(st))
     assert rec.decided_by in ("llm", "fallback") and rec.raw and rec.raw[0]
     assert d.action == "plan" and d.safety_margin_m >= FLOOR
+    # the grammar held: the raw reply is one JSON object with an allowed action and a registered planner
+    obj = parse_json_object(rec.raw[0])
+    assert obj["action"] in allowed_actions(ctx_for(st))
+    if obj["action"] == "plan":
+        assert obj["planner"] in PLANNERS and 0.05 <= float(obj["velocity"]) <= 1.0

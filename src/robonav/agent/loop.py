@@ -1,7 +1,10 @@
 """The decision loop D = <G, S, A>: d_t = backend(a_t, s_t, h_t), then the framework disposes.
 
 Per step: build the guard context from s_t, ask the backend for a proposal (LLM backends get the
-Decision-Making Prompt; ``rules`` reads the state), check it (:mod:`robonav.agent.decision`),
+Decision-Making Prompt; ``rules`` reads the state; when exactly one action is valid and it takes
+no parameters -- ``env`` with no current scene, ``mem`` under critical conditions, ``done`` once
+the simulator confirmed the goal -- the framework takes it without an LLM call, recorded as
+``decided_by: framework``), check it (:mod:`robonav.agent.decision`),
 retry once with the validation error, else let ``rules`` decide that step (``fallback_reason``
 recorded), run the tool, append the outcome to h_t. The episode ends when the simulator confirms
 the goal reached and the backend says ``done``, on a safe ``abort``, on any contact (the loop
@@ -43,6 +46,10 @@ DEFAULT_STEP_BUDGET = 20
 DEFAULT_MAX_PLANS = 5
 DEFAULT_LLM_TIMEOUT_S = 30.0
 CIRCUIT_AFTER = 2
+#: Parameter-free actions the framework takes without asking an LLM when they are the only valid one.
+FORCED_ACTIONS = ("env", "mem", "done", "abort")
+_FORCED_WHY = {"env": "no current scene", "mem": "execution-critical conditions: memory before planning",
+               "done": "the simulator confirmed the goal", "abort": "nothing left to try"}
 #: A remembered trajectory seeds the planner only if it starts this close to the current joints
 #: (max abs joint difference, rad) and its goal is this close to ours [m].
 SEED_START_TOL_RAD = 0.05
@@ -103,6 +110,11 @@ class Decider:
             return d
         rec.backend = self.backend.name
         allowed = allowed_actions(ctx)
+        if len(allowed) == 1 and allowed[0] in FORCED_ACTIONS:
+            # exactly one valid step and it has no parameters: nothing for the LLM to decide
+            rec.decided_by, rec.latency_s = "framework", time.perf_counter() - t0
+            return Decision(action=allowed[0], reasoning=f"{allowed[0]} is the only valid action now "
+                                                          f"({_FORCED_WHY[allowed[0]]})")
         space = DecisionSpace(allowed, self.planners, self.floor)
         reason = None
         any_reply = False
@@ -144,7 +156,7 @@ class Decider:
                                       f"not asked again in this episode")
         rec.fallback_reason = self.redact(reason or "llm refused")
         if self.on_llm_failure == "abort":
-            rec.decided_by, rec.latency_s = "framework", time.perf_counter() - t0
+            rec.decided_by, rec.latency_s = "fallback", time.perf_counter() - t0
             return Decision(action="abort", reasoning="LLM unavailable or invalid and --on-llm-failure abort",
                             notes=("llm_unavailable",))
         d = self._rules_decision(st, ctx)
@@ -250,6 +262,10 @@ class DecisionAgent:
         kw = {}
         if self.backend.name == "llamacpp":
             kw["grammar_text"] = scene_analysis_grammar(ids)
+        elif self.backend.name == "openai":
+            from robonav.agent.backends.grammar import scene_analysis_schema
+
+            kw["schema"] = scene_analysis_schema(ids)
         c = self.backend.complete(scene_analysis_messages(st), space=None, timeout_s=self.llm_timeout_s,
                                   task="scene", seed=self.seed, **kw)
         out = {"raw": self.redact(c.text), "latency_s": round(c.latency_s, 4), "error": self.redact(c.error)}
@@ -455,7 +471,8 @@ class DecisionAgent:
         safety = SafetyContext()
         if ep.success and worked is not None:
             o = st.outcomes[worked_i]
-            moved_before = any(len(getattr(x, "executed_t", []) or []) > 0 for x in st.outcomes[:worked_i])
+            moved_before = any(np.asarray(getattr(x, "executed_t", None) if getattr(x, "executed_t", None) is not None
+                                          else np.zeros(0)).size > 0 for x in st.outcomes[:worked_i])
             path = getattr(o, "path", None)
             if not moved_before and path is not None and len(path) >= 2:
                 tau = [list(map(float, w)) for w in path]

@@ -37,13 +37,13 @@ def objects_for_prompt(report: dict | None, limit: int = MAX_OBJECTS_IN_PROMPT) 
     out = []
     for o in objs[:limit]:
         d = {"id": sanitize_text(o.get("id", ""), 16), "label": sanitize_text(o.get("label", "")),
-             "shape": o.get("shape"), "position": [_r(v) for v in o.get("position", [])][:3], "zone": o.get("zone")}
+             "shape": o.get("shape"), "position": [_r(v, 2) for v in o.get("position", [])][:3], "zone": o.get("zone")}
         for k in ("size",):
             if o.get(k) is not None:
-                d[k] = [_r(v) for v in o[k]][:3]
+                d[k] = [_r(v, 2) for v in o[k]][:3]
         for k in ("radius", "height"):
             if o.get(k) is not None:
-                d[k] = _r(o[k])
+                d[k] = _r(o[k], 2)
         if o.get("distance_to_tcp_m") is not None:
             d["distance_to_tcp_m"] = _r(o["distance_to_tcp_m"])
         if o.get("risk") is not None:
@@ -89,7 +89,7 @@ def decision_input(state: AgentState, allowed: tuple[str, ...], planners: tuple[
         "min_obstacle_distance": _r(s.min_obstacle_distance_m) if s else None,
         "goal_clearance": _r(s.goal_clearance_m) if s else None,
         "goal_pose": [_r(v) for v in state.goal_xyz],
-        "joint_state": [_r(v) for v in state.q],
+        "joint_state": [_r(v, 2) for v in state.q],
         "previous_failures": [{"planner": a.planner, "velocity": a.velocity_scale, "safety_margin_m": a.safety_margin_m,
                                "status": a.status, "kind": a.kind} for a in state.failures],
         "execution_critical": state.critical_reasons(),

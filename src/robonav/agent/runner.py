@@ -32,6 +32,7 @@ class RunConfig:
     llm_api_key: str | None = None
     llm_model: str | None = None
     llm_timeout_s: float = 30.0
+    llm_json_mode: str | None = None
     on_llm_failure: str = "rules"
     scene_analysis: bool = False
     max_steps: int = 20
@@ -61,9 +62,9 @@ def make_agent_backend(cfg: RunConfig):
     from robonav.agent.backends.base import make_backend
 
     opts = {"base_url": cfg.llm_base_url, "api_key": cfg.llm_api_key, "model": cfg.llm_model,
-            "timeout_s": cfg.llm_timeout_s}
+            "timeout_s": cfg.llm_timeout_s, "json_mode": cfg.llm_json_mode}
     if cfg.agent == "llamacpp":
-        opts.pop("base_url"), opts.pop("api_key")
+        opts.pop("base_url"), opts.pop("api_key"), opts.pop("json_mode")
     return make_backend(cfg.agent, **{k: v for k, v in opts.items() if v is not None})
 
 

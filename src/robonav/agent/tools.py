@@ -106,8 +106,7 @@ def outcome_summary(o) -> dict:
         "min_true_clearance_m": _r(g("min_true_clearance_m")), "min_believed_clearance_m": _r(g("min_believed_clearance_m")),
         "reached_error_m": _r(g("reached_error_m"), 5), "stop_reason": g("stop_reason"),
     }
-    for extra in ("seed_path_used", "used_seed_path", "seeded", "velocity_scale", "safety_margin_m", "request_notes",
-                  "notes", "checked_states"):
+    for extra in ("seed_path_used", "adjustments", "escaped", "stop_detail", "stop_threshold_m"):
         v = g(extra)
         if v is not None and not callable(v):
             out[extra] = v if isinstance(v, (bool, int, str, list, dict)) else _r(v)

@@ -13,7 +13,7 @@ import json
 
 from robonav.agent.decision import STRATEGIES
 
-REASONING_MAX_CHARS = 80
+REASONING_MAX_CHARS = 60
 
 
 def _lit(s: str) -> str:
@@ -66,3 +66,32 @@ def scene_analysis_grammar(object_ids) -> str:
         "risk ::= " + _alt(("low", "medium", "high")),
         'bool ::= "true" | "false"',
     ]) + _COMMON
+
+
+def decision_schema(allowed_actions, planners) -> dict:
+    """JSON schema of a decision reply restricted to ``allowed_actions`` and ``planners`` (for
+    servers that constrain ``response_format={"type": "json_object", "schema": ...}``)."""
+    props = {"action": {"type": "string", "enum": list(allowed_actions)}}
+    required = ["action"]
+    if "plan" in allowed_actions:
+        props.update({
+            "planner": {"type": "string", "enum": list(planners)},
+            "velocity": {"type": "number"},
+            "safety_strategy": {"type": "string", "enum": list(STRATEGIES)},
+            "safety_margin_m": {"type": "number"},
+        })
+        if list(allowed_actions) == ["plan"]:
+            required += ["planner", "velocity", "safety_strategy", "safety_margin_m"]
+    props["reasoning"] = {"type": "string", "maxLength": REASONING_MAX_CHARS}
+    required.append("reasoning")
+    return {"type": "object", "properties": props, "required": required}
+
+
+def scene_analysis_schema(object_ids) -> dict:
+    """JSON schema of the Scene Analysis Prompt's reply."""
+    return {"type": "object", "properties": {
+        "obstacle_analysis": {"type": "array", "items": {"type": "object", "properties": {
+            "id": {"type": "string", "enum": list(object_ids) or ["none"]},
+            "risk": {"type": "string", "enum": ["low", "medium", "high"]}}, "required": ["id", "risk"]}},
+        "workspace_summary": {"type": "string", "maxLength": REASONING_MAX_CHARS},
+        "safe_to_move": {"type": "boolean"}}, "required": ["obstacle_analysis", "workspace_summary", "safe_to_move"]}

@@ -47,8 +47,18 @@ def load_model(path: str, n_ctx: int = N_CTX, n_threads: int | None = None):
     import llama_cpp
 
     with _load_lock:
-        return llama_cpp.Llama(model_path=path, n_ctx=n_ctx, n_threads=n_threads or min(4, os.cpu_count() or 1),
+        return llama_cpp.Llama(model_path=path, n_ctx=n_ctx, n_threads=n_threads or default_threads(),
                                verbose=False, seed=0)
+
+
+def default_threads() -> int:
+    """``ROBONAV_LLAMA_THREADS``, else half the cores (at least 1, at most 4). llama.cpp's worker
+    threads spin: on a machine whose cores are busy, more threads than free cores made one
+    decision 5-10x slower here (2 threads on 2 loaded cores: 60-80 s; 1 thread: 7-15 s)."""
+    env = os.environ.get("ROBONAV_LLAMA_THREADS")
+    if env and env.isdigit() and int(env) > 0:
+        return int(env)
+    return max(1, min(4, (os.cpu_count() or 2) // 2))
 
 
 class LlamaCppBackend(LLMBackend):

@@ -7,13 +7,16 @@ Configuration (flag > environment > default):
   to other users; prefer the environment). Local servers without auth need none;
 * model: ``--llm-model`` / ``ROBONAV_LLM_MODEL``; when unset the first id of ``GET /models`` is
   used (a llama.cpp server reports its model there);
-* ``--llm-timeout`` seconds per decision step (both attempts together).
+* ``--llm-timeout`` seconds per decision step (both attempts together);
+* ``--llm-json-mode`` / ``ROBONAV_LLM_JSON_MODE``: ``object`` (default) sends
+  ``response_format={"type": "json_object"}`` (OpenAI, DeepSeek, vLLM, llama.cpp accept it);
+  ``schema`` adds the step's JSON schema (``{"type": "json_object", "schema": ...}``, the
+  llama.cpp-python / Anyscale convention: the server then samples only valid-shaped replies,
+  much faster for a small local model); ``off`` sends no response_format.
 
 The client is built with ``max_retries=0``: the agent owns the retry policy (one retry with the
 validation error, within the step's deadline), so a slow or dead server costs at most the
-timeout. Replies are requested as JSON objects (``response_format={"type": "json_object"}``,
-which OpenAI, DeepSeek, vLLM and llama.cpp servers accept); the reply text is checked by the
-guardrails whatever the server did. The key is never recorded: :meth:`describe` reports the
+timeout. The reply text is checked by the guardrails whatever the server did. The key is never recorded: :meth:`describe` reports the
 backend, model and base URL only, and error texts are redacted by the agent.
 """
 
@@ -26,7 +29,8 @@ from robonav.agent.backends.base import Completion, DecisionSpace, LLMBackend
 
 DEFAULT_BASE_URL = "https://api.openai.com/v1"
 DEFAULT_TIMEOUT_S = 30.0
-MAX_REPLY_TOKENS = 300
+MAX_REPLY_TOKENS = 200
+JSON_MODES = ("object", "schema", "off")
 
 
 class OpenAIBackend(LLMBackend):
@@ -34,8 +38,14 @@ class OpenAIBackend(LLMBackend):
     OPTIONS = ("base_url", "api_key", "model", "timeout_s", "json_mode", "temperature")
 
     def __init__(self, base_url: str | None = None, api_key: str | None = None, model: str | None = None,
-                 timeout_s: float | None = None, json_mode: bool = True, temperature: float = 0.0):
+                 timeout_s: float | None = None, json_mode: str | None = None, temperature: float = 0.0):
         import openai
+
+        from robonav.errors import InputError
+
+        json_mode = (json_mode or os.environ.get("ROBONAV_LLM_JSON_MODE") or "object").strip().lower()
+        if json_mode not in JSON_MODES:
+            raise InputError(f"--llm-json-mode {json_mode!r}: expected one of {', '.join(JSON_MODES)}")
 
         self.base_url = (base_url or os.environ.get("OPENAI_BASE_URL") or DEFAULT_BASE_URL).rstrip("/")
         self._api_key = api_key or os.environ.get("OPENAI_API_KEY") or "not-needed"
@@ -57,7 +67,7 @@ class OpenAIBackend(LLMBackend):
         return self._model
 
     def describe(self) -> dict:
-        return {"backend": self.name, "model": self._model, "base_url": self.base_url}
+        return {"backend": self.name, "model": self._model, "base_url": self.base_url, "json_mode": self.json_mode}
 
     def _resolve_model(self, timeout_s: float) -> str:
         if self._model is None:
@@ -69,15 +79,22 @@ class OpenAIBackend(LLMBackend):
         return self._model
 
     def complete(self, messages: list[dict], *, space: DecisionSpace | None, timeout_s: float,
-                 task: str = "decision", seed: int = 0) -> Completion:
+                 task: str = "decision", seed: int = 0, schema: dict | None = None) -> Completion:
         t0 = time.perf_counter()
         deadline = t0 + max(0.1, float(timeout_s))
         try:
             model = self._resolve_model(deadline - time.perf_counter())
             kwargs = dict(model=model, messages=messages, temperature=self.temperature, max_tokens=MAX_REPLY_TOKENS,
                           seed=seed, timeout=max(0.1, deadline - time.perf_counter()))
-            if self.json_mode:
+            if self.json_mode == "object":
                 kwargs["response_format"] = {"type": "json_object"}
+            elif self.json_mode == "schema" and space is not None:
+                from robonav.agent.backends.grammar import decision_schema
+
+                kwargs["response_format"] = {"type": "json_object",
+                                             "schema": decision_schema(space.allowed_actions, space.planners)}
+            elif self.json_mode == "schema" and schema is not None:
+                kwargs["response_format"] = {"type": "json_object", "schema": schema}
             resp = self._client.chat.completions.create(**kwargs)
         except self._openai.APITimeoutError:
             return Completion(None, time.perf_counter() - t0, f"timeout after {timeout_s:g} s", transport=True)

@@ -1,0 +1,81 @@
+"""``robonav run``: perceive, decide, plan, execute, replan; write DIR/result.json + DIR/motion.png.
+
+Exit codes: 0 success (goal reached, no contact), 1 safe refusal or failure, 2 bad input (nothing
+executed).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("run")
+    def run(
+        out: Annotated[Path, typer.Option("--out", help="output directory (result.json, motion.png, scene_report.json)")],
+        scene_file: Annotated[Path | None, typer.Option("--scene", help="robonav-scene/1 JSON file")] = None,
+        scenario: Annotated[str | None, typer.Option("--scenario", help="generate S1..S5 instead of --scene")] = None,
+        goal_index: Annotated[int | None, typer.Option("--goal-index", help="goal of the scene (default 0)")] = None,
+        goal: Annotated[tuple[float, float, float] | None, typer.Option("--goal", help="goal TCP position X Y Z [m], base frame")] = None,
+        agent: Annotated[str, typer.Option("--agent", help="decision backend: rules | openai | llamacpp")] = "rules",
+        memory: Annotated[str | None, typer.Option("--memory", help="experience memory: a directory (embedded ChromaDB) or http://HOST:PORT (chroma run)")] = None,
+        seed: Annotated[int, typer.Option("--seed", help="run seed (noise, planners, LLM); also the scenario seed")] = 0,
+        scenario_seed: Annotated[int | None, typer.Option("--scenario-seed", help="scenario seed when it differs from --seed")] = None,
+        detector: Annotated[str, typer.Option("--detector", help="perception detector: geometric | oracle (ablation: true segmentation)")] = "geometric",
+        no_noise: Annotated[bool, typer.Option("--no-noise", help="noise-free depth")] = False,
+        llm_base_url: Annotated[str | None, typer.Option("--llm-base-url", help="OpenAI-compatible endpoint (default $OPENAI_BASE_URL)")] = None,
+        llm_model: Annotated[str | None, typer.Option("--llm-model", help="model name (openai; default $ROBONAV_LLM_MODEL) or GGUF path (llamacpp)")] = None,
+        llm_api_key: Annotated[str | None, typer.Option("--llm-api-key", help="API key (prefer $OPENAI_API_KEY: command lines are visible to other users)", show_default=False)] = None,
+        llm_timeout: Annotated[float, typer.Option("--llm-timeout", help="seconds per decision step for the LLM (retry included)")] = 30.0,
+        llm_json_mode: Annotated[str | None, typer.Option("--llm-json-mode", help="openai: object (response_format json_object, default) | schema (+ the step's JSON schema, llama.cpp-python servers) | off")] = None,
+        on_llm_failure: Annotated[str, typer.Option("--on-llm-failure", help="rules: the rules policy takes the step; abort: refuse safely (failure llm_unavailable)")] = "rules",
+        scene_analysis: Annotated[bool, typer.Option("--scene-analysis/--no-scene-analysis", help="LLM backends: also ask the paper's Scene Analysis Prompt after each perception (advisory, recorded)")] = False,
+        max_steps: Annotated[int, typer.Option("--max-steps", help="decision step budget")] = 20,
+        max_plans: Annotated[int, typer.Option("--max-plans", help="plan calls per episode")] = 5,
+        kappa_threshold: Annotated[float | None, typer.Option("--kappa-threshold", help="memory retrieval threshold on kappa (default 0.5)")] = None,
+        velocity: Annotated[float | None, typer.Option("--velocity", help="force the velocity scale of every plan (0.05..1.0); default: the agent decides")] = None,
+        memory_readonly: Annotated[bool, typer.Option("--memory-readonly", help="query memory but do not store this run")] = False,
+        quiet: Annotated[bool, typer.Option("--quiet", "-q", help="only the summary line")] = False,
+    ) -> None:
+        """Plan and execute one goal of a scene with the decision agent; write DIR/result.json."""
+        from robonav.agent.runner import RunConfig, run_scene, validate_config, write_outputs
+        from robonav.commands.common import goal_from_options, scene_from_options
+        from robonav.errors import InputError
+
+        if seed < 0:
+            raise InputError(f"--seed must be a non-negative integer, got {seed}")
+        scn = scene_from_options(scene_file, scenario, seed if scenario_seed is None else scenario_seed)
+        g = goal_from_options(scn, goal_index, list(goal) if goal is not None else None)
+        cfg = RunConfig(agent=agent.strip().lower(), seed=seed, detector=detector, noise=not no_noise, memory=memory,
+                        memory_write=not memory_readonly, kappa_threshold=kappa_threshold, llm_base_url=llm_base_url,
+                        llm_api_key=llm_api_key, llm_model=llm_model, llm_timeout_s=llm_timeout, llm_json_mode=llm_json_mode,
+                        on_llm_failure=on_llm_failure, scene_analysis=scene_analysis, max_steps=max_steps,
+                        max_plans=max_plans, velocity_scale_override=velocity)
+        validate_config(cfg)
+
+        def log(msg: str) -> None:
+            if not quiet or msg.startswith("warning"):
+                typer.echo(msg, err=True)
+
+        record, ep = run_scene(scn, g, cfg, scenario=scenario.upper() if scenario else None, log=log)
+        paths = write_outputs(out, scn, record, ep)
+        mem = record.get("memory") or {}
+        mem_note = ""
+        if memory is not None:
+            mem_note = (f", memory {'unavailable (' + str(mem.get('reason')) + ')' if not mem.get('available') else 'ok'}"
+                        f"{', seeded from ' + mem['seeded_from'][:8] if mem.get('seeded_from') else ''}")
+        if record["success"]:
+            typer.echo(f"success: reached {record['goal']} (error {record['reached_error_m']:.4f} m), "
+                       f"{len(record['planner_used'])} plan(s) [{', '.join(record['planner_used'])}], "
+                       f"min clearance {record['min_clearance_m']:.3f} m, {record['fallbacks']} fallback(s){mem_note} "
+                       f"-> {paths['result']}")
+            raise typer.Exit(0)
+        f = record.get("failure") or {}
+        typer.echo(f"refused/failed: {f.get('kind')}: {f.get('message')}{mem_note} -> {paths['result']}",
+                   err=False)
+        sys.stdout.flush()
+        raise typer.Exit(1)
