@@ -101,3 +101,23 @@ def test_never_repeats_a_failed_combination():
         seen.add(d.params())
         st.attempts.append(Attempt(planner=d.planner, velocity_scale=d.velocity_scale, safety_margin_m=d.safety_margin_m,
                                    status="failed", kind="no_plan"))
+
+
+def test_recovery_records_of_similar_experience_are_used():
+    st = state_with(make_report(9, 0.03))
+    st.mem_since_env = True
+    # there: BiTRRT at margin 0.03 left the goal inside the inflation, 0.02 then worked
+    e = MemoryEntry(goal=(0.36, 0.64, 0.1), start_q=[0.0] * 7, embedding=[0.0] * 4, success=True,
+                    safety=SafetyContext(planner="BiTRRT", velocity_scale=0.4, safety_margin_m=0.02),
+                    recovery=Recovery(failed=[Attempt(planner="BiTRRT", velocity_scale=0.4, safety_margin_m=0.03,
+                                                      status="refused", kind="goal_in_collision")]))
+    other = hit("BiTRRT", 0.4, 0.03, kappa=0.97)  # a more similar success that used 0.03 without trouble
+    st.memory_hits = [other, MemoryHit(entry=e, kappa=0.9, distance=0.1)]
+    d = decide(st, memory=True)
+    assert (d.planner, d.safety_margin_m) == ("BiTRRT", 0.02)
+    # a stop there at velocity 0.4: slower here
+    e2 = e.model_copy(update={"recovery": Recovery(failed=[Attempt(planner="BiTRRT", velocity_scale=0.4,
+                                                                   safety_margin_m=0.02, status="stopped",
+                                                                   kind="stopped_unsafe")])})
+    st.memory_hits = [MemoryHit(entry=e2, kappa=0.9, distance=0.1)]
+    assert decide(st, memory=True).velocity_scale < 0.4

@@ -9,7 +9,9 @@ It follows the paper's Decision-Making Prompt with explicit rules over the same 
 3. The goal reached (simulator): ``done``. Nothing left to try: ``abort``.
 4. ``plan`` with:
    * a successful memory hit (kappa >= threshold; the most similar): its planner, velocity and
-     margin (what worked in the most similar experience);
+     margin (what worked in the most similar experience), corrected by the recovery records of
+     all hits (:func:`memory_lessons`): a margin that put the goal in collision there, or a
+     velocity at which the arm was stopped there, is not tried first here;
    * otherwise by clutter: sparse -> ``RRTConnect``, velocity 0.7; dense or low clearance ->
      ``BiTRRT`` (clearance-seeking), velocity 0.4; margin floor + 1 cm; planners that failed in
      similar remembered experiences are skipped;
@@ -34,6 +36,32 @@ STOP_VELOCITY_FACTOR = 0.6
 MIN_ADAPTED_VELOCITY = 0.1
 STOP_MARGIN_MAX_M = 0.06
 DENSE_TIME_BUDGET_S = 2.0
+
+
+def memory_lessons(hits) -> dict:
+    """What similar experiences (retrieved hits) say did *not* work, from their recovery records r_i.
+
+    * ``bad_margin``: the smallest margin that left the goal (or start) inside the inflated
+      obstacles there (``goal_in_collision`` / ``start_in_collision``) -- a margin that large is
+      not tried first here;
+    * ``worked_margins``: margins that reached the goal there;
+    * ``stop_velocity``: the smallest velocity at which the monitor stopped the arm there;
+    * ``no_plan_planners``: planners that found no plan there (planner-dependent failures only;
+      a goal in collision is no planner's fault).
+    """
+    bad_margin, stop_v, no_plan, worked = None, None, set(), []
+    for h in hits:
+        e = h.entry
+        if e.success and e.safety.safety_margin_m is not None:
+            worked.append(float(e.safety.safety_margin_m))
+        for a in e.recovery.failed:
+            if a.kind in ("goal_in_collision", "start_in_collision"):
+                bad_margin = a.safety_margin_m if bad_margin is None else min(bad_margin, a.safety_margin_m)
+            elif a.kind in ("stopped_unsafe",) or a.status == "stopped":
+                stop_v = a.velocity_scale if stop_v is None else min(stop_v, a.velocity_scale)
+            elif a.kind == "no_plan":
+                no_plan.add(a.planner)
+    return {"bad_margin": bad_margin, "worked_margins": worked, "stop_velocity": stop_v, "no_plan_planners": no_plan}
 
 
 def ladder(planners: tuple[str, ...]) -> list[str]:
@@ -88,7 +116,7 @@ class RulesBackend:
         sit = state.situation
         hard = sit is not None and (sit.dense or sit.low_clearance)
         success_hits = [h for h in state.memory_hits if h.entry.success and h.entry.safety.planner in ctx.planners]
-        bad_planners = {a.planner for h in state.memory_hits for a in h.entry.recovery.failed}
+        lessons = memory_lessons(state.memory_hits)
         reasons = []
         budget = DENSE_TIME_BUDGET_S if hard else DEFAULT_TIME_BUDGET_S
         if success_hits:
@@ -100,13 +128,26 @@ class RulesBackend:
             reasons.append(f"memory hit {best.entry.id[:8]} (kappa {best.kappa:.2f}) succeeded with {planner}")
         else:
             preferred = "BiTRRT" if hard else "RRTConnect"
-            cands = [p for p in [preferred] + order if p in ctx.planners and p not in bad_planners] or order
+            cands = [p for p in [preferred] + order if p in ctx.planners and p not in lessons["no_plan_planners"]] or order
             planner = cands[0]
             velocity = DENSE_VELOCITY if hard else SPARSE_VELOCITY
             margin = floor + 0.01
             reasons.append(("dense clutter / low clearance" if hard else "sparse scene") + f": {planner}")
-            if bad_planners & set(order):
-                reasons.append("skipping planners that failed in similar experience: " + ", ".join(sorted(bad_planners)))
+            if lessons["no_plan_planners"] & set(order):
+                reasons.append("skipping planners that found no plan in similar experience: "
+                               + ", ".join(sorted(lessons["no_plan_planners"])))
+        # recovery knowledge r_i of similar experience: what failed there is not tried first here
+        if lessons["bad_margin"] is not None and margin >= lessons["bad_margin"] - 1e-9:
+            ok = [m for m in lessons["worked_margins"] if m < lessons["bad_margin"] - 1e-9]
+            new_margin = max(floor, max(ok) if ok else round(lessons["bad_margin"] - 0.01, 4))
+            if new_margin < margin:
+                reasons.append(f"similar experience: margin {lessons['bad_margin']:g} m put the goal inside the "
+                               f"inflation, using {new_margin:g} m")
+                margin = new_margin
+        if lessons["stop_velocity"] is not None and velocity >= lessons["stop_velocity"] - 1e-9:
+            new_v = max(MIN_ADAPTED_VELOCITY, round(lessons["stop_velocity"] * STOP_VELOCITY_FACTOR, 3))
+            reasons.append(f"similar experience stopped at velocity {lessons['stop_velocity']:g}: using {new_v:g}")
+            velocity = new_v
         last = state.failures[-1] if state.failures else None
         if last is not None:
             kind = last.kind or last.status
