@@ -49,8 +49,8 @@ def test_self_mask_covers_the_robot_only_segmentation(robot):
         truth = np.isin(seg, list(robot_geoms))
         sm = self_filter().mask(q, np.zeros_like(seg, dtype=np.float32))
         agree = (sm.robot == truth).mean()
-        assert agree > 0.999
-        assert np.all(sm.removed[truth])  # padded mask removes every robot pixel
+        assert agree > 0.995                 # rendered at half resolution: edges within a pixel
+        assert np.all(sm.removed[truth])      # the padded mask removes every robot pixel
 
 
 def test_object_in_front_of_the_arm_is_kept(robot):

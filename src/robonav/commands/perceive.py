@@ -24,7 +24,7 @@ def register(app: typer.Typer) -> None:
         goal: Annotated[list[float] | None, typer.Option("--goal", help="goal X Y Z [m] instead of --goal-index")] = None,
     ) -> None:
         """Perceive a scene from the fixed RGB-D camera; write scene_report.json, rgb/depth/masks/overlay.png."""
-        from robonav.commands.common import goal_from_options, scene_from_options, write_json
+        from robonav.commands.common import goal_from_options, scene_from_options
         from robonav.perception import DETECTORS
 
         if seed < 0:

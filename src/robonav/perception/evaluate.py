@@ -40,7 +40,7 @@ from scipy.optimize import linear_sum_assignment
 
 from robonav.perception.fitting import primitive_sdf
 from robonav.perception.zones import classify_zone
-from robonav.robot.model import COLLISION_GROUP, VISUAL_GROUP
+from robonav.robot.model import COLLISION_GROUP
 from robonav.sensing.camera import CAMERA_NAME, CameraIntrinsics
 from robonav.world.scene import BoxObject, CylinderObject
 
@@ -303,7 +303,6 @@ def run_benchmark(scenarios: list[str], n_scenes: int, detector: str = "geometri
     finally:
         if bar is not None:
             bar.stop()
-    groups = {s: s for s in scenarios}
     for s in scenarios:
         res.summary[s] = summarise([f for f in res.frames if f["scenario"] == s], [r for r in res.rows if r["scenario"] == s])
     target_set = [s for s in scenarios if s in ("S3", "S4")]
@@ -313,7 +312,6 @@ def run_benchmark(scenarios: list[str], n_scenes: int, detector: str = "geometri
                                      [r for r in res.rows if r["scenario"] in target_set])
         res.summary["targets"] = {"on": key, **{m: _judge(res.summary[key].get(m), *t) for m, t in TARGETS.items()}}
     res.summary["all"] = summarise(res.frames, res.rows)
-    del groups
     return res
 
 

@@ -14,7 +14,6 @@ interest: points within ``ROI_RADIUS_M`` = 1.6 m of the base axis and ``ROI_Z_M`
 
 from __future__ import annotations
 
-import math
 import time
 import weakref
 from dataclasses import dataclass, field, replace

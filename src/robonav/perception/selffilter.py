@@ -12,7 +12,10 @@ pass. The mask is padded like MoveIt's ``padding_offset``:
   depth in the padded neighbourhood): an object between the camera and the arm is kept, while the
   arm and the depth shadow around it are removed.
 
-The measured depth is never compared with the simulator's segmentation of the real world. The
+The robot is rendered at half the processing resolution (``RENDER_DECIMATION``; half the cost)
+and its depth is repeated back to full size: the mask's edge is then within one pixel, well inside
+the padding. The measured depth is never compared with the simulator's segmentation of the real
+world. The
 robot-only world doubles as the robot's model for the report: the TCP position and the robot's
 collision geoms at ``q``.
 """
@@ -26,6 +29,7 @@ import numpy as np
 from scipy import ndimage
 
 from robonav.perception.cloud import rays_base
+from robonav.perception.decimate import decimated_intrinsics, upsample_nearest
 from robonav.robot.model import TCP_SITE
 from robonav.sensing.camera import DEPTH_MAX_M, CameraIntrinsics
 from robonav.sensing.render import CameraRenderer
@@ -34,6 +38,8 @@ from robonav.world.simulator import SimWorld
 #: Image padding of the robot mask [px] and depth padding [m] (MoveIt: padding_offset).
 DILATE_PX = 4
 DEPTH_PAD_M = 0.03
+#: The robot-only view is rendered at 1 / RENDER_DECIMATION of the processing resolution.
+RENDER_DECIMATION = 2
 
 
 @dataclass(frozen=True)
@@ -56,7 +62,8 @@ class SelfFilter:
                  depth_pad_m: float = DEPTH_PAD_M):
         self.world = SimWorld(None)
         self.intrinsics = intrinsics
-        self.renderer = CameraRenderer(self.world.model, intrinsics)
+        self.render_factor = RENDER_DECIMATION if intrinsics.width % RENDER_DECIMATION == 0 else 1
+        self.renderer = CameraRenderer(self.world.model, decimated_intrinsics(intrinsics, self.render_factor))
         self.dilate_px = max(1, int(round(dilate_px * intrinsics.width / CameraIntrinsics().width)))
         self.depth_pad_m = float(depth_pad_m)
         self._tcp = mujoco.mj_name2id(self.world.model, mujoco.mjtObj.mjOBJ_SITE, TCP_SITE)
@@ -79,6 +86,9 @@ class SelfFilter:
         zr = frame.depth_m.astype(np.float64)
         background = self._background_depth(frame)
         robot = (zr < np.minimum(background, DEPTH_MAX_M * 20) - 0.005) & (zr > 0)
+        shape = (self.intrinsics.height, self.intrinsics.width)
+        robot = upsample_nearest(robot, self.render_factor, shape)
+        zr = upsample_nearest(zr, self.render_factor, shape)
         k = 2 * self.dilate_px + 1
         removed = np.zeros(robot.shape, bool)
         vv, uu = np.nonzero(robot)
