@@ -172,15 +172,22 @@ def page(chromium_path, gui_server, tmp_path_factory):
         pg.goto(gui.url)
         pg.get_by_role("button", name="Plan & execute").wait_for(timeout=60_000)
         pg.locator("#robonav-status", has_text="loaded").wait_for(timeout=60_000)
-        # the software-WebGL notice covers part of the view; close it (it is informational)
-        notice = pg.locator("#webgl-software-rendering button")
-        try:
-            notice.click(timeout=5_000)
-        except Exception:  # noqa: BLE001 - no notice on this machine
-            pass
         pg.page_errors = errors
         yield pg
         ctx.close()
+
+
+def close_notifications(pg) -> None:
+    """Close the notices over the view (the software-WebGL notice, an earlier error's)."""
+    buttons = pg.locator(".mantine-Notification-closeButton")
+    for _ in range(10):
+        if buttons.count() == 0:
+            return
+        try:
+            buttons.first.click(timeout=2_000)
+        except Exception:  # noqa: BLE001 - it closed itself meanwhile
+            pass
+        pg.wait_for_timeout(300)
 
 
 def row_inputs(pg, label: str):
@@ -286,12 +293,10 @@ def test_plan_and_execute_an_s4_goal(page, gui_server, tmp_path):
     duration = float(page.locator("#robonav-time").get_attribute("data-duration"))
     assert duration > 0.2
     # the decision trace and the clearance plot are filled
-    page.get_by_role("tab", name="Decisions").click()
     trace = page.locator("#robonav-decisions").inner_text()
-    assert "env" in trace and "plan" in trace, trace
-    page.get_by_role("tab", name="Clearance").click()
+    assert "env" in trace and "plan" in trace and "done" in trace, trace
     page.locator("#robonav-clearance").wait_for(timeout=10_000)
-    page.get_by_role("tab", name="Result").click()
+    close_notifications(page)
     page.wait_for_timeout(1500)
     shot = tmp_path / "gui-s4.png"
     page.screenshot(path=str(shot))
@@ -300,4 +305,9 @@ def test_plan_and_execute_an_s4_goal(page, gui_server, tmp_path):
         SCREENSHOT_DOC.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(shot, SCREENSHOT_DOC)
     print(f"S4 run in the browser: {elapsed:.1f} s; screenshot {shot}")
+    # Reset clears the run and puts the robot back at the start
+    page.get_by_role("button", name="Reset").click()
+    page.locator("#robonav-result", has_text="No run yet").wait_for(timeout=20_000)
+    assert page.locator("#robonav-time").count() == 0
+    assert gui_server[0].proc.poll() is None
     assert not page.page_errors, page.page_errors

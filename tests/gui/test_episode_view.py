@@ -26,7 +26,7 @@ def test_cloud_is_the_perceived_frame_without_the_robot(s4_perception):
     from robonav.perception.cloud import organised_points
 
     _, p = s4_perception
-    pts, cols, rgb = epi.cloud_from_perception(p)
+    pts, cols, rgb = epi.cloud_from_perception(p, hide_floor=False)
     f = p.frame
     keep = (f.depth_m > 0) & ~p.self_mask.removed
     assert len(pts) == int(keep.sum()) and cols.shape == pts.shape and cols.dtype == np.uint8
@@ -39,6 +39,13 @@ def test_cloud_is_the_perceived_frame_without_the_robot(s4_perception):
     assert (inst >= 0).any()
     on = inst >= 0
     assert np.array_equal(cols[on], epi.INSTANCE_COLOURS[inst[on] % len(epi.INSTANCE_COLOURS)])
+    # without the floor: every instance point stays, the floor returns go
+    shown, shown_cols, _ = epi.cloud_from_perception(p)
+    assert int(on.sum()) <= len(shown) < 0.5 * len(pts)
+    height = p.floor.height(shown.astype(float))
+    instance_rows = np.isin(shown_cols.view([("", np.uint8)] * 3).ravel(),
+                            epi.INSTANCE_COLOURS.view([("", np.uint8)] * 3).ravel())
+    assert np.all(height[~instance_rows] > 0.008 - 1e-6)
 
 
 def test_envelopes_use_the_planning_margins(s4_perception):
@@ -54,6 +61,10 @@ def test_envelopes_use_the_planning_margins(s4_perception):
     low = epi.envelopes(p.primitives, 0.0)
     assert all(s >= SAFETY_MARGIN_FLOOR_M for _, s in low)
     assert epi.envelopes(p.primitives, None) == []
+    # the sigma_i the planning scene reports wins over the recomputation
+    first = p.primitives[0]
+    given = epi.envelopes(p.primitives, 0.03, {first.id: 0.123})
+    assert given[0][1] == 0.123 and given[1][1] == pytest.approx(env[1][1])
 
 
 def test_run_config_is_robonav_runs(s4_perception):
@@ -65,3 +76,10 @@ def test_run_config_is_robonav_runs(s4_perception):
         epi.run_config(epi.EpisodeRequest(scene=scene, goal=scene.goal(0), agent="gpt-42"))
     with pytest.raises(InputError):
         epi.run_config(epi.EpisodeRequest(scene=scene, goal=scene.goal(0), velocity_scale=3.0))
+
+
+def test_masks_at_a_processing_resolution_are_upsampled():
+    m = np.array([[True, False], [False, True]])
+    up = epi._at_resolution(m, (4, 4))
+    assert up.shape == (4, 4) and up[:2, :2].all() and not up[:2, 2:].any() and up[2:, 2:].all()
+    assert epi._at_resolution(up, (4, 4)) is up

@@ -41,7 +41,8 @@ def test_verdicts():
 def test_result_panel_shows_the_metrics():
     html = panels.result_html(RECORD, wall_time_s=7.5)
     assert 'id="robonav-result"' in html and 'data-success="true"' in html
-    for text in ("Result: SUCCESS", "4.0 mm", "31.0 mm", "0.210 s", "3.90 s", ">41<", ">1<", "RRTConnect, BiTRRT", "7.5 s"):
+    for text in ("Result: SUCCESS", "4.0 mm", "31.0 mm", "0.210 s", "3.90 s", ">41<", ">1<", "RRTConnect, BiTRRT", "7.5 s",
+                 "goal (0.360, 0.640, 0.100) m", "s4_seed0"):
         assert text in html, text
     failed = panels.result_html(dict(RECORD, success=False, failure={"kind": "no_plan", "message": "budget <1 s>"}))
     assert 'data-success="false"' in failed and "no_plan" in failed and "budget &lt;1 s&gt;" in failed

@@ -91,6 +91,8 @@ def register(app: typer.Typer) -> None:
         app_ = RoboNavGui(scene, choice, agent=agent, host=host, port=port, memory=memory,
                           velocity_scale=velocity_scale).start()
         typer.echo(f"RoboNav-Arm GUI: {app_.url}  (scene {scene.name}, agent {agent}; Ctrl-C to stop)")
+        if host in ("0.0.0.0", "::"):
+            typer.echo(f"  on this machine: http://127.0.0.1:{app_.port}")
         if host not in ("127.0.0.1", "::1", "localhost"):
             typer.echo(f"warning: listening on {host}: anyone who can reach this machine can drive the robot GUI",
                        err=True)

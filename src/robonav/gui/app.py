@@ -46,6 +46,8 @@ PLAYBACK_HZ = 30.0
 #: Points of the clearance plot (the minimum is taken over every executed sample).
 PLOT_SAMPLES = 600
 MAX_CLOUD_POINTS = 40_000
+#: Error notifications close themselves after this long [s] (the status line keeps the message).
+ERROR_NOTICE_S = 20.0
 #: Floor returns (below this height [m]) and points beyond this radius from the base [m] are not drawn
 #: when the cloud includes the floor (they would cover the view).
 FLOOR_POINTS_Z_M = 0.008
@@ -128,7 +130,11 @@ class RoboNavGui:
         except ImportError as e:  # the optional GUI extra
             raise InputError("the GUI needs viser: pip install 'robonav[gui]'") from e
         self._viser = viser
-        self.server = viser.ViserServer(host=self.host, port=self.port, label="RoboNav-Arm", verbose=False)
+        import contextlib
+        import io
+
+        with contextlib.redirect_stdout(io.StringIO()):   # viser prints its own URL box; the CLI prints ours
+            self.server = viser.ViserServer(host=self.host, port=self.port, label="RoboNav-Arm", verbose=False)
         bound = self.server.get_port()
         if self.port != 0 and bound != self.port:
             # viser moves to the next free port silently; a user who asked for one port gets it or an error
@@ -181,7 +187,8 @@ class RoboNavGui:
         self._status(f"Error: {msg}", "error")
         for client in self.server.get_clients().values():
             try:
-                client.add_notification("Error", msg[:500], color="red", with_close_button=True)
+                client.add_notification("Error", msg[:500], color="red", with_close_button=True,
+                                        auto_close_seconds=ERROR_NOTICE_S)
             except Exception:  # noqa: BLE001 - a disconnected client
                 pass
 
@@ -293,31 +300,34 @@ class RoboNavGui:
         self._sync_source_fields()
 
     def _build_results(self) -> None:
+        """Right side: the result (verdict, metrics, clearance plot) above the agent's trace and memory."""
         gui = self.server.gui
-        panel = gui.add_panel()
-        panel.dock_right()
-        panel.set_width(400)
         uplot = self._viser.uplot
-        with panel.add_tab("Result", self._viser.Icon.CHECKLIST):
+        top = gui.add_panel()
+        top.dock_right()
+        top.set_width(410)
+        with top.add_tab("Result", self._viser.Icon.CHECKLIST):
             self.result_html = gui.add_html(panels.result_html(None))
-        with panel.add_tab("Decisions", self._viser.Icon.ROUTE):
-            self.decisions_html = gui.add_html(panels.decisions_html(None))
-            self.log_html = gui.add_html(panels.log_html([]))
-        with panel.add_tab("Memory", self._viser.Icon.DATABASE):
-            self.memory_html = gui.add_html(panels.memory_html(None))
-        with panel.add_tab("Clearance", self._viser.Icon.CHART_LINE):
-            self.clearance_note = gui.add_html('<div style="font-size:0.8em;color:#666">No run yet.</div>')
             x = np.array([0.0, 1.0])
             self.plot = gui.add_uplot(
                 (x, np.full(2, np.nan), np.full(2, np.nan), np.full(2, np.nan)),
-                (uplot.Series(label="t [s]"),
-                 uplot.Series(label="true clearance [m]", stroke="#1a7f37", width=2),
-                 uplot.Series(label="believed \u03c6 [m]", stroke="#0969da", width=1.5),
-                 uplot.Series(label="\u03b4 [m]", stroke="#cf222e", width=1.5, dash=(6.0, 4.0))),
+                (uplot.Series(label="t"),
+                 uplot.Series(label="true", stroke="#1a7f37", width=2),
+                 uplot.Series(label="believed \u03c6", stroke="#0969da", width=1.5),
+                 uplot.Series(label="\u03b4", stroke="#cf222e", width=1.5, dash=(6.0, 4.0))),
+                legend=uplot.Legend(live=False),
                 scales={"x": uplot.Scale(time=False, auto=True), "y": uplot.Scale(auto=True)},
                 axes=(uplot.Axis(label="time [s]"), uplot.Axis(label="clearance [m]")),
-                title="Clearance over time", aspect=1.35)
-        self.results_panel = panel
+                title="Clearance over time", aspect=2.2)
+            self.clearance_note = gui.add_html('<div style="font-size:0.8em;color:#666">No run yet.</div>')
+        bottom = gui.add_panel()
+        bottom.dock_below(top)
+        with bottom.add_tab("Decisions", self._viser.Icon.ROUTE):
+            self.decisions_html = gui.add_html(panels.decisions_html(None))
+            self.log_html = gui.add_html(panels.log_html([]))
+        with bottom.add_tab("Memory", self._viser.Icon.DATABASE):
+            self.memory_html = gui.add_html(panels.memory_html(None))
+        self.results_panel, self.trace_panel = top, bottom
 
     def _build_static_scene(self) -> None:
         sc = self.server.scene
@@ -543,6 +553,15 @@ class RoboNavGui:
         self.decisions_html.content = panels.decisions_html(None)
         self.memory_html.content = panels.memory_html(None)
         self.clearance_note.content = '<div style="font-size:0.8em;color:#666">No run yet.</div>'
+        self.cloud_note.content = ""
+        self._clear_plot()
+        # every episode starts from the scene's start (as robonav run does): show the robot there
+        self._show_robot_q(self._start_q)
+        self._move_obstacles(0.0)
+
+    def _clear_plot(self) -> None:
+        n = len(self.plot.series)
+        self.plot.data = (np.array([0.0, 1.0]),) + tuple(np.full(2, np.nan) for _ in range(n - 1))
 
     def _show_run(self, view: EpisodeView) -> None:
         """Draw a finished episode and start playing it."""
@@ -587,14 +606,14 @@ class RoboNavGui:
             if path is not None and len(path) >= 2:
                 tcp = self._replay.tcp_positions(geo.densify_joint_path(np.asarray(path, float)))
                 nodes.append(sc.add_line_segments(f"/paths/planned{k}", np.stack([tcp[:-1], tcp[1:]], axis=1),
-                                                  COL_PLANNED, thickness=0.004))
+                                                  COL_PLANNED, thickness=0.009))
         anim = None
         if len(view.executed_q) >= 2:
             anim = self._animate(view)
             idx = geo.subsample_indices(len(view.executed_q), 800)
             tcp = self._replay.tcp_positions(view.executed_q[idx])
             nodes.append(sc.add_line_segments("/paths/executed", np.stack([tcp[:-1], tcp[1:]], axis=1),
-                                              COL_EXECUTED, thickness=0.006))
+                                              COL_EXECUTED, thickness=0.004))
         with self._lock:
             self._run_nodes = nodes
             self._view, self._anim = view, anim
@@ -606,7 +625,8 @@ class RoboNavGui:
         self._update_plot(view, anim)
         verdict, _ = panels.result_headline(record)
         kind = "ok" if record.get("success") else "error"
-        self._status(f"{verdict}. Wall time {view.wall_time_s or 0:.1f} s; use the time slider to scrub.", kind)
+        tail = "use the time slider to scrub." if anim is not None else "nothing was executed."
+        self._status(f"{verdict}. Wall time {view.wall_time_s or 0:.1f} s; {tail}", kind)
         if anim is not None:
             self.t_slider.max = max(anim.duration, 0.01)
             self.t_slider.disabled = False
@@ -639,27 +659,34 @@ class RoboNavGui:
             self.clearance_note.content = '<div style="font-size:0.8em;color:#666">Nothing was executed.</div>'
             return
         t, true_c = anim.clearance_t, anim.clearance_true
-        series = [uplot.Series(label="t [s]"),
-                  uplot.Series(label="true clearance [m]", stroke="#1a7f37", width=2)]
+        series = [uplot.Series(label="t"),
+                  uplot.Series(label="true", stroke="#1a7f37", width=2)]
         data = [t, true_c]
         if view.believed is not None and len(view.believed[0]) >= 2:
             bt, phi = (np.asarray(a, dtype=float) for a in view.believed)
             data.append(np.interp(t, bt, phi))
-            series.append(uplot.Series(label="believed \u03c6 [m]", stroke="#0969da", width=1.5))
+            series.append(uplot.Series(label="believed \u03c6", stroke="#0969da", width=1.5))
         if view.delta_m is not None:
             data.append(np.full(len(t), float(view.delta_m)))
-            series.append(uplot.Series(label="\u03b4 [m]", stroke="#cf222e", width=1.5, dash=(6.0, 4.0)))
-        top = max(float(np.nanmax(np.concatenate([np.atleast_1d(d) for d in data[1:]]))), 0.02)
-        self.plot.scales = {"x": uplot.Scale(time=False, auto=True),
-                            "y": uplot.Scale(auto=False, range=(min(0.0, float(np.min(true_c))), 1.1 * top))}
+            series.append(uplot.Series(label="\u03b4", stroke="#cf222e", width=1.5, dash=(6.0, 4.0)))
+        ys = np.concatenate([np.atleast_1d(d) for d in data[1:]])
+        top, bottom = max(float(np.nanmax(ys)), 0.02), min(float(np.nanmin(ys)), 0.0)
+        pad = 0.05 * (top - bottom)
+        # explicit ranges: uPlot keeps a visible chart's old x range when only its data changes
+        self.plot.scales = {"x": uplot.Scale(time=False, auto=False, range=(float(t[0]), float(t[-1]))),
+                            "y": uplot.Scale(auto=False, range=(bottom - pad, top + pad))}
         self.plot.series = tuple(series)
         self.plot.data = tuple(np.asarray(d, dtype=float) for d in data)
         rec_min = view.record.get("min_clearance_m")
         note = (f"True clearance: robot to the real objects (MuJoCo signed distance, drawn up to 50 cm). "
                 f"Recorded minimum over every executed step: {panels.fmt_num(rec_min, 'mm', 1000.0, 1)} "
                 f"(the simulator reports distances up to {CLEARANCE_RANGE_M * 100:.0f} cm).")
-        if view.delta_m is not None:
-            note += f" Stop threshold \u03b4 = {view.delta_m * 100:.1f} cm (on the believed clearance \u03c6)."
+        if view.believed is not None:
+            note += (" Believed \u03c6 = distance to the inflated perceived obstacles (d\u1d62 \u2212 \u03c3\u1d62, "
+                     "reported up to the planning scene's look-ahead), what the monitor watches")
+            if view.delta_m is not None:
+                note += f"; it stops the arm when \u03c6 < \u03b4 = {view.delta_m * 1000:.1f} mm"
+            note += "."
         self.clearance_note.content = f'<div id="robonav-clearance" style="font-size:0.78em;color:#444">{note}</div>'
 
     # ------------------------------------------------------------------------------ animation

@@ -9,11 +9,13 @@ arrays the viewer draws. This module does not import viser.
 Where the viewer's extra layers come from:
 
 * perceived objects: the last scene report the agent planned with (``episode.state.report``);
-* inflated envelopes: the last plan call's primitives, each inflated by sigma_i from the planning
-  package's own :class:`~robonav.planning.margins.SafetyMargins` with that call's d_safe;
+* inflated envelopes: the last plan call's primitives, each inflated by the sigma_i its planning
+  scene used (``TPEMOutcome.sigma_m``);
 * point cloud, camera image: the agent's latest perception (``episode.state.perception``);
 * planned paths: each plan call's joint path (``TPEMOutcome.path``);
-* believed clearance phi and the stop threshold delta: from the outcomes, when TPEM reports them.
+* believed clearance phi = d_i - sigma_i (to the inflated obstacles) and the monitor's stop
+  threshold delta: ``TPEMOutcome.clearance_history`` / ``stop_threshold_m``, on the execution
+  clock (``SimWorld.t_exec``, the same clock as ``executed.t`` and the moving obstacles).
 """
 
 from __future__ import annotations
@@ -162,19 +164,45 @@ def _last_plan_input(record: dict) -> dict:
     return {}
 
 
-def envelopes(primitives, d_safe_m: float | None) -> list[tuple[dict, float]]:
-    """(object, sigma_i) of each primitive, inflated as the planning package does for ``d_safe_m``."""
-    if not primitives or d_safe_m is None:
+def envelopes(primitives, d_safe_m: float | None, sigma_by_id: dict | None = None) -> list[tuple[dict, float]]:
+    """(object, sigma_i) of each primitive: sigma_i as the planning scene used it (``sigma_by_id``,
+    TPEM's ``sigma_m``), else as the planning package's margins compute it for ``d_safe_m``."""
+    if not primitives:
         return []
-    from robonav.planning.margins import SafetyMargins
+    sigma_by_id = sigma_by_id or {}
+    margins = None
+    if d_safe_m is not None:
+        from robonav.planning.margins import SafetyMargins
 
-    margins = SafetyMargins(d_safe_m=float(d_safe_m))
-    return [(_obj_dict(p), float(margins.sigma(p))) for p in primitives]
+        margins = SafetyMargins(d_safe_m=float(d_safe_m))
+    out = []
+    for p in primitives:
+        sigma = sigma_by_id.get(getattr(p, "id", None))
+        if sigma is None and margins is not None:
+            sigma = margins.sigma(p)
+        if sigma is not None and math.isfinite(float(sigma)):
+            out.append((_obj_dict(p), float(sigma)))
+    return out
 
 
-def cloud_from_perception(p) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Points (M, 3) [m], colours (M, 3) uint8 and the RGB image of a Perception: every valid depth
-    pixel the self filter kept, perceived instances in their colour, the rest in the camera's RGB."""
+def _at_resolution(mask: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """A per-pixel mask at the frame's resolution (nearest upsampling of a decimated one)."""
+    if mask.shape == tuple(shape):
+        return mask
+    factor = max(1, int(round(shape[0] / mask.shape[0])))
+    up = np.repeat(np.repeat(mask, factor, axis=0), factor, axis=1)[: shape[0], : shape[1]]
+    if up.shape != tuple(shape):
+        raise ValueError(f"perception mask {mask.shape} does not match the frame {shape}")
+    return up
+
+
+def cloud_from_perception(p, hide_floor: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points (M, 3) [m], colours (M, 3) uint8 and the RGB image of a Perception: the valid depth
+    pixels the self filter kept, perceived instances in their colour, the rest in the camera's RGB.
+
+    ``hide_floor`` drops the floor returns (they fill the view): points of no instance whose height
+    above perception's fitted floor plane is within the floor band (``FLOOR_BAND_MIN_M`` or 3 sigma
+    of the depth noise at their range)."""
     from robonav.perception.cloud import organised_points
 
     f = p.frame
@@ -182,12 +210,22 @@ def cloud_from_perception(p) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     valid = (f.depth_m > 0) & np.all(np.isfinite(pts), axis=-1)
     removed = getattr(getattr(p, "self_mask", None), "removed", None)
     if removed is not None:
-        valid &= ~removed
+        valid &= ~_at_resolution(np.asarray(removed, dtype=bool), valid.shape)
     cols = f.rgb.copy()
     inst = getattr(p, "instance_mask", None)
     if inst is not None:
-        on = inst >= 0
+        inst = _at_resolution(np.asarray(inst), valid.shape)
+    on = inst >= 0 if inst is not None else np.zeros(valid.shape, bool)
+    if inst is not None:
         cols[on] = INSTANCE_COLOURS[inst[on] % len(INSTANCE_COLOURS)]
+    if hide_floor and getattr(p, "floor", None) is not None:
+        from robonav.perception.pipeline import FLOOR_BAND_MIN_M
+        from robonav.sensing.noise import D435
+
+        with np.errstate(invalid="ignore"):
+            height = np.asarray(p.floor.height(pts.reshape(-1, 3)), dtype=float).reshape(valid.shape)
+            band = np.maximum(FLOOR_BAND_MIN_M, 3.0 * D435.sigma_m(f.depth_m))
+            valid &= on | (height > band)
     return pts[valid].astype(np.float32), cols[valid].astype(np.uint8), f.rgb
 
 
@@ -257,7 +295,9 @@ def view_from_episode(record: dict, ep, request: EpisodeRequest, cfg) -> Episode
         rep = report if isinstance(report, dict) else report.model_dump(mode="json")
         view.perceived = [o for o in rep.get("objects", []) if isinstance(o, dict)]
     plan_in = _last_plan_input(record)
-    view.envelopes = envelopes(getattr(st, "primitives", None), plan_in.get("safety_margin_m"))
+    last_sigma = getattr(outcomes[-1], "sigma_m", None) if outcomes else None
+    view.envelopes = envelopes(getattr(st, "primitives", None), plan_in.get("safety_margin_m"),
+                               last_sigma if isinstance(last_sigma, dict) else None)
     for o in outcomes:
         path = getattr(o, "path", None)
         if path is not None and len(path) >= 2:
@@ -268,6 +308,7 @@ def view_from_episode(record: dict, ep, request: EpisodeRequest, cfg) -> Episode
     if p is not None:
         n_env = sum(1 for d in record.get("decisions") or [] if isinstance(d, dict) and d.get("tool") == "env")
         view.points, view.point_colors, view.rgb = cloud_from_perception(p)
+        view.points_include_floor = False
         view.cloud_note = (f"Point cloud and camera image: the agent's last perception (of {n_env}); "
                            "perceived instances coloured, robot pixels removed, floor points hidden.")
     return view

@@ -86,23 +86,27 @@ def result_html(record: dict | None, wall_time_s: float | None = None) -> str:
         return head + '<div style="font-size:0.8em;color:#666">Set a goal and press <b>Plan &amp; execute</b>.</div>'
     planners = record.get("planner_used") or []
     agent = record.get("agent") or {}
+    goal = ", ".join(fmt_num(v, digits=3) for v in (record.get("goal") or []))
+    agent_text = f"{agent.get('backend', '?')}" + (f" ({agent.get('model')})" if agent.get("model") else "")
     rows = [
         ["success", yes_no(record.get("success"))],
         ["collided", yes_no(record.get("collided"))],
         ["reached error", fmt_num(record.get("reached_error_m"), "mm", 1000.0, 1)],
-        ["min clearance (true)", fmt_num(record.get("min_clearance_m"), "mm", 1000.0, 1)],
+        ["min clearance", fmt_num(record.get("min_clearance_m"), "mm", 1000.0, 1)],
         ["planning time", fmt_num(record.get("planning_time_s"), "s", 1.0, 3)],
         ["execution time", fmt_num(record.get("execution_time_s"), "s", 1.0, 2)],
-        ["trajectory points", esc(record.get("trajectory_points"))],
+        ["traj. points", esc(record.get("trajectory_points"))],
         ["replans", esc(record.get("replans"))],
         ["planners", esc(", ".join(str(p) for p in planners) if planners else "\u2013")],
-        ["agent", esc(f"{agent.get('backend', '?')}" + (f" ({agent.get('model')})" if agent.get("model") else ""))],
-        ["scene / seed", esc(f"{record.get('scene')} / {record.get('seed')}")],
-        ["goal [m]", esc(", ".join(fmt_num(v, digits=3) for v in (record.get("goal") or [])))],
+        ["agent", esc(agent_text, 40)],
     ]
+    # two metric/value pairs per line keeps the panel short enough for the plot below it
+    pairs = [rows[i] + (rows[i + 1] if i + 1 < len(rows) else ["", ""]) for i in range(0, len(rows), 2)]
+    context = f"goal ({goal}) m \u00b7 {record.get('scene')} \u00b7 seed {record.get('seed')}"
     if wall_time_s is not None:
-        rows.append(["wall time (GUI)", fmt_num(wall_time_s, "s", 1.0, 1)])
-    out = head + html_table(["metric", "value"], rows, "robonav-metrics")
+        context += f" \u00b7 {wall_time_s:.1f} s wall time"
+    out = (head + f'<div style="font-size:0.75em;color:#555;margin:-4px 0 4px 0">{esc(context, 200)}</div>'
+           + html_table(["metric", "value", "metric", "value"], pairs, "robonav-metrics"))
     failure = record.get("failure")
     if isinstance(failure, dict) and failure:
         out += (f'<div style="margin-top:6px;font-size:0.8em;color:#bc4c00"><b>{esc(failure.get("kind"))}</b>: '
