@@ -37,6 +37,7 @@ def ctx_for(st: AgentState, memory: bool = False, plans_left: int = 5) -> GuardC
                         scene_fresh=st.scene_fresh, memory_available=memory, mem_since_env=st.mem_since_env,
                         critical=st.critical, reached=st.reached, failed_plans=len(st.failures),
                         scene_unsafe=bool(st.situation is not None and not st.situation.safe_to_move),
+                        scene_unobservable=bool(st.situation is not None and not st.situation.observable),
                         failed_params={(a.planner, round(a.velocity_scale, 4), round(a.safety_margin_m, 4))
                                        for a in st.failures},
                         plans_left=plans_left - len(st.attempts))

@@ -135,3 +135,13 @@ def test_plan_budget_forces_abort(sparse_state):
 def test_unsafe_scene_allows_abort():
     st = state_with(make_report(2, 0.2, safe=False))
     assert "abort" in allowed_actions(ctx_for(st))
+
+
+def test_unobservable_scene_only_abort():
+    rep = make_report(2, 0.2, safe=False)
+    rep["view_blocked"] = True
+    st = state_with(rep)
+    ctx = ctx_for(st)
+    assert allowed_actions(ctx) == ("abort",)
+    with pytest.raises(GuardrailError, match="could not observe"):
+        check_decision(plan(), ctx)

@@ -121,3 +121,11 @@ def test_recovery_records_of_similar_experience_are_used():
                                                                    kind="stopped_unsafe")])})
     st.memory_hits = [MemoryHit(entry=e2, kappa=0.9, distance=0.1)]
     assert decide(st, memory=True).velocity_scale < 0.4
+
+
+def test_unobservable_scene_is_refused():
+    rep = make_report(2, 0.2, safe=False)
+    rep["view_blocked"] = True
+    rep["safety_reasons"] = ["the workspace is not observable: only 10 % of its floor is seen"]
+    d = decide(state_with(rep))
+    assert d.action == "abort" and "not observable" in d.reasoning

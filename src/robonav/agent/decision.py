@@ -18,7 +18,8 @@ each documented where it is enforced:
   needs a scene perceived after the last plan (after a failure or a stop the agent re-perceives);
   under execution-critical conditions with memory available, ``mem`` must be consulted after
   the latest ``env`` before ``plan``; ``mem`` only when memory is available and not already
-  consulted since the latest ``env``; ``done`` only when the simulator confirmed the goal
+  consulted since the latest ``env``; nothing but ``abort`` when perception could not observe
+  the workspace (view blocked, no floor); ``done`` only when the simulator confirmed the goal
   reached (and then only ``done``); ``abort`` only after a failed plan, or when perception
   reports the scene unsafe.
 * **Planner**: a name from the planning registry (``robonav.planning.PLANNERS``), matched
@@ -157,6 +158,7 @@ class GuardContext:
     reached: bool = False              # the simulator confirmed the goal reached
     failed_plans: int = 0
     scene_unsafe: bool = False
+    scene_unobservable: bool = False   # view blocked / no floor: nothing can be planned safely
     failed_params: set = field(default_factory=set)
     plans_left: int = 1
 
@@ -165,7 +167,7 @@ def allowed_actions(ctx: GuardContext) -> tuple[str, ...]:
     """The actions valid now, in the order of :data:`ACTIONS`."""
     if ctx.reached:
         return ("done",)
-    if ctx.plans_left <= 0:
+    if ctx.plans_left <= 0 or (ctx.scene_fresh and ctx.scene_unobservable):
         return ("abort",)
     out = [] if ctx.scene_fresh else ["env"]
     if ctx.has_scene and ctx.memory_available and not ctx.mem_since_env:
@@ -198,6 +200,8 @@ def _why_not(action: str, ctx: GuardContext) -> str:
             return "plan is refused: after a failed or stopped plan, re-perceive (env) first"
         if ctx.plans_left <= 0:
             return "plan is refused: the plan budget of this episode is used up"
+        if ctx.scene_unobservable:
+            return "plan is refused: perception could not observe the workspace (view blocked or no floor)"
         return "plan is refused: execution-critical conditions, consult memory (mem) first"
     if action == "abort":
         return "abort is refused: no plan has failed and the scene is safe, keep trying"

@@ -234,6 +234,7 @@ class DecisionAgent:
             scene_fresh=st.scene_fresh, memory_available=self._memory_available(), mem_since_env=st.mem_since_env,
             critical=st.critical, reached=st.reached, failed_plans=len(st.failures),
             scene_unsafe=bool(st.situation is not None and not st.situation.safe_to_move),
+            scene_unobservable=bool(st.situation is not None and not st.situation.observable),
             failed_params={(a.planner, round(a.velocity_scale, 4), round(a.safety_margin_m, 4)) for a in st.failures},
             plans_left=self.max_plans - len(st.attempts))
 
@@ -422,7 +423,7 @@ class DecisionAgent:
                 return {"kind": f["kind"], "message": str(f.get("message", "")) + f" (agent aborted: {d.reasoning})"}
             a = st.failures[-1]
             return {"kind": a.kind or a.status, "message": f"agent aborted after {len(st.failures)} failed plan(s): {d.reasoning}"}
-        if st.situation is not None and not st.situation.safe_to_move:
+        if st.situation is not None and (not st.situation.safe_to_move or not st.situation.observable):
             return {"kind": "unsafe_scene", "message": "perception reports the scene unsafe to move in: "
                                                        + "; ".join((st.report or {}).get("safety_reasons") or [])}
         return {"kind": "aborted", "message": d.reasoning}

@@ -11,6 +11,11 @@ computed from the *perceived* scene (never the ground truth):
 * ``failures``: at least one plan of this episode failed or was stopped.
 
 Execution-critical = any of the three; memory is then consulted before planning.
+
+A scene is *unobservable* when perception reports the view blocked or no support plane: the
+obstacles it would plan around are unknown, so the only valid step is a safe ``abort``
+(failure ``unsafe_scene``); the world does not change until the arm moves, so re-perceiving
+would not help.
 """
 
 from __future__ import annotations
@@ -43,6 +48,8 @@ class Situation:
     goal_clearance_m: float | None
     safe_to_move: bool
     workspace_summary: str
+    observable: bool = True            # the camera saw the workspace (not blocked) and the floor
+
 
     @property
     def dense(self) -> bool:
@@ -71,6 +78,8 @@ def situation_from_report(report: dict, primitives, goal_xyz) -> Situation:
         min_obstacle_distance_m=float(mod) if isinstance(mod, (int, float)) else None,
         goal_clearance_m=gd, safe_to_move=bool(report.get("safe_to_move", True)),
         workspace_summary=str(report.get("workspace_summary", "")),
+        observable=not bool(report.get("view_blocked", False))
+        and bool((report.get("floor") or {}).get("fitted", True)),
     )
 
 

@@ -91,6 +91,9 @@ class RulesBackend:
             return {"action": "env", "reasoning": "no scene yet: perceive first"}
         if not ctx.scene_fresh:
             return {"action": "env", "reasoning": "the last plan failed or stopped: re-perceive before replanning"}
+        if allowed == ("abort",) and ctx.scene_unobservable:
+            return {"action": "abort", "reasoning": "perception could not observe the workspace: "
+                    + "; ".join((state.report or {}).get("safety_reasons") or ["view blocked"])}
         if "mem" in allowed and state.critical:
             return {"action": "mem", "reasoning": "execution-critical conditions ("
                     + ", ".join(state.critical_reasons()) + "): consult memory before planning"}
