@@ -69,15 +69,18 @@ def render_trajectory(scene, executed_q: np.ndarray, goal_xyz, out_path: Path, *
         def shot(qk, overlay: bool):
             d.qpos[world.qadr] = qk
             mujoco.mj_forward(m, d)
+            # segmentation first, from the model's own geoms only (the Renderer cannot map the
+            # ids of user geoms added to the scene)
+            renderer.update_scene(d, camera=cam, scene_option=opt)
+            renderer.enable_segmentation_rendering()
+            seg = renderer.render()
+            renderer.disable_segmentation_rendering()
             renderer.update_scene(d, camera=cam, scene_option=opt)
             if overlay:
                 for a, b in zip(tcp[:-1], tcp[1:]):
                     _add_segment(renderer.scene, a, b, 0.006, (0.9, 0.1, 0.1, 1.0))
                 _add_geom(renderer.scene, mujoco.mjtGeom.mjGEOM_SPHERE, (0.018, 0, 0), goal_xyz, (0.1, 0.8, 0.2, 0.9))
             rgb = renderer.render().copy()
-            renderer.enable_segmentation_rendering()
-            seg = renderer.render()
-            renderer.disable_segmentation_rendering()
             is_geom = seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
             ids = np.where(is_geom, seg[..., 0], -1)
             robot_mask = np.isin(ids, [g for g in range(m.ngeom) if m.geom_bodyid[g] in robot_bodies])
