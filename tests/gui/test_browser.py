@@ -276,10 +276,13 @@ def test_plan_and_execute_an_s4_goal(page, gui_server, tmp_path):
     assert values == pytest.approx(GOAL)
     t0 = time.monotonic()
     page.get_by_role("button", name="Plan & execute").click()
-    wait_status(page, ("busy",), 20.0)
+    result = page.locator("#robonav-result", has_text="Result:")
+    deadline = time.monotonic() + 20.0
+    while status(page)[0] != "busy" and not result.count():   # the worker took the job
+        assert time.monotonic() < deadline, f"the run did not start: {status(page)}"
+        time.sleep(0.1)
     # the page stays responsive while the agent works: the playback speed can be changed meanwhile
     choose(page, "Speed", "4x")
-    result = page.locator("#robonav-result", has_text="Result:")
     result.wait_for(timeout=180_000)
     elapsed = time.monotonic() - t0
     text = result.inner_text()

@@ -399,9 +399,13 @@ class RoboNavGui:
         goals = [scene.goal(i) for i in range(len(scene.goals))]
         options = ["custom"] + [f"{i}: ({g.position[0]:.3f}, {g.position[1]:.3f}, {g.position[2]:.3f})"
                                 for i, g in enumerate(goals)]
+        self.goal_pick.value = "custom"           # before the options change: never an index the scene lacks
         self.goal_pick.options = tuple(options)
         if goals:
-            self.goal_pick.value = options[1]     # sets goal_in through the callback
+            self.goal_pick.value = options[1]
+            self._on_goal_pick()                  # also when the value string did not change
+        else:
+            self._on_goal_changed()
         moving = len(scene.moving_objects)
         self.scene_info.content = (f'<div style="font-size:0.78em;color:#444">Loaded <b>{panels.esc(scene.name)}</b> '
                                    f'({panels.esc(choice.label)}): {len(scene.objects)} objects'
