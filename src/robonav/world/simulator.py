@@ -158,16 +158,23 @@ class SimWorld:
 
     # --------------------------------------------------------------- measurement
     def robot_object_contacts(self) -> list[Contact]:
-        """Robot-object pairs within ``CLEARANCE_RANGE_M`` (from the last collision pass)."""
-        out = []
+        """Robot-object pairs within ``CLEARANCE_RANGE_M`` (from the last collision pass), one per
+        geom pair, with the exact signed distance (``mj_geomDistance``): the contact points of
+        MuJoCo's box-box collider can overestimate the distance of near-parallel faces."""
         d, m = self.data, self.model
+        pairs: dict[tuple[int, int], None] = {}
         for i in range(d.ncon):
             c = d.contact[i]
             g1, g2 = int(c.geom[0]), int(c.geom[1])
             if g1 in self._robot_geom_set and g2 in self._geom_to_object:
-                out.append(Contact(m.geom(g1).name, self._geom_to_object[g2], float(c.dist)))
+                pairs[(g1, g2)] = None
             elif g2 in self._robot_geom_set and g1 in self._geom_to_object:
-                out.append(Contact(m.geom(g2).name, self._geom_to_object[g1], float(c.dist)))
+                pairs[(g2, g1)] = None
+        fromto = np.zeros(6)
+        out = []
+        for rg, og in pairs:
+            dist = mujoco.mj_geomDistance(m, d, rg, og, CLEARANCE_RANGE_M, fromto)
+            out.append(Contact(m.geom(rg).name, self._geom_to_object[og], float(dist)))
         return out
 
     def floor_contacts(self) -> list[Contact]:
