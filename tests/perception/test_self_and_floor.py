@@ -49,7 +49,7 @@ def test_self_mask_covers_the_robot_only_segmentation(robot):
         truth = np.isin(seg, list(robot_geoms))
         sm = self_filter().mask(q, np.zeros_like(seg, dtype=np.float32))
         agree = (sm.robot == truth).mean()
-        assert agree > 0.995                 # rendered at half resolution: edges within a pixel
+        assert agree > 0.995
         assert np.all(sm.removed[truth])      # the padded mask removes every robot pixel
 
 

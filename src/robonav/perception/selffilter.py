@@ -12,9 +12,9 @@ pass. The mask is padded like MoveIt's ``padding_offset``:
   depth in the padded neighbourhood): an object between the camera and the arm is kept, while the
   arm and the depth shadow around it are removed.
 
-The robot is rendered at half the processing resolution (``RENDER_DECIMATION``; half the cost)
-and its depth is repeated back to full size: the mask's edge is then within one pixel, well inside
-the padding. The measured depth is never compared with the simulator's segmentation of the real
+The robot may be rendered at a fraction of the processing resolution (``RENDER_DECIMATION``, its
+depth repeated back to full size: about half the render cost at 2). The S3/S4 benchmark lost
+coverage that way, so it renders at full resolution (1). The measured depth is never compared with the simulator's segmentation of the real
 world. The
 robot-only world doubles as the robot's model for the report: the TCP position and the robot's
 collision geoms at ``q``.
@@ -39,7 +39,7 @@ from robonav.world.simulator import SimWorld
 DILATE_PX = 4
 DEPTH_PAD_M = 0.03
 #: The robot-only view is rendered at 1 / RENDER_DECIMATION of the processing resolution.
-RENDER_DECIMATION = 2
+RENDER_DECIMATION = 1
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ Pipeline, on the measured frame only (never the simulator's segmentation):
 
 1. The self filter and the RANSAC floor fit have already run (``DetectorInput.usable`` excludes the
    robot's pixels; ``above_floor`` marks pixels higher above the floor than its noise band).
-2. The above-floor points are voxelised (``VOXEL_M`` = 1 cm) and clustered by DBSCAN on the voxel
+2. The above-floor points are voxelised (``VOXEL_M`` = 8 mm) and clustered by DBSCAN on the voxel
    centres (``eps`` = ``CLUSTER_EPS_M`` = 1.8 cm, voxel point counts as sample weights, a core
    voxel has ``MIN_WEIGHT`` points within ``eps``), computed with scipy: the KD-tree radius graph
    (``cKDTree.query_pairs``) and ``csgraph.connected_components`` over core voxels, border voxels
@@ -43,7 +43,7 @@ from scipy.spatial import cKDTree
 from robonav.perception.detectors.base import Detection, DetectorInput
 from robonav.perception.fitting import fit_rectangle
 
-VOXEL_M = 0.010
+VOXEL_M = 0.008
 CLUSTER_EPS_M = 0.018
 MIN_WEIGHT = 6
 MIN_POINTS = 40
