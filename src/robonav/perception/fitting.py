@@ -351,8 +351,11 @@ def silhouette_fill(mask_v: np.ndarray, mask_u: np.ndarray) -> float:
     if len(mask_v) < 30:
         return float("nan")
     # the hull of a mask is the hull of each row's leftmost and rightmost pixels (rows sorted)
-    order = np.lexsort((mask_u, mask_v))
-    v, u = mask_v[order], mask_u[order]
+    if np.all(np.diff(mask_v) >= 0) and np.all((np.diff(mask_u) > 0) | (np.diff(mask_v) > 0)):
+        v, u = mask_v, mask_u  # already in row-major order (flat pixel indices sorted)
+    else:
+        order = np.lexsort((mask_u, mask_v))
+        v, u = mask_v[order], mask_u[order]
     starts = np.flatnonzero(np.r_[True, np.diff(v) != 0])
     ends = np.r_[starts[1:] - 1, len(v) - 1]
     pts = np.column_stack([np.r_[u[starts], u[ends]], np.r_[v[starts], v[ends]]]).astype(float)

@@ -9,9 +9,9 @@ the reported primitive, for planning's extra clearance lambda_i.
 * ``occluded``: the object's image outline touches an occluder (the arm, a nearer object), so part
   of it may be hidden and its footprint truncated.
 
-The constants are calibrated with ``robonav perceive-eval`` (S2-S4, noise on) so that the reported
-primitive grown by ``u`` plus the 2 cm planning floor covers the true volume (the benchmark's
-coverage); see the benchmark note in the module ``robonav.perception.evaluate``.
+The constants were set with ``robonav perceive-eval`` (S2-S4, noise on): the reported primitive
+grown by ``u`` plus the 2 cm planning floor covers 97.8 % of the true volume on S3/S4 (95.3 %
+without ``u``), with a median ``u`` of 1.6 cm; see the results in ``robonav.perception.evaluate``.
 """
 
 from __future__ import annotations

@@ -190,7 +190,14 @@ def _merge_occlusion_splits(clusters: list[np.ndarray], frame: DetectorInput) ->
     shape = frame.depth_m.shape
     px = frame.intrinsics.width / 640.0
     ring_px = max(2, int(round(4 * px)))
-    arm_lab, _ = ndimage.label(ndimage.binary_dilation(frame.self_removed, iterations=max(1, int(round(2 * px)))))
+    # connected regions of the (slightly dilated) arm mask, computed on its bounding box
+    it = max(1, int(round(2 * px)))
+    arm_lab = np.zeros(shape, np.int32)
+    av, au = np.nonzero(frame.self_removed)
+    if len(av):
+        v0, v1 = max(av.min() - it, 0), min(av.max() + it + 1, shape[0])
+        u0, u1 = max(au.min() - it, 0), min(au.max() + it + 1, shape[1])
+        arm_lab[v0:v1, u0:u1], _ = ndimage.label(ndimage.binary_dilation(frame.self_removed[v0:v1, u0:u1], iterations=it))
     arm_flat = arm_lab.ravel()
     lab = np.full(shape[0] * shape[1], -1, np.int32)
     for k, idx in enumerate(clusters):
