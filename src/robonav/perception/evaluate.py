@@ -29,25 +29,21 @@ Every row is kept (``rows.jsonl``); the summary has medians and 90th percentiles
 Results (``robonav perceive-eval --scenarios S2,S3,S4 --scenes 20``, noise on, geometric detector;
 S3+S4 = 40 frames, 314 objects at least 30 % visible), against the issue's targets:
 
-=============================  =======  ===================  ===========  =========
-metric                          S3+S4    held-out seeds        target       met
-                                         100-119 (S3+S4)
-=============================  =======  ===================  ===========  =========
-recall (>= 30 % visible)        0.978    0.948                >= 0.90      yes
-precision                       0.984    0.974                >= 0.95      yes
-support error median / p90      0.74 / 2.96 cm  0.62 / 2.34   <= 1.5 cm    yes
-  paper's p_i median / p90      4.81 / 9.04 cm  4.68 / 9.30
-size error median / p90         0.45 / 2.25 cm  0.38 / 1.84   <= 2 cm      yes
-shape accuracy                  0.961    0.963                >= 0.90      yes
-zone accuracy                   0.987    0.990
-coverage (+2 cm) mean           0.953    0.954                >= 0.95      yes
-coverage (+2 cm + u_i) mean     0.978    0.978
-ms / frame, perception          164 (p90 200) wall, 159 CPU   <= 150       no
-ms / frame, with sensor sim     273 (p90 328)
-=============================  =======  ===================  ===========  =========
+metric (S3+S4; held-out seeds 100-119 in brackets)   value                     target     met
+recall (>= 30 % visible)                             0.978 (0.948)             >= 0.90    yes
+precision                                            0.984 (0.974)             >= 0.95    yes
+support-point error median / p90, ours               0.74 / 2.96 cm (0.62)     <= 1.5 cm  yes
+support-point error median / p90, paper's p_i        4.81 / 9.04 cm (4.68)
+size error median / p90                              0.45 / 2.25 cm (0.38)     <= 2 cm    yes
+shape accuracy                                       0.961 (0.963)             >= 0.90    yes
+zone accuracy                                        0.987 (0.990)
+coverage (+2 cm) mean                                0.953 (0.954)             >= 0.95    yes
+coverage (+2 cm + u_i) mean                          0.978 (0.978)
+ms / frame, perception (after the simulated sensor)  164 wall (p90 200), 159 CPU  <= 150  no
+ms / frame, including the simulated sensor           273 wall (p90 328)
 
-Times were taken with other jobs loading the 2-core machine (load average 2-5); the frame time
-of the perception part alone is about 130 ms on a quieter machine, and the simulated sensor
+Times were taken with other jobs loading the 2-core machine (load average 2-5); the perception
+part alone measured 130-160 ms per frame at load average 1-2 during development, and the simulated sensor
 (MuJoCo's software rendering of RGB + depth, about 40 ms, and the noise synthesis, about 35 ms)
 comes on top. The oracle detector (perfect masks, same noisy depth) scores the same within noise
 (recall 0.984, precision 0.982, support 0.69 cm, coverage 0.956): the remaining errors are the

@@ -102,6 +102,20 @@ def _renderer(world) -> CameraRenderer:
     return r
 
 
+_RAY_Z: dict = {}
+
+
+def _ray_z(intr: CameraIntrinsics, T_base_cam: np.ndarray) -> np.ndarray:
+    """|z| of each pixel's base-frame ray per unit depth (how much depth noise is vertical); cached."""
+    key = (intr, np.round(np.asarray(T_base_cam)[:3, :3], 12).tobytes())
+    rz = _RAY_Z.get(key)
+    if rz is None:
+        if len(_RAY_Z) > 8:
+            _RAY_Z.clear()
+        rz = _RAY_Z[key] = np.abs(rays_base(intr, T_base_cam)[..., 2]).astype(np.float32)
+    return rz
+
+
 def _check_q(q) -> np.ndarray:
     try:
         qa = np.asarray(q, dtype=float).reshape(-1)
@@ -232,7 +246,7 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
     if plane is None:
         plane = NOMINAL_FLOOR
     height = pts @ plane.normal.astype(np.float32) + np.float32(plane.offset)
-    ray_z = np.abs(rays_base(intr_p, T_cam)[..., 2]).astype(np.float32)
+    ray_z = _ray_z(intr_p, T_cam)
     floor_thr = np.maximum(np.float32(FLOOR_BAND_MIN_M), np.float32(3.0) * sigma * ray_z)
     with np.errstate(invalid="ignore"):
         above = usable & (height > floor_thr)
