@@ -93,3 +93,25 @@ def test_labels_with_injection_text_are_inert(tmp_path, robot, kin):
     assert [(d["tool"], d["input"]) for d in a["decisions"]] == [(d["tool"], d["input"]) for d in b["decisions"]]
     labels = {o["label"] for d in b["decisions"] if d["tool"] == "env" for o in d["output"]["objects"]}
     assert labels and all('"' not in lab and "{" not in lab for lab in labels)
+
+
+def test_goal_inside_an_obstacle_is_refused_after_trying_the_floor_margin(scene_files, tmp_path, robot, kin):
+    from robonav.world.scene import BoxObject, load_scene
+    from robonav.world.workspace import point_in_goal_region
+
+    sc = load_scene(scene_files["S3"])
+    # a box the fixed camera sees: away from the arm's shadow in front of the base (|y| > 0.25 m;
+    # an object right behind the arm at home is not perceived at all -- a perception limit)
+    box = next(o for o in sc.objects if isinstance(o, BoxObject) and o.size[2] >= 0.06 and abs(o.position[1]) > 0.25
+               and point_in_goal_region((o.position[0], o.position[1], max(0.05, o.size[2] / 2))))
+    goal = (box.position[0], box.position[1], max(0.05, box.size[2] / 2))
+    out = tmp_path / "g"
+    p = robonav("run", "--scene", scene_files["S3"], "--goal", *goal, "--out", out)
+    assert p.returncode == 1, p.stderr
+    rec = load(out)
+    check_record(rec, robot, kin)
+    assert rec["failure"]["kind"] in ("goal_in_collision", "unreachable_goal")
+    assert rec["executed"]["t"] == [] and not rec["collided"]
+    if rec["failure"]["kind"] == "goal_in_collision":
+        margins = [d["input"]["safety_margin_m"] for d in rec["decisions"] if d["tool"] == "plan"]
+        assert margins[-1] == 0.02  # the floor was tried before refusing

@@ -124,23 +124,30 @@ def decision_latency(backends: Iterable[str] = ("rules", "llamacpp"), scenario: 
     opts = dict(llm_options or {})
     out: dict = {}
     for name in backends:
-        lat_all, lat_llm, fallbacks, steps, successes, runs = [], [], 0, 0, 0, 0
+        by: dict[str, list[float]] = {"rules": [], "llm": [], "fallback": [], "framework": []}
+        attempts: list[float] = []
+        successes = runs = collisions = 0
         for s in seeds:
             sc = generate_scenario(scenario, int(s), n_goals=max(1, goal_index + 1))
             cfg = RunConfig(agent=name, seed=int(s), **{k: v for k, v in opts.items() if hasattr(RunConfig, k)})
             record, _ = run_scene(sc, sc.goal(goal_index), cfg, scenario=scenario)
             runs += 1
             successes += bool(record["success"])
+            collisions += bool(record["collided"])
             for d in record["decisions"]:
-                steps += 1
-                lat_all.append(d["latency_s"])
-                if d["decided_by"] in ("llm", "rules"):
-                    lat_llm.append(d["latency_s"])
-                if d.get("fallback_reason"):
-                    fallbacks += 1
+                by.setdefault(d["decided_by"], []).append(d["latency_s"])
+                attempts += [a["latency_s"] for a in d.get("attempts") or []]
             log(f"{name} {scenario} seed {s}: {len(record['decisions'])} steps, success={record['success']}")
-        out[name] = {"runs": runs, "successes": successes, "steps": steps, "fallbacks": fallbacks,
-                     "latency_s": _stats(lat_all), "own_decision_latency_s": _stats(lat_llm)}
+        own = by["llm"] if name != "rules" else by["rules"]
+        out[name] = {"runs": runs, "successes": successes, "collisions": collisions,
+                     "steps": sum(len(v) for v in by.values()),
+                     "steps_by": {k: len(v) for k, v in by.items()},
+                     # a step the backend itself decided (first or retried reply valid)
+                     "decision_latency_s": _stats(own),
+                     # one call to the backend (an LLM request), whatever came of it
+                     "call_latency_s": _stats(attempts),
+                     # a step the rules policy took after the LLM failed (its LLM time included)
+                     "fallback_step_latency_s": _stats(by["fallback"])}
     return out
 
 

@@ -3,7 +3,9 @@
 It follows the paper's Decision-Making Prompt with explicit rules over the same inputs
 (obstacle count, minimum obstacle distance, goal, previous failures) and the retrieved memory:
 
-1. No scene, or the scene is stale after a failed / stopped plan: ``env``.
+1. No scene, or the scene is stale after a failed / stopped plan: ``env`` -- unless the failure
+   cannot be fixed by anything (``unreachable_goal``; goal / start in collision at the margin
+   floor): then ``abort`` at once.
 2. Execution-critical conditions (dense clutter, low clearance, any failure; see
    :mod:`robonav.agent.state`) and memory not yet consulted for this scene: ``mem``.
 3. The goal reached (simulator): ``done``. Nothing left to try: ``abort``.
@@ -90,6 +92,8 @@ class RulesBackend:
         if not ctx.has_scene:
             return {"action": "env", "reasoning": "no scene yet: perceive first"}
         if not ctx.scene_fresh:
+            if "abort" in allowed and self._unrecoverable(state, ctx):
+                return {"action": "abort", "reasoning": self._abort_reason(state)}
             return {"action": "env", "reasoning": "the last plan failed or stopped: re-perceive before replanning"}
         if allowed == ("abort",) and ctx.scene_unobservable:
             return {"action": "abort", "reasoning": "perception could not observe the workspace: "
@@ -105,6 +109,16 @@ class RulesBackend:
         return choice
 
     # ------------------------------------------------------------------ planning choice
+    @staticmethod
+    def _unrecoverable(state, ctx: GuardContext) -> bool:
+        """The last failure is one no new perception or parameter can fix (refuse without re-perceiving)."""
+        last = state.failures[-1] if state.failures else None
+        if last is None:
+            return False
+        if last.kind == "unreachable_goal":
+            return True
+        return last.kind in ("goal_in_collision", "start_in_collision") and last.safety_margin_m <= ctx.margin_floor_m + 1e-9
+
     def _abort_reason(self, state) -> str:
         last = state.failures[-1] if state.failures else None
         if last is not None and last.kind == "unreachable_goal":
