@@ -137,6 +137,12 @@ def plot_motion(path: str | Path, scene, record: dict, report: dict | None = Non
     for o in objs:
         zlo, zhi, xr = footprint(ax1, o, True)
         side(ax2, o, zlo, zhi, xr, True)
+        m = o.get("motion")
+        if m:  # a moving obstacle: where it goes while the arm moves
+            p0 = np.asarray(o["position"], dtype=float)
+            p1 = p0 + (m["stop_s"] - m["start_s"]) * np.asarray(m["velocity"], dtype=float)
+            ax1.annotate("", xy=(p1[0], p1[1]), xytext=(p0[0], p0[1]),
+                         arrowprops=dict(arrowstyle="->", color="tab:red", lw=1.2, alpha=0.8))
     for o in (report or {}).get("objects", []) or []:
         try:
             zlo, zhi, xr = footprint(ax1, o, False)
@@ -152,7 +158,19 @@ def plot_motion(path: str | Path, scene, record: dict, report: dict | None = Non
         ax.set_aspect("equal")
         ax.grid(alpha=0.3)
     ax1.plot([0], [0], "ks", ms=6)
-    ax1.set(xlabel="x [m]", ylabel="y [m]", title="top view (grey: true, dashed: perceived)")
+    # where each plan call's execution ended short of the goal (a monitor stop): the replans
+    ends, n = [], 0
+    for d in record.get("decisions", []):
+        if d.get("tool") == "plan":
+            n += int(d.get("output", {}).get("executed_samples") or 0)
+            if d.get("output", {}).get("status") == "stopped" and n > 0:
+                ends.append(n - 1)
+    for k in ends:
+        if k < len(q):
+            pk, _ = kin.fk(q[k])
+            ax1.plot(pk[0], pk[1], "x", color="tab:red", ms=9, mew=2, zorder=5)
+            ax2.plot(pk[0], pk[2], "x", color="tab:red", ms=9, mew=2, zorder=5)
+    ax1.set(xlabel="x [m]", ylabel="y [m]", title="top view (grey: true, dashed: perceived, x: stop)")
     ax1.set_xlim(-0.2, 1.0)
     ax1.set_ylim(-0.9, 0.9)
     ax2.set(xlabel="x [m]", ylabel="z [m]", title="side view")
