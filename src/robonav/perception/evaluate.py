@@ -22,7 +22,8 @@ For each scenario and seed the scene is generated, the arm is put at the scene's
 * **time per frame**: ``perceive`` wall time (steady state: each new world's renderer is warmed
   up by one render first); ``ms_perception`` excludes the simulated sensor (rendering and noise
   synthesis), i.e. what runs on a real camera's frame; ``ms_perception_cpu`` is that part's process
-  CPU time, which other jobs on the machine disturb less than wall time.
+  CPU time (all threads: it includes the software renderer's worker threads of the self filter's
+  robot view, so it can exceed the wall time; other jobs on the machine disturb it less).
 
 Every row is kept (``rows.jsonl``); the summary has medians and 90th percentiles.
 

@@ -339,8 +339,8 @@ def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int
     summary = _summary(objects, counts, min_d, vis, view_blocked, g is not None)
     timings["report"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t_start
-    # CPU time of this process for everything after the simulated sensor (less sensitive to other
-    # processes on the machine than wall time; includes the renderer's threads for the self filter)
+    # CPU time of this process (all threads, the software renderer's workers included) for
+    # everything after the simulated sensor: less sensitive to other jobs than wall time
     timings["cpu_perception"] = time.process_time() - cpu0
     timings["setup"] = setup_s
     fl = FloorEstimate(normal=tuple(_r(plane.normal, 5)), offset_m=_r(plane.offset, 5), inliers=plane.inliers,
