@@ -190,7 +190,10 @@ def _occluded(vv: np.ndarray, uu: np.ndarray, depth: np.ndarray, removed: np.nda
 def perceive(world, q, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int = 0, noise: bool = True,
              noise_model: DepthNoiseModel = D435, support_estimator: str = "footprint") -> Perception:
     """Perceive the scene of ``world`` (a SimWorld) with the arm at ``q`` (7,) [rad], for ``goal``
-    (3,) [m] (or a GoalPose, or None). ``seed`` drives the sensor noise and every random choice."""
+    (3,) [m] (or a GoalPose, or None). ``seed`` drives the sensor noise and every random choice:
+    same world state, ``q`` and seed give the same report. Bad input raises ``InputError`` naming
+    it. Renderers are created once per world / process and reused (not thread-safe: call from one
+    thread)."""
     qa = _check_q(q)
     g = _check_goal(goal)
     if support_estimator not in SUPPORT_ESTIMATORS:
