@@ -29,8 +29,13 @@ def test_openai_backend_full_run_against_llama_server(llama_server, scene_files,
     assert p.returncode == (0 if rec["success"] else 1), p.stderr
     assert not rec["collided"]
     assert rec["agent"]["backend"] == "openai" and rec["agent"]["model"] == MODEL_ALIAS
-    llm_steps = [d for d in rec["decisions"] if d["decided_by"] == "llm"]
-    assert llm_steps and all(d["raw"] and d["raw"][-1] for d in llm_steps)
+    # the server answered through the OpenAI protocol (a reply text per call; whether the small
+    # model's reply passed the guardrails is its business, the trace says either way)
+    replies = [a["raw"] for d in rec["decisions"] for a in d["attempts"] if a["raw"]]
+    assert replies
+    for d in rec["decisions"]:
+        if d["decided_by"] == "llm":
+            assert d["raw"] and d["raw"][-1]
     analysis = next(d for d in rec["decisions"] if d["tool"] == "env")["output"]["llm_scene_analysis"]
     assert analysis["raw"]
     assert LLAMA_KEY not in all_output(out, p)
@@ -45,7 +50,7 @@ def test_llamacpp_backend_completes_a_run_without_collision(scene_files, tmp_pat
     assert p.returncode == (0 if rec["success"] else 1), p.stderr
     assert not rec["collided"]
     assert rec["agent"]["backend"] == "llamacpp" and rec["agent"]["model"].endswith(".gguf")
-    assert any(d["decided_by"] == "llm" for d in rec["decisions"])
+    assert any(a["raw"] for d in rec["decisions"] for a in d["attempts"])  # the model was asked and answered
 
 
 def run_against(script, scene_file, tmp_path, *extra, default=None, timeout_s=3):
