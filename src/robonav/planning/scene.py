@@ -29,6 +29,7 @@ joints move by ``dq`` along a straight joint-space segment.
 from __future__ import annotations
 
 import math
+import threading
 import xml.etree.ElementTree as ET
 from time import perf_counter as _perf
 from contextlib import contextmanager
@@ -275,6 +276,7 @@ class PlanningScene:
         self._refine = refine
         self._speed = np.zeros(len(self.obstacles))
         self._apply_requirements()
+        self._lock = threading.RLock()
         self.n_checked = 0
         self.check_time_s = 0.0
         #: CA stagnation threshold [m] (see robonav.planning.validation); planning raises it.
@@ -483,10 +485,14 @@ class PlanningScene:
         self._pairs = table
 
     def evaluate(self, q: np.ndarray):
-        """Collision pass at ``q`` (timed: adds to ``check_time_s``); see :meth:`_evaluate`."""
-        t0 = _perf()
-        r = self._evaluate(q)
-        self.check_time_s += _perf() - t0
+        """Collision pass at ``q`` (timed: adds to ``check_time_s``); see :meth:`_evaluate`.
+
+        Serialised by a lock: OMPL's PRM calls back from two threads, and MuJoCo releases the
+        interpreter lock inside ``mj_collision``, so the one MjData must be guarded."""
+        with self._lock:
+            t0 = _perf()
+            r = self._evaluate(q)
+            self.check_time_s += _perf() - t0
         return r
 
     def _evaluate(self, q: np.ndarray):
@@ -572,24 +578,32 @@ class PlanningScene:
         return out
 
     def distances(self, q: np.ndarray, distmax: float = 0.5) -> dict[str, float]:
-        """Exact distance [m] from the robot to each obstacle (by id) and to the floor, at ``q``.
+        """Exact distance [m] from the robot to each obstacle (by id) and, for the links that move,
+        to the floor, at ``q``.
 
         Uses ``mj_geomDistance`` on every robot-obstacle pair (slow; for reports and tests).
         """
         m, d = self.model, self.data
-        self._set_q(np.asarray(q, dtype=float))
+        with self._lock:
+            return self._distances(np.asarray(q, dtype=float), distmax)
+
+    def _distances(self, q, distmax):
+        m, d = self.model, self.data
+        self._set_q(q)
         mujoco.mj_kinematics(m, d)
         out = {}
         for o in self.obstacles:
             out[o.id] = min(mujoco.mj_geomDistance(m, d, g, o.geom_id, distmax, None) for g in self.robot_geoms)
-        out[FLOOR_ID] = min(mujoco.mj_geomDistance(m, d, g, self.floor_geom, distmax, None) for g in self.robot_geoms)
+        moving = [g for g in self.robot_geoms if self.levers.body_link[m.geom_bodyid[g]] > 0]   # the base stands on it
+        out[FLOOR_ID] = min(mujoco.mj_geomDistance(m, d, g, self.floor_geom, distmax, None) for g in moving)
         return out
 
     def tcp_position(self, q: np.ndarray) -> np.ndarray:
         """Tool-centre-point position [m] in the base frame at ``q``."""
-        self._set_q(np.asarray(q, dtype=float))
-        mujoco.mj_kinematics(self.model, self.data)
-        return self.data.site_xpos[self.tcp_site].copy()
+        with self._lock:
+            self._set_q(np.asarray(q, dtype=float))
+            mujoco.mj_kinematics(self.model, self.data)
+            return self.data.site_xpos[self.tcp_site].copy()
 
     @property
     def sigmas(self) -> dict[str, float]:

@@ -1,0 +1,158 @@
+"""Planning scene: exact clearances, inflation, the lever-arm bound."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from planning_helpers import IndependentClearance, kinematics, robot, scene_of
+from robonav.planning import (FLOOR_CLEARANCE_M, LOOKAHEAD_M, SAFETY_MARGIN_FLOOR_M, SafetyMargins,
+                              build_planning_scene)
+from robonav.world.primitives import Primitive, primitives_from_scene
+from robonav.world.scenarios import generate_scenario
+
+
+@pytest.fixture(scope="module")
+def s4():
+    sc = generate_scenario("S4", 0)
+    prims = primitives_from_scene(sc)
+    return sc, prims, build_planning_scene(prims, robot(), SafetyMargins(0.03))
+
+
+def test_reported_slack_is_the_exact_distance_minus_sigma(s4):
+    """Every pair within the look-ahead is reported with its exact distance (box-box and
+    cylinder pairs included, via proxies + GJK), checked against the test's own distances."""
+    sc, prims, ps = s4
+    ind = IndependentClearance(sc)
+    rng = np.random.default_rng(1)
+    r = robot()
+    # configurations among the objects: IK to points above random objects, perturbed
+    seeds = []
+    for o in sc.objects:
+        res = kinematics().ik(np.asarray(o.position) + np.array([0, 0, 0.12 + 0.1 * rng.random()]), start=r.home,
+                              n_seeds=2, max_solutions=1, rng=rng)
+        seeds.extend(res.solutions)
+    assert seeds
+    configs = [np.clip(seeds[k % len(seeds)] + rng.normal(scale=0.15, size=7), r.q_lower, r.q_upper)
+               for k in range(300)]
+    n_close = 0
+    for q in configs:
+        ev = ps.evaluate(q)
+        truth = ind.at(q)
+        for i, o in enumerate(ps.obstacles):
+            true_slack = truth[o.id] - o.sigma_m
+            rep = [s for s, ob in zip(*ev[::2]) if ob == i] if ev is not None else []
+            if true_slack < LOOKAHEAD_M - 1e-9:
+                n_close += 1
+                assert rep, f"pair with {o.id} at slack {true_slack:.4f} not reported"
+                assert min(rep) == pytest.approx(true_slack, abs=1e-6)
+            else:
+                assert not rep or min(rep) >= LOOKAHEAD_M - 1e-6
+    assert n_close > 50
+
+
+def test_inflation_terms_and_floor():
+    p = Primitive(id="a", label="cup", shape="cylinder", position=np.zeros(3), dims=(0.04, 0.1),
+                  zone="critical", uncertainty_m=0.01, velocity=np.array([0.1, 0.0, 0.0]))
+    m = SafetyMargins(d_safe_m=0.005, uncertainty_gain=1.0, moving_horizon_s=1.0)
+    t = m.breakdown(p)
+    assert t["d_safe"] == SAFETY_MARGIN_FLOOR_M          # raised to the floor
+    assert t["uncertainty"] == pytest.approx(0.01)
+    assert t["zone"] > 0
+    assert t["moving"] == pytest.approx(0.1)
+    assert m.sigma(p) == pytest.approx(sum(v for k, v in t.items() if k != "sigma"))
+    ps = build_planning_scene([p], robot(), m)
+    assert ps.sigmas["a"] == pytest.approx(m.sigma(p))
+    with pytest.raises(ValueError):
+        SafetyMargins(d_safe_m=float("nan"))
+
+
+def test_validity_requires_sigma_not_just_no_contact():
+    """A configuration 1 cm from an obstacle is valid with d_safe 0.5 cm (floor 2 cm: invalid)
+    and the violation names the obstacle."""
+    r = robot()
+    base = build_planning_scene([], r)
+    tcp = base.tcp_position(r.home)
+    # a sphere just below the tool, 1.0 cm clear of the robot at home
+    probe = Primitive(id="ball", label="ball", shape="sphere", position=np.array([tcp[0], tcp[1], 0.0]), dims=(0.05,))
+    d = build_planning_scene([probe], r).distances(r.home)["ball"]
+    lift = d - 0.01
+    ball = Primitive(id="ball", label="ball", shape="sphere", position=np.array([tcp[0], tcp[1], lift]), dims=(0.05,))
+    ps = build_planning_scene([ball], r, SafetyMargins(0.005))
+    assert ps.distances(r.home)["ball"] == pytest.approx(0.01, abs=1e-6)
+    assert not ps.is_valid(r.home)
+    assert ps.violations(r.home)[0][0] == "ball"
+    assert ps.clearance(r.home) == pytest.approx(0.01 - SAFETY_MARGIN_FLOOR_M, abs=1e-6)
+
+
+def test_floor_requirement():
+    r = robot()
+    ps = build_planning_scene([], r)
+    q = r.home.copy()
+    assert ps.is_valid(q)
+    # bend the shoulder forward until the gripper reaches the floor: invalid before contact
+    found = False
+    for a in np.linspace(0.26, 2.2, 200):
+        q[1] = a
+        d = ps.distances(q)["floor"]
+        if d < FLOOR_CLEARANCE_M:
+            assert not ps.is_valid(q)
+            found = True
+            break
+        assert ps.is_valid(q) or ps.violations(q)[0][0] == "self"
+    assert found
+
+
+def test_lever_arm_bound_covers_the_motion_of_every_robot_point():
+    """sum_j R[j, k] |dq_j| bounds the travel of every corner of every robot geom of link k
+    (measured by the test on a dense subdivision of random segments)."""
+    r = robot()
+    ps = build_planning_scene([], r)
+    m, d = ps.model, ps.data
+    R = ps.levers.R
+    rng = np.random.default_rng(3)
+    geoms = list(ps.robot_geoms)
+
+    def points(q):
+        d.qpos[:7] = q
+        mujoco.mj_kinematics(m, d)
+        pts = []
+        for g in geoms:
+            c, M, s = d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
+            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
+                offs = [np.array([a, b, e]) * s for a in (-1, 1) for b in (-1, 1) for e in (-1, 1)]
+            else:  # capsule / cylinder: segment end points pushed out by the radius on 6 sides
+                h = s[1]
+                offs = [np.array([0, 0, z]) + rad for z in (-h, h)
+                        for rad in (np.array([s[0], 0, 0]), np.array([-s[0], 0, 0]), np.array([0, s[0], 0]),
+                                    np.array([0, -s[0], 0]), np.array([0, 0, s[0] * np.sign(z or 1)]))]
+            pts.append(np.array([c + M @ o for o in offs]))
+        return pts
+
+    for _ in range(20):
+        qa = rng.uniform(r.q_lower * 0.7, r.q_upper * 0.7)
+        qb = qa + rng.normal(scale=0.4, size=7)
+        qb = np.clip(qb, r.q_lower, r.q_upper)
+        travel = [np.zeros(len(p)) for p in points(qa)]
+        prev = points(qa)
+        for s in np.linspace(0, 1, 200)[1:]:
+            cur = points(qa + s * (qb - qa))
+            for i in range(len(geoms)):
+                travel[i] += np.linalg.norm(cur[i] - prev[i], axis=1)
+            prev = cur
+        for i, g in enumerate(geoms):
+            k = int(ps.levers.body_link[m.geom_bodyid[g]])
+            bound = float(sum(R[j, k] * abs(qb[j - 1] - qa[j - 1]) for j in range(1, k + 1)))
+            assert travel[i].max() <= bound + 1e-9
+
+
+def test_moving_obstacle_update_changes_sigma_and_pose():
+    r = robot()
+    p = Primitive(id="m", label="box", shape="box", position=np.array([0.5, 0.5, 0.0]), dims=(0.1, 0.1, 0.1))
+    ps = build_planning_scene([p], r, SafetyMargins(0.02, moving_horizon_s=1.0))
+    s0 = ps.sigmas["m"]
+    from dataclasses import replace
+
+    ps.update_obstacles([replace(p, position=np.array([0.5, 0.3, 0.0]), velocity=np.array([0.0, -0.1, 0.0]))])
+    assert ps.sigmas["m"] == pytest.approx(s0 + 0.1)
+    ind = IndependentClearance(scene_of([replace(p, position=np.array([0.5, 0.3, 0.0]))]))
+    assert ps.distances(r.home)["m"] == pytest.approx(ind.at(r.home)["m"], abs=1e-9)

@@ -1,0 +1,98 @@
+"""The validation guarantee: conservative advancement never accepts a motion through a thin wall,
+and every accepted path, densely resampled by the test, keeps clearance >= sigma_i."""
+
+import numpy as np
+import pytest
+
+from planning_helpers import IndependentClearance, dense, goal_configs, robot, scene_of, wall_primitives
+from robonav.planning import (FLOOR_CLEARANCE_M, SafetyMargins, build_planning_scene, check_samples, check_segment,
+                              plan, validate_path)
+from robonav.world.primitives import primitives_from_scene
+from robonav.world.scenarios import generate_scenario
+
+
+@pytest.fixture(scope="module")
+def wall():
+    r = robot()
+    prims = wall_primitives()
+    ps = build_planning_scene(prims, r, SafetyMargins(0.02))
+    qa = goal_configs(ps, (0.38, 0.0, 0.08))[0]
+    qb = min(goal_configs(ps, (0.62, 0.0, 0.08)), key=lambda q: float(np.linalg.norm(q - qa)))
+    return prims, ps, qa, qb
+
+
+def _assert_keeps_sigma(ind: IndependentClearance, ps, Q):
+    sig = ps.sigmas
+    worst = np.inf
+    for q in Q:
+        d = ind.at(q)
+        for oid, s in sig.items():
+            assert d[oid] >= s - 1e-6, f"{oid}: {d[oid]:.4f} m < sigma {s:.4f} m"
+            worst = min(worst, d[oid] - s)
+        assert d["floor"] >= FLOOR_CLEARANCE_M - 1e-6
+    return worst
+
+
+def test_ca_rejects_the_straight_motion_through_a_1cm_wall(wall):
+    prims, ps, qa, qb = wall
+    assert ps.is_valid(qa) and ps.is_valid(qb)           # both ends are fine ...
+    assert not check_segment(ps, qa, qb)                 # ... the motion is not
+    assert not validate_path(ps, [qa, qb]).ok
+    # a discrete check that samples only the ends accepts it; CA finds where it fails
+    rep = validate_path(ps, [qa, qb])
+    assert rep.reason in ("wall", "uncertified") and rep.failed_q is not None
+
+
+@pytest.mark.parametrize("planner", ["RRTConnect", "BiTRRT", "PRM"])
+def test_planned_path_never_crosses_the_wall(wall, planner):
+    prims, ps, qa, qb = wall
+    res = plan(qa, [qb], ps, time_budget=3.0, seed=0, planner=planner)
+    assert res.ok, res.message
+    assert not res.direct
+    Q = dense(res.path, 0.002)
+    ind = IndependentClearance(scene_of(prims))
+    _assert_keeps_sigma(ind, ps, Q)
+    # the tool went over the wall: it never is on the far side below the wall's top + sigma
+    xs = np.array([ps.tcp_position(q) for q in Q[:: max(1, len(Q) // 400)]])
+    crossing = np.flatnonzero(np.diff(np.sign(xs[:, 0] - 0.5)) != 0)
+    assert len(crossing) >= 1
+    assert np.all(xs[crossing, 2] > 0.15)
+
+
+def test_accepted_s4_paths_keep_sigma_when_densely_resampled():
+    sc = generate_scenario("S4", 1)
+    prims = primitives_from_scene(sc)
+    r = robot()
+    ps = build_planning_scene(prims, r, SafetyMargins(0.025))
+    ind = IndependentClearance(sc)
+    checked = 0
+    for gi in range(6):
+        goals = goal_configs(ps, sc.goal(gi).position)
+        if not goals:
+            continue
+        res = plan(r.home, goals, ps, time_budget=2.0, seed=gi, planner="RRTConnect", try_direct=False)
+        assert res.status in ("exact", "timeout")
+        if not res.ok:
+            continue
+        assert res.validation.ok
+        _assert_keeps_sigma(ind, ps, dense(res.path, 0.003))
+        checked += 1
+    assert checked >= 4
+
+
+def test_check_samples_certifies_between_samples(wall):
+    """Two samples on either side of the wall: each valid, the interpolated motion is not."""
+    prims, ps, qa, qb = wall
+    Q = np.array([qa, qb])
+    rep = check_samples(ps, Q, np.array([0.0, 0.002]))
+    assert not rep.ok
+    fine = np.array([qa + (qb - qa) * s for s in np.linspace(0, 1, 400)])
+    assert not check_samples(ps, fine, np.arange(400) * 0.002).ok
+
+
+def test_validation_report_fields(wall):
+    prims, ps, qa, qb = wall
+    ok = validate_path(ps, [qa, qa + 0.01])
+    assert ok.ok and ok.n_states >= 1 and ok.failed_index is None
+    bad = validate_path(ps, [qa, qb])
+    assert not bad.ok and bad.failed_index == 0 and bad.reason in ("wall", "uncertified")
