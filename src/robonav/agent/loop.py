@@ -193,7 +193,7 @@ class DecisionAgent:
                  llm_timeout_s: float = DEFAULT_LLM_TIMEOUT_S, step_budget: int = DEFAULT_STEP_BUDGET,
                  max_plans: int = DEFAULT_MAX_PLANS, on_llm_failure: str = "rules", scene_analysis: bool = False,
                  memory_k: int = 3, memory_write: bool = True, scene_name: str = "", log=None,
-                 velocity_scale_override: float | None = None):
+                 velocity_scale_override: float | None = None, unknown_space: bool = True):
         if on_llm_failure not in ("rules", "abort"):
             raise ValueError(f"on_llm_failure must be 'rules' or 'abort', got {on_llm_failure!r}")
         self.world, self.backend = world, backend
@@ -215,7 +215,7 @@ class DecisionAgent:
         self.scene_name = scene_name
         self.log = log or (lambda msg: None)
         self.planners, self.floor = planning_registry()
-        self.env = EnvTool(world, detector=detector, noise=noise, seed=self.seed)
+        self.env = EnvTool(world, detector=detector, noise=noise, seed=self.seed, unknown_space=unknown_space)
         self.mem = MemTool(memory, k=memory_k) if memory is not None else None
         self.plan_tool = PlanTool(world)
         self.decider = Decider(backend, self.planners, self.floor, timeout_s=self.llm_timeout_s,
@@ -243,8 +243,10 @@ class DecisionAgent:
 
     # ------------------------------------------------------------------ tools
     def _do_env(self, st: AgentState, rec: StepRecord) -> None:
-        p, rep, out, dt = self.env(st.q, self.goal_xyz)
-        st.report, st.primitives, st.perception = rep, list(p.primitives), p
+        p, rep, out, dt, obstacles = self.env(st.q, self.goal_xyz)
+        st.report, st.primitives, st.perception = rep, obstacles, p
+        if st.first_primitives is None:
+            st.first_primitives = list(obstacles)
         st.situation = situation_from_report(rep, st.primitives, self.goal_xyz)
         st.scene_fresh, st.mem_since_env, st.memory_hits = True, False, []
         st.env_count += 1
@@ -465,7 +467,8 @@ class DecisionAgent:
             return
         from robonav.memory.descriptor import primitives_from_report
 
-        emb = describe(primitives_from_report(ep.first_report), ep.start_q, self.goal_xyz)
+        first = st.first_primitives if st.first_primitives is not None else primitives_from_report(ep.first_report)
+        emb = describe(first, ep.start_q, self.goal_xyz)  # the same obstacles a query at the start describes
         worked_i = next((i for i, a in enumerate(st.attempts) if a.status == "reached"), None)
         worked = st.attempts[worked_i] if worked_i is not None else None
         tau: list = []

@@ -98,6 +98,7 @@ def decision_input(state: AgentState, allowed: tuple[str, ...], planners: tuple[
         "safe_to_move": s.safe_to_move if s else None,
         "workspace_summary": sanitize_text(s.workspace_summary, 200) if s else None,
         "objects": objects_for_prompt(state.report, max_objects),
+        "unknown_space_boxes": sum(1 for p in state.primitives if str(getattr(p, "label", "")).startswith("unknown space")),
         "memory_available": memory_available,
         "memory_hits": memory_for_prompt(state),
         "goal_reached_confirmed_by_simulator": state.reached,

@@ -6,7 +6,8 @@ Fields as interfaces.md defines them; definitions used here:
   memory queries, decision latency (LLM calls, retries) and TPEM planning time, summed over the
   episode. ``tpem_planning_time_s`` (extra) is the planner-only part.
 * ``execution_time_s``: simulated duration of everything executed.
-* ``trajectory_points``: points of the time-parameterised trajectories sent to the controller
+* ``trajectory_points``: points of the time-parameterised trajectories at the 10 Hz waypoint rate of
+  a controller command (``robonav.execution.tpem.WAYPOINT_RATE_HZ``; the simulator tracks them at 500 Hz)
   (sum over plan calls).
 * ``replans``: plan calls after the first (each follows a failed plan or a monitor stop and
   uses a changed planner or changed parameters).

@@ -39,6 +39,8 @@ class RunConfig:
     max_plans: int = 5
     #: force the velocity scale of every plan (clamped to the documented range); None: the agent decides
     velocity_scale_override: float | None = None
+    #: plan around the space no view has seen (perception's SceneMap); False: detections only (ablation)
+    unknown_space: bool = True
     extra: dict = field(default_factory=dict)
 
 
@@ -135,7 +137,8 @@ def run_scene(scene, goal, cfg: RunConfig, *, scenario: str | None = None, backe
                               noise=cfg.noise, seed=cfg.seed, llm_timeout_s=cfg.llm_timeout_s,
                               step_budget=cfg.max_steps, max_plans=cfg.max_plans, on_llm_failure=cfg.on_llm_failure,
                               scene_analysis=cfg.scene_analysis, memory_k=cfg.memory_k, memory_write=cfg.memory_write,
-                              scene_name=scene.name, log=log, velocity_scale_override=cfg.velocity_scale_override)
+                              scene_name=scene.name, log=log, velocity_scale_override=cfg.velocity_scale_override,
+                              unknown_space=cfg.unknown_space)
         ep = agent.run()
         record = build_record(ep, scene_name=scene.name, goal_xyz=np.asarray(goal.position, dtype=float), seed=cfg.seed,
                               scenario=scenario, detector=cfg.detector, redact=agent.redact)

@@ -119,7 +119,8 @@ class AgentState:
     q: np.ndarray
     report: dict | None = None
     perception: object = None                        # the latest robonav.perception.Perception
-    primitives: list = field(default_factory=list)
+    primitives: list = field(default_factory=list)      # planning obstacles (detections + unknown space)
+    first_primitives: list | None = None                # those of the first view (the memory descriptor)
     situation: Situation | None = None
     scene_fresh: bool = False
     mem_since_env: bool = False

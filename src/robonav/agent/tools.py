@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robonav.agent.decision import DEFAULT_TIME_BUDGET_S, Decision
+from robonav.perception.scene_map import SceneMap
 
 
 def _r(x, nd=4):
@@ -44,11 +45,25 @@ def compact_objects(report: dict) -> list[dict]:
 
 
 class EnvTool:
-    """a_env: perceive the world with the arm at ``q``."""
+    """a_env: perceive the world with the arm at ``q``.
 
-    def __init__(self, world, detector: str = "geometric", noise: bool = True, seed: int = 0):
+    Views are fused in a ``robonav.perception.scene_map.SceneMap``: the obstacles handed to planning are the detected objects plus the space no
+    view has seen yet (behind the arm or behind objects) as box obstacles, so unseen space is
+    never planned through; objects seen earlier and hidden now by the arm are kept.
+    ``unknown_space=False`` plans on the detections alone (an ablation).
+    """
+
+    def __init__(self, world, detector: str = "geometric", noise: bool = True, seed: int = 0,
+                 unknown_space: bool = True):
         self.world, self.detector, self.noise, self.seed = world, detector, noise, int(seed)
         self.calls = 0
+        self.scene_map = SceneMap() if unknown_space else None
+
+    def obstacles(self, perception, q) -> list:
+        """Planning obstacles after this view (detections, plus unknown space when fused)."""
+        if self.scene_map is None:
+            return list(perception.primitives)
+        return list(self.scene_map.update(perception, np.asarray(q, dtype=float)))
 
     def __call__(self, q, goal_xyz):
         from robonav.perception import perceive
@@ -57,6 +72,7 @@ class EnvTool:
         p = perceive(self.world, np.asarray(q, dtype=float), np.asarray(goal_xyz, dtype=float), detector=self.detector,
                      seed=self.seed * 1000 + self.calls, noise=self.noise)
         self.calls += 1
+        obstacles = self.obstacles(p, q)
         dt = time.perf_counter() - t0
         rep = report_dict(p.report)
         out = {
@@ -65,8 +81,11 @@ class EnvTool:
             "zone_counts": rep.get("zone_counts"), "safety_reasons": rep.get("safety_reasons"),
             "detector": rep.get("detector", self.detector), "objects": compact_objects(rep),
             "perception_time_s": round(dt, 4),
+            "planning_obstacles": len(obstacles),
         }
-        return p, rep, out, dt
+        if self.scene_map is not None:
+            out["unknown_space"] = self.scene_map.summary()
+        return p, rep, out, dt, obstacles
 
 
 class MemTool:
