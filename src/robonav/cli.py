@@ -32,6 +32,7 @@ COMMAND_MODULES = (
     "robonav.commands.memory",
     "robonav.commands.bench",
     "robonav.commands.gui",
+    "robonav.commands.demo",
 )
 
 for _name in COMMAND_MODULES:

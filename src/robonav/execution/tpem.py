@@ -80,6 +80,16 @@ class PlanRequest:
     max_checks: int | None = None
 
 
+#: rate of the waypoints a trajectory is reported with [Hz]: a JointTrajectory for the real Gen3's
+#: controller carries points at this rate (the simulator tracks the same trajectory at 500 Hz).
+WAYPOINT_RATE_HZ = 10.0
+
+
+def waypoint_count(duration_s: float) -> int:
+    """Points of a trajectory of ``duration_s`` resampled at ``WAYPOINT_RATE_HZ`` (both ends included)."""
+    return int(math.floor(duration_s * WAYPOINT_RATE_HZ + 1e-9)) + 1
+
+
 @dataclass(frozen=True)
 class TPEMOutcome:
     """The result of one ``plan_and_execute`` call (SI units; joint vectors in Kinova order).
@@ -442,7 +452,7 @@ class TPEM:
         out = TPEMOutcome(
             status=status, failure=failure, planner=req.planner, planning_time_s=planning_time,
             execution_time_s=float(exec_t[-1] - exec_t[0]) if len(exec_t) else 0.0,
-            trajectory_points=int(traj.n_points), path=path_exec, executed_t=exec_t, executed_q=exec_q,
+            trajectory_points=waypoint_count(traj.duration_s), path=path_exec, executed_t=exec_t, executed_q=exec_q,
             collided=collided, min_true_clearance_m=float(min_true), min_believed_clearance_m=float(min_bel),
             reached_error_m=err, stop_reason=(last.stop_reason or None) if stopped else None, timings=timings,
             request=_req_dict(req), adjustments=notes, sigma_m=scene.sigmas, plan=plan_stats,
