@@ -73,3 +73,19 @@ def test_second_view_reveals_and_fuses(robot, kin):
     hidden = next(o for o in scene.objects if o.id == "o4")
     assert any(np.linalg.norm(np.asarray(d.position[:2]) - hidden.position[:2]) < 0.06 for d in m.objects)
     assert m.summary()["views"] == 2
+
+
+def test_object_shadows_count_only_when_asked(robot):
+    """A tall box casts a fixed shadow: unknown only with object_shadows=True; the arm's shadow always."""
+    scene = parse_scene('{"format": "robonav-scene/1", "name": "tall box", "objects": [{"id": "b", "label": "box", '
+                        '"shape": "box", "position": [0.55, -0.35, 0.0], "size": [0.12, 0.12, 0.30], "yaw": 0.0}]}')
+    world = SimWorld(scene)
+    world.reset(robot.retract)
+    p = perceive(world, robot.retract, None, seed=3)
+    strict, default = SceneMap(robot, object_shadows=True), SceneMap(robot)
+    strict.update(p, robot.retract)
+    default.update(p, robot.retract)
+    assert default.columns.area_m2 < strict.columns.area_m2 - 0.01
+    # the box's shadow: beyond it as seen from the camera, above the 1.5 cm floor noise
+    far_behind = lambda boxes: [b for b in boxes if abs(b.position[1] + 0.35) < 0.08 and b.position[0] > 0.62]  # noqa: E731
+    assert far_behind(strict.unknown) and not far_behind(default.unknown)

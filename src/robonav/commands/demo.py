@@ -44,7 +44,7 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--goals must be in 1..{N_GOALS}, got {goals}")
         if seed < 0:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
-        console = Console()
+        console = Console(width=None if Console().is_terminal else 150)
         scene = generate_scenario(DEMO_SCENARIO, seed)
         out.mkdir(parents=True, exist_ok=True)
         mem_dir = out / "memory"
@@ -77,7 +77,7 @@ def register(app: typer.Typer) -> None:
                     result = "[red]CONTACT[/]"
                 clear = record.get("min_clearance_m")
                 err = record.get("reached_error_m")
-                table.add_row(str(i), " ".join(f"{v:.2f}" for v in record["goal"]), result,
+                table.add_row(str(i), "(" + ", ".join(f"{v:.2f}" for v in record["goal"]) + ")", result,
                               ", ".join(record.get("planner_used") or []) or "-",
                               f"{record['planning_time_s']:.2f}", f"{record['execution_time_s']:.2f}",
                               "-" if clear is None else f"{clear:.3f}", "yes" if record.get("collided") else "no",

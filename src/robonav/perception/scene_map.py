@@ -8,20 +8,35 @@ Each new view (a :class:`robonav.perception.pipeline.Perception` taken with the 
 * the unknown space is what no view has seen: the intersection of every view's hidden columns
   (see :mod:`robonav.perception.visibility`), minus the columns that the known objects explain.
 
+Which occluders count (``object_shadows``): by default only the robot's own pixels (the arm's
+shadow, dilated by ``ROBOT_SHADOW_DILATION_PX``). That shadow moves with the arm, so a view from
+elsewhere reveals it, and it is where objects go missing (an object under the arm at the start is
+invisible to every detector). The shadows that objects cast from the fixed camera never change:
+treated as occupied up to ``MAX_OBJECT_HEIGHT_M`` they would wall off every goal behind an object
+for good, so by default they are not; an object entirely hidden behind another one is then not
+planned around (a documented limit of a single fixed camera). ``object_shadows=True`` counts them
+(the strictly conservative reading).
+
 ``obstacles`` = known objects + unknown-space boxes: what planning must avoid.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.ndimage import binary_dilation
 
 from robonav.perception.visibility import HiddenColumns, drop_explained, hidden_columns, unknown_primitives
 from robonav.world.primitives import Primitive
 
 
+#: The robot mask is grown by this many pixels before it counts as the occluder (edge pixels).
+ROBOT_SHADOW_DILATION_PX = 4
+
+
 class SceneMap:
-    def __init__(self, robot=None):
+    def __init__(self, robot=None, object_shadows: bool = False):
         self.robot = robot
+        self.object_shadows = bool(object_shadows)
         self.columns: HiddenColumns | None = None
         self.objects: list[Primitive] = []
         self.unknown: list[Primitive] = []
@@ -37,7 +52,11 @@ class SceneMap:
     def update(self, perception, q) -> list[Primitive]:
         """Fuse one view; returns the obstacles for planning."""
         f = perception.frame
-        now = hidden_columns(f.depth_m, f.intrinsics, f.T_base_cam, q=np.asarray(q, float), robot=self.robot)
+        occluders = None
+        if not self.object_shadows:
+            occluders = binary_dilation(np.asarray(perception.robot_mask, bool), iterations=ROBOT_SHADOW_DILATION_PX)
+        now = hidden_columns(f.depth_m, f.intrinsics, f.T_base_cam, q=np.asarray(q, float), robot=self.robot,
+                             occluder_mask=occluders)
         current = list(perception.primitives)
         kept = []
         for o in self.objects:

@@ -100,8 +100,13 @@ def _robot_distance(robot: RobotModel, q: np.ndarray, points: np.ndarray) -> np.
 
 
 def hidden_columns(depth_m: np.ndarray, intrinsics, T_base_cam: np.ndarray, q: np.ndarray | None = None,
-                   robot: RobotModel | None = None, noise: DepthNoiseModel | None = D435) -> HiddenColumns:
-    """The unknown height of every floor column, from a measured depth image (H, W) [m]."""
+                   robot: RobotModel | None = None, noise: DepthNoiseModel | None = D435,
+                   occluder_mask: np.ndarray | None = None) -> HiddenColumns:
+    """The unknown height of every floor column, from a measured depth image (H, W) [m].
+
+    ``occluder_mask`` (H, W) bool: when given, only pixels in it can hide a point (e.g. the
+    robot's own pixels: the arm's shadow alone); None: anything measured in front hides it.
+    """
     c = CELL_M
     xs = np.arange(X_RANGE_M[0], X_RANGE_M[1], c) + c / 2
     ys = np.arange(Y_RANGE_M[0], Y_RANGE_M[1], c) + c / 2
@@ -121,6 +126,10 @@ def hidden_columns(depth_m: np.ndarray, intrinsics, T_base_cam: np.ndarray, q: n
     measured = depth_m[v[idx], u[idx]]
     tol = DEPTH_TOLERANCE_M + (3.0 * noise.sigma_m(pc[idx, 2]) if noise is not None else 0.0)
     hidden[idx] = np.isfinite(measured) & (measured > 0) & (measured < pc[idx, 2] - tol)
+    if occluder_mask is not None:
+        if occluder_mask.shape != depth_m.shape:
+            raise ValueError(f"occluder_mask shape {occluder_mask.shape} != depth shape {depth_m.shape}")
+        hidden[idx] &= occluder_mask[v[idx], u[idx]]
     H = hidden.reshape(X.shape)
     lowest_visible = np.where(H.all(axis=2), len(zs), np.argmin(H, axis=2))
     height = np.minimum(lowest_visible * DZ_M, MAX_OBJECT_HEIGHT_M)
