@@ -122,6 +122,37 @@ def register(app: typer.Typer) -> None:
         (out / "latency.json").write_text(json.dumps(res, indent=2) + "\n")
         typer.echo(json.dumps(res, indent=2))
 
+    @bench_app.command("planners")
+    def bench_planners(
+        out: Annotated[Path, typer.Option("--out", help="output directory")],
+        scenarios: Annotated[str, typer.Option("--scenarios", help="comma-separated S1..S5")] = "S1,S2,S3,S4",
+        goals: Annotated[int, typer.Option("--goals", help="goals per scenario")] = 10,
+        planners: Annotated[str, typer.Option("--planners", help="comma-separated planner names, or all")] = "all",
+        time_budget: Annotated[float, typer.Option("--time-budget", help="planning budget per call [s]")] = 1.0,
+        seed: Annotated[int, typer.Option("--seed", help="scenario seed")] = 0,
+    ) -> None:
+        """Every registered planner on the same problems: success, planning time, checked states/s, path quality."""
+        from rich.console import Console
+
+        from robonav.bench.planners import (MARKDOWN_FILE, ROWS_FILE, SUMMARY_FILE, benchmark_planners, check_options,
+                                            parse_planners, print_table)
+        from robonav.bench.runner import parse_scenarios
+
+        scen = parse_scenarios(scenarios)
+        names = parse_planners(planners)
+        check_options(goals, time_budget, seed)
+        console = Console(stderr=True)
+        if not console.is_terminal:
+            console.width = 220   # the table has 12 columns; do not squeeze it into 80 in logs
+
+        def on_row(r):
+            console.print(f"{r['scenario']} goal {r['goal_index']} {r['planner']}: {r['status']} "
+                          f"{1000 * r['planning_time_s']:.0f} ms", highlight=False)
+
+        summary = benchmark_planners(scen, goals, names, time_budget, seed, out, on_row=on_row)
+        print_table(console, summary)
+        console.print(f"wrote {out / ROWS_FILE}, {out / SUMMARY_FILE}, {out / MARKDOWN_FILE}")
+
 
 def _print_summary(console, summary: dict) -> None:
     from rich.table import Table
