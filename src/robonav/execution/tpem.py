@@ -40,7 +40,7 @@ from robonav.planning.planners import DEFAULT_PLANNER, PLANNERS, PlanResult, pla
 from robonav.planning.scene import FLOOR_ID, SELF_ID, PlanningScene, build_planning_scene
 from robonav.planning.timing import TimedTrajectory, TimeParameterizationError, time_parameterize
 from robonav.planning.validation import ObstaclePrediction, check_samples, check_segment
-from robonav.robot.kinematics import Kinematics
+from robonav.robot.kinematics import DEFAULT_TOOL_QUAT_WXYZ, Kinematics
 from robonav.robot.model import RobotModel, load_robot
 from robonav.world.primitives import Primitive
 from robonav.world.scene import GoalPose
@@ -78,6 +78,21 @@ class PlanRequest:
     seed_path: list | None = None
     stop_threshold_m: float = STOP_THRESHOLD_M
     max_checks: int | None = None
+
+
+#: A position goal (no orientation given) is tried with the default grasp first, then with the same
+#: tool-down grasp turned about the vertical by these angles [rad], in order, until one has a
+#: solution outside every inflated obstacle (in clutter a turned wrist often fits where the default does not).
+ALTERNATE_GRASP_TURNS_RAD = (math.pi / 2, -math.pi / 2, math.pi, math.pi / 4, -math.pi / 4)
+
+
+def turned_about_vertical(quat_wxyz, angle_rad: float) -> np.ndarray:
+    """``quat_wxyz`` rotated by ``angle_rad`` about the base frame's z axis (wxyz)."""
+    turn = np.array([math.cos(angle_rad / 2), 0.0, 0.0, math.sin(angle_rad / 2)])
+    w1, x1, y1, z1 = turn
+    w2, x2, y2, z2 = np.asarray(quat_wxyz, dtype=float)
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
 
 
 #: rate of the waypoints a trajectory is reported with [Hz]: a JointTrajectory for the real Gen3's
@@ -271,6 +286,15 @@ class TPEM:
                 if all(np.max(np.abs(q - s)) > 0.05 for s in sols):
                     sols.append(q)
             valid = [q for q in sols if scene.is_valid(q)]
+        if not valid and quat is None:
+            # a position goal: the default grasp turned about the vertical is as good a grasp
+            for turn in ALTERNATE_GRASP_TURNS_RAD:
+                alt = self.kin.ik(pos, turned_about_vertical(DEFAULT_TOOL_QUAT_WXYZ, turn), start=q0, n_seeds=6,
+                                  max_solutions=4, rng=rng)
+                sols += list(alt.solutions)
+                valid = [q for q in alt.solutions if scene.is_valid(q)]
+                if valid:
+                    break
         msg = ""
         if sols and not valid:
             v = scene.violations(sols[0])

@@ -2,6 +2,8 @@
 
 Each new view (a :class:`robonav.perception.pipeline.Perception` taken with the arm at ``q``):
 
+* an object detected again (support centres within ``SAME_OBJECT_M``, or one's centre inside the
+  other's footprint) keeps the estimate from the view that saw more of its points: the arm may cover part of it now;
 * objects detected now replace what was known of their surroundings;
 * an object detected in an earlier view and hidden now (its support column is unknown in the
   current view) is kept: the arm moved in front of it, it did not vanish;
@@ -29,6 +31,8 @@ from robonav.perception.visibility import HiddenColumns, drop_explained, hidden_
 from robonav.world.primitives import Primitive
 
 
+#: Two detections in different views are the same object when their support centres are this close [m].
+SAME_OBJECT_M = 0.06
 #: The robot mask is grown by this many pixels before it counts as the occluder (edge pixels).
 ROBOT_SHADOW_DILATION_PX = 4
 
@@ -60,9 +64,13 @@ class SceneMap:
         current = list(perception.primitives)
         kept = []
         for o in self.objects:
-            hidden_now = self._column_height(now, o.position) >= 0.5 * o.height
-            near_current = any(np.linalg.norm(np.asarray(o.position[:2]) - np.asarray(c.position[:2])) < 0.05 for c in current)
-            if hidden_now and not near_current:
+            match = next((i for i, c in enumerate(current) if _same_object(o, c)), None)
+            if match is not None:
+                # seen again: keep the view that saw more of it (the arm may cover part of it now)
+                if o.points > current[match].points:
+                    current[match] = _renamed(o, current[match].id)
+                continue
+            if self._column_height(now, o.position) >= 0.5 * o.height:
                 kept.append(o if o.id.startswith("k") else _renamed(o, f"k{self.views}_{o.id}"))
         self.objects = current + kept
         self.columns = now if self.columns is None else self.columns.intersect(now)
@@ -77,6 +85,21 @@ class SceneMap:
     def summary(self) -> dict:
         return {"views": self.views, "unknown_area_m2": round(self.columns.area_m2, 4) if self.columns is not None else None,
                 "unknown_boxes": len(self.unknown), "kept_from_earlier_views": sum(o.id.startswith("k") for o in self.objects)}
+
+
+def _inside_footprint(p: Primitive, xy) -> bool:
+    d = np.asarray(xy, float) - np.asarray(p.position[:2], float)
+    if p.shape != "box":
+        return float(np.hypot(*d)) <= p.dims[0]          # cylinder / sphere: dims[0] is the radius
+    c, s = np.cos(p.yaw), np.sin(p.yaw)
+    return abs(c * d[0] + s * d[1]) <= p.dims[0] / 2 and abs(-s * d[0] + c * d[1]) <= p.dims[1] / 2
+
+
+def _same_object(a: Primitive, b: Primitive) -> bool:
+    """Support centres within ``SAME_OBJECT_M``, or either centre inside the other's footprint."""
+    if float(np.linalg.norm(np.asarray(a.position[:2]) - np.asarray(b.position[:2]))) < SAME_OBJECT_M:
+        return True
+    return _inside_footprint(a, b.position[:2]) or _inside_footprint(b, a.position[:2])
 
 
 def _renamed(p: Primitive, new_id: str) -> Primitive:
