@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -109,7 +111,8 @@ def test_rerun_resumes_without_new_trials(smoke):
     (["--workers", "0"], "--workers"),
 ])
 def test_bad_options_exit_2(tmp_path, args, needle):
-    r = CliRunner().invoke(app, ["bench", *args, "--out", str(tmp_path / "b")])
-    assert r.exit_code == 2, r.output
-    assert needle in r.output and "Traceback" not in r.output
+    r = subprocess.run([sys.executable, "-m", "robonav.cli", "bench", *args, "--out", str(tmp_path / "b")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert needle in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "b" / "results.jsonl").exists()
