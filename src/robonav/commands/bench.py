@@ -60,9 +60,9 @@ def register(app: typer.Typer) -> None:
         if seed < 0:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
         check_memory_spec(memory)
-        workers = workers or os.cpu_count() or 1
-        if workers < 1:
+        if workers is not None and workers < 1:
             raise InputError(f"--workers must be >= 1, got {workers}")
+        workers = workers or os.cpu_count() or 1
         configs = list(dict.fromkeys(agents + ([BASELINE] if baseline else [])))
         plan = plan_trials(scen, trials, configs, seed)
         options = BenchOptions(seed=seed, memory=memory, detector=detector, llm_base_url=llm_base_url,
