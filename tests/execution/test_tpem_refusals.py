@@ -107,10 +107,6 @@ def test_stopped_unsafe():
     assert out.min_believed_clearance_m < 0.0 < out.min_true_clearance_m
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG src/robonav/execution/tpem.py:358: was_stopped looks only at last_outcome, and _refuse "
-    "(line 348) overwrites it with the refusal, so retrying from the same stopped state (same "
-    "world, same inputs) reports start_in_collision instead of stopped_unsafe"))
 def test_stopped_unsafe_is_reported_again_when_retried_from_the_same_stop():
     sc = intruder_scene(travel_m=0.25, speed=0.5, start_s=0.5)
     world, tpem = fresh(sc)

@@ -19,7 +19,7 @@ VLO, VHI = VELOCITY_SCALE_RANGE
 
 @pytest.mark.parametrize("margin, expected", [
     (float("nan"), SAFETY_MARGIN_FLOOR_M), (-0.5, SAFETY_MARGIN_FLOOR_M), (0.0, SAFETY_MARGIN_FLOOR_M),
-    (0.001, SAFETY_MARGIN_FLOOR_M), (1e9, MAX_SAFETY_MARGIN_M), (float("inf"), SAFETY_MARGIN_FLOOR_M),
+    (0.001, SAFETY_MARGIN_FLOOR_M), (1e9, MAX_SAFETY_MARGIN_M), (float("inf"), MAX_SAFETY_MARGIN_M),
     (float("-inf"), SAFETY_MARGIN_FLOOR_M), (None, SAFETY_MARGIN_FLOOR_M), ("wide", SAFETY_MARGIN_FLOOR_M),
 ])
 def test_margin_clamped_and_never_below_the_floor(margin, expected):

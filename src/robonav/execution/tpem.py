@@ -201,7 +201,10 @@ def sanitize_request(request: PlanRequest) -> tuple[PlanRequest, list[str]]:
         notes.append(f"velocity_scale {vs} clamped to [{lo}, {hi}]")
         vs = min(max(float(vs), lo), hi)
     margin = request.safety_margin_m
-    if not _finite(margin):
+    if isinstance(margin, (int, float)) and margin == math.inf:
+        notes.append(f"safety_margin_m inf capped at {MAX_SAFETY_MARGIN_M}")
+        margin = MAX_SAFETY_MARGIN_M
+    elif not _finite(margin):
         notes.append(f"safety_margin_m {margin!r} is not a number; using the floor {SAFETY_MARGIN_FLOOR_M}")
         margin = SAFETY_MARGIN_FLOOR_M
     elif margin < SAFETY_MARGIN_FLOOR_M:
@@ -262,6 +265,8 @@ class TPEM:
         self.tracker_rate_hz = float(tracker_rate_hz)
         self.base_margins = margins or SafetyMargins()
         self.last_outcome: TPEMOutcome | None = None
+        #: where the last executed motion stopped (None: it did not stop); refusals do not change it
+        self._stopped_q: np.ndarray | None = None
 
     # ------------------------------------------------------------------ helpers
     def _margins(self, d_safe: float) -> SafetyMargins:
@@ -355,7 +360,7 @@ class TPEM:
         timings: dict[str, float] = {}
         req, notes = sanitize_request(request)
         world = self.world
-        was_stopped = self.last_outcome is not None and self.last_outcome.status == "stopped"
+        was_stopped = self._stopped_q is not None and np.allclose(world.q, self._stopped_q, atol=1e-9)
         q0 = world.q
         pos, quat = self._goal_position(goal)
 
@@ -489,6 +494,7 @@ class TPEM:
             clearance_history={"t": [t for r in results for t in r.phi_t], "phi": [p for r in results for p in r.phi]},
             stop_threshold_m=req.stop_threshold_m)
         self.last_outcome = out
+        self._stopped_q = world.q.copy() if status == "stopped" else None
         return out
 
     def _monitor_steps(self, dt: float) -> int:
