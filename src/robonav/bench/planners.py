@@ -11,7 +11,7 @@ measured even where the straight segment would do. The accepted path is then tim
 at velocity scale 1.0 with certified blends (:func:`time_parameterize`, what TPEM executes).
 
 Row fields (``planners.jsonl``): ``scenario``, ``scene_seed``, ``goal_index``, ``planner``,
-``status`` (``PlanResult.status``), ``ok``, ``planning_time_s`` (the whole ``plan`` call:
+``status`` (``PlanResult.status``, or ``hung`` / ``error`` for a trial that did not return), ``ok``, ``planning_time_s`` (the whole ``plan`` call:
 planning + simplification + validation), ``timings`` per stage, ``n_checked_states``,
 ``check_time_s``, ``checked_states_per_s`` (collision passes per second of collision-pass time),
 ``path_length_rad``, ``waypoints``, ``duration_s``, ``time_optimal_s`` (TOPP-RA optimum on the same
@@ -137,9 +137,59 @@ def run_trial(planner: str, start, goal_configs, scene, robot, time_budget_s: fl
     return row
 
 
+#: A trial still running this long after its budget is killed and recorded as ``hung`` [s]: OMPL's
+#: AORRTC can loop inside ``solve`` without polling its termination condition (seen on S3).
+HANG_GRACE_S = 60.0
+
+
+def _isolated_trial(planner, start, goal_configs, scene, robot, time_budget_s, seed) -> dict:
+    """:func:`run_trial` in a forked child with a hard deadline (a planner that ignores its
+    termination condition cannot stall the benchmark); the timings are measured in the child."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+
+    def child():
+        try:
+            send.send(run_trial(planner, start, goal_configs, scene, robot, time_budget_s, seed))
+        except BaseException as e:  # noqa: BLE001 (reported in the row)
+            send.send({"planner": planner, "status": "error", "ok": False, "message": f"{type(e).__name__}: {e}"})
+        finally:
+            send.close()
+            os._exit(0)   # skip the interpreter's teardown in the child (about a second here)
+
+    t0 = time.perf_counter()
+    proc = ctx.Process(target=child, daemon=True)
+    proc.start()
+    send.close()
+    limit = time_budget_s + HANG_GRACE_S
+    row = recv.recv() if recv.poll(limit) else None
+    proc.join(5.0)
+    if proc.is_alive():
+        proc.kill()
+        proc.join()
+    recv.close()
+    if row is None:
+        row = {"planner": planner, "status": "hung", "ok": False,
+               "message": f"{planner} did not return within {limit:.0f} s (killed)",
+               "planning_time_s": time.perf_counter() - t0, "timings": {"direct": 0.0, "solve": 0.0, "simplify": 0.0,
+                                                                        "validate": 0.0},
+               "n_checked_states": 0, "check_time_s": 0.0}
+    base = {k: None for k in ("checked_states_per_s", "path_length_rad", "believed_min_clearance_m", "duration_s",
+                              "time_optimal_s", "lower_bound_s", "optimality_ratio", "bound_ratio",
+                              "dense_min_clearance_m")}
+    base.update({"planning_time_s": time.perf_counter() - t0, "timings": {}, "n_checked_states": 0,
+                 "check_time_s": 0.0, "waypoints": 0, "invalid_accepted": False, "message": ""})
+    return {**base, **row}
+
+
 def benchmark_planners(scenarios: Sequence[str], goals: int, planners: Sequence[str], time_budget_s: float,
-                       seed: int, out: Path, on_row: Callable[[dict], None] = lambda r: None) -> dict:
-    """Run the benchmark; write ``planners.jsonl``, ``planners_summary.json``, ``planners.md``; return the summary."""
+                       seed: int, out: Path, on_row: Callable[[dict], None] = lambda r: None,
+                       isolate: bool = True) -> dict:
+    """Run the benchmark; write ``planners.jsonl``, ``planners_summary.json``, ``planners.md``; return the summary.
+
+    ``isolate``: run each trial in a forked child killed ``HANG_GRACE_S`` after its budget (status ``hung``)."""
     from robonav.planning.margins import SafetyMargins
     from robonav.planning.scene import build_planning_scene
     from robonav.robot.kinematics import Kinematics
@@ -164,7 +214,8 @@ def benchmark_planners(scenarios: Sequence[str], goals: int, planners: Sequence[
                 for planner in planners:
                     row = {"scenario": scen, "scene_seed": seed, "goal_index": gi, "goal": list(goal.position),
                            "ik_solutions": len(configs), "valid_goal_configs": valid}
-                    row.update(run_trial(planner, q0, configs, pscene, robot, time_budget_s, seed * 1000 + gi))
+                    trial = _isolated_trial if isolate else run_trial
+                    row.update(trial(planner, q0, configs, pscene, robot, time_budget_s, seed * 1000 + gi))
                     rows.append(row)
                     f.write(json.dumps(_jsonable(row)) + "\n")
                     f.flush()
