@@ -46,7 +46,7 @@ def check_record(rec: dict, robot, kin, velocity_limit_scale: float = 1.0) -> No
     assert [d["step"] for d in steps] == list(range(len(steps)))
     assert steps and steps[0]["tool"] == "env"
     for d in steps:
-        assert d["tool"] in ("env", "mem", "plan", "done", "abort")
+        assert d["tool"] in ("env", "mem", "plan", "observe", "done", "abort")
         assert d["latency_s"] >= 0 and d["decided_by"] in ("rules", "llm", "fallback", "framework")
         if d["decided_by"] == "fallback":
             assert d["fallback_reason"]
@@ -55,9 +55,17 @@ def check_record(rec: dict, robot, kin, velocity_limit_scale: float = 1.0) -> No
         if d["tool"] == "plan":
             assert d["input"]["planner"] in rec["planner_used"]
             assert d["input"]["safety_margin_m"] >= 0.02 and 0.05 <= d["input"]["velocity_scale"] <= 1.0
+        if d["tool"] == "observe":  # a viewpoint move: real motion, not a plan attempt
+            assert d["decided_by"] != "framework" and d["input"]["planner"] not in ("", None)
+            assert d["input"]["safety_margin_m"] >= 0.02 and 0.05 <= d["input"]["velocity_scale"] <= 1.0
+            assert d["output"]["viewpoint_move"] is True and isinstance(d["output"]["tries"], list)
         if d["tool"] == "mem":
             for h in d["output"]["hits"]:
                 assert 0 < h["similarity"] <= 1
+    # every executed sample is accounted for by a plan or an observe step
+    assert sum(int(d["output"].get("executed_samples") or 0) for d in steps if d["tool"] in ("plan", "observe")) == len(t)
+    assert rec.get("observe_moves", 0) == sum(1 for d in steps if d["tool"] == "observe")
+    assert len([d for d in steps if d["tool"] == "plan"]) == len(rec["planner_used"])
     # done only after the simulator confirmed the goal
     for i, d in enumerate(steps):
         if d["tool"] == "done":

@@ -12,7 +12,7 @@ each documented where it is enforced:
 
 * **Parsing**: one JSON object (a fenced ```json block or surrounding prose is tolerated, a
   second object is not needed); fields typed and finite (pydantic).
-* **Actions** (tool order): ``env`` | ``mem`` | ``plan`` | ``done`` | ``abort``, allowed as
+* **Actions** (tool order): ``env`` | ``mem`` | ``plan`` | ``observe`` | ``done`` | ``abort``, allowed as
   :func:`allowed_actions` says: ``env`` first (no ``plan`` before a scene exists), and again
   only once the arm has moved (the world changes only during execution); ``plan``
   needs a scene perceived after the last plan (after a failure or a stop the agent re-perceives);
@@ -21,7 +21,14 @@ each documented where it is enforced:
   consulted since the latest ``env``; nothing but ``abort`` when perception could not observe
   the workspace (view blocked, no floor); ``done`` only when the simulator confirmed the goal
   reached (and then only ``done``); ``abort`` only after a failed plan, or when perception
-  reports the scene unsafe.
+  reports the scene unsafe; ``observe`` (move the arm out of the camera's way to a viewpoint the
+  framework picks, a full TPEM plan + execution, then re-perceive; :mod:`robonav.agent.observe`)
+  only on a scene perceived after the last plan, when the latest plan was refused
+  ``goal_in_collision`` / ``no_plan`` with unknown (unseen) space near the goal or the way to it, no
+  observe move was tried since, and the episode's observe budget is not used up. ``observe``
+  takes no parameters (velocity, margin and planner are the framework's, within the same ranges),
+  does not need ``mem`` first (memory is about the goal, not the viewpoint) and is not a plan
+  attempt (not in ``planner_used`` / ``replans``).
 * **Planner**: a name from the planning registry (``robonav.planning.PLANNERS``), matched
   case-insensitively to its canonical spelling; anything else is refused with the valid list.
 * **Velocity scale** (fraction of the Gen3 joint velocity/acceleration limits): the documented
@@ -48,8 +55,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-ACTIONS = ("env", "mem", "plan", "done", "abort")
-Action = Literal["env", "mem", "plan", "done", "abort"]
+ACTIONS = ("env", "mem", "plan", "observe", "done", "abort")
+Action = Literal["env", "mem", "plan", "observe", "done", "abort"]
 STRATEGIES = ("tight", "standard", "conservative")
 
 VELOCITY_MIN = 0.05
@@ -161,6 +168,8 @@ class GuardContext:
     scene_unobservable: bool = False   # view blocked / no floor: nothing can be planned safely
     failed_params: set = field(default_factory=set)
     plans_left: int = 1
+    observe_left: int = 0              # observe moves left in this episode's budget
+    observe_useful: bool = False       # latest plan refused with unknown space near, no observe tried since
 
 
 def allowed_actions(ctx: GuardContext) -> tuple[str, ...]:
@@ -175,6 +184,8 @@ def allowed_actions(ctx: GuardContext) -> tuple[str, ...]:
     mem_needed = ctx.critical and ctx.memory_available and not ctx.mem_since_env
     if ctx.has_scene and ctx.scene_fresh and not mem_needed and ctx.plans_left > 0:
         out.append("plan")
+    if ctx.has_scene and ctx.scene_fresh and ctx.observe_useful and ctx.observe_left > 0:
+        out.append("observe")
     if ctx.failed_plans > 0 or ctx.scene_unsafe or ctx.plans_left <= 0:
         out.append("abort")
     return tuple(out)
@@ -203,6 +214,13 @@ def _why_not(action: str, ctx: GuardContext) -> str:
         if ctx.scene_unobservable:
             return "plan is refused: perception could not observe the workspace (view blocked or no floor)"
         return "plan is refused: execution-critical conditions, consult memory (mem) first"
+    if action == "observe":
+        if not ctx.scene_fresh:
+            return "observe is refused: re-perceive (env) first"
+        if ctx.observe_left <= 0:
+            return "observe is refused: the observe budget of this episode is used up"
+        return ("observe is refused: only after a plan refused goal_in_collision / no_plan with unknown space "
+                "near the goal or the path, once per refusal")
     if action == "abort":
         return "abort is refused: no plan has failed and the scene is safe, keep trying"
     return f"{action} is not allowed now"

@@ -10,6 +10,17 @@ recorded), run the tool, append the outcome to h_t. The episode ends when the si
 the goal reached and the backend says ``done``, on a safe ``abort``, on any contact (the loop
 never moves the arm again after a collision), or when the step budget is used up.
 
+Observe moves (:mod:`robonav.agent.observe`): when a plan was refused ``goal_in_collision`` /
+``no_plan`` and unknown (never seen) space lies near the goal or the way to it, ``observe`` moves
+the arm to a viewpoint out of the camera's way (a full TPEM call: validated against the current
+obstacles, unknown space included, executed under the monitor), after which the scene is stale
+and ``env`` looks again (the unknown space shrinks: it is what no view has seen). Budget:
+``max_observes`` per episode, one per refused plan. An observe move is real motion: its TPEM
+outcomes are in ``AgentState.outcomes`` (tagged ``"observe"`` in ``motion_tools``), so they count
+in ``executed``, the true clearance / contact metrics, ``execution_time_s``,
+``trajectory_points`` and the TPEM planning time; it is not a plan attempt (not in
+``attempts``, ``planner_used`` or ``replans``) and a contact during it ends the episode like any other.
+
 Replanning (the paper's replan count): after a failed plan or a monitor stop the scene is stale,
 so the next ``plan`` needs a new ``env``; the failure makes the conditions execution-critical,
 so memory (when available) is consulted again; and the next plan must change the planner or
@@ -37,6 +48,9 @@ from robonav.agent.backends.base import DecisionSpace
 from robonav.agent.backends.rules import RulesBackend
 from robonav.agent.decision import (Decision, GuardContext, GuardrailError, allowed_actions, check_decision,
                                     planning_registry)
+from robonav.agent.observe import (DEFAULT_MAX_OBSERVES, OBSERVE_KINDS, OBSERVE_TIME_BUDGET_S, OBSERVE_VELOCITY,
+                                   goal_inside_known, observe_planner, unknown_named, unknown_near,
+                                   viewpoints)
 from robonav.agent.prompts import MAX_OBJECTS_IN_PROMPT, RISKS, decision_messages, scene_analysis_messages
 from robonav.agent.state import AgentState, StepRecord, sanitize_text, situation_from_report
 from robonav.agent.tools import EnvTool, MemTool, PlanTool
@@ -193,7 +207,8 @@ class DecisionAgent:
                  llm_timeout_s: float = DEFAULT_LLM_TIMEOUT_S, step_budget: int = DEFAULT_STEP_BUDGET,
                  max_plans: int = DEFAULT_MAX_PLANS, on_llm_failure: str = "rules", scene_analysis: bool = False,
                  memory_k: int = 3, memory_write: bool = True, scene_name: str = "", log=None,
-                 velocity_scale_override: float | None = None, unknown_space: bool = True):
+                 velocity_scale_override: float | None = None, unknown_space: bool = True,
+                 max_observes: int = DEFAULT_MAX_OBSERVES):
         if on_llm_failure not in ("rules", "abort"):
             raise ValueError(f"on_llm_failure must be 'rules' or 'abort', got {on_llm_failure!r}")
         self.world, self.backend = world, backend
@@ -208,6 +223,7 @@ class DecisionAgent:
         self.seed = int(seed)
         self.llm_timeout_s = float(llm_timeout_s)
         self.step_budget, self.max_plans = int(step_budget), int(max_plans)
+        self.max_observes = max(0, int(max_observes))
         self.on_llm_failure = on_llm_failure
         self.scene_analysis = bool(scene_analysis)
         self.velocity_scale_override = velocity_scale_override
@@ -236,7 +252,24 @@ class DecisionAgent:
             scene_unsafe=bool(st.situation is not None and not st.situation.safe_to_move),
             scene_unobservable=bool(st.situation is not None and not st.situation.observable),
             failed_params={(a.planner, round(a.velocity_scale, 4), round(a.safety_margin_m, 4)) for a in st.failures},
-            plans_left=self.max_plans - len(st.attempts))
+            plans_left=self.max_plans - len(st.attempts),
+            observe_left=self.max_observes - st.observes, observe_useful=bool(self._observe_near(st)))
+
+    def _observe_near(self, st: AgentState) -> list:
+        """Unknown-space boxes near the goal / the TCP path when the latest plan was refused in a
+        way unseen space can explain and no observe move was tried since (else [])."""
+        if not st.attempts or self.max_observes - st.observes <= 0 or st.report is None:
+            return []
+        last = st.attempts[-1]
+        if last.status == "reached" or last.kind not in OBSERVE_KINDS:
+            return []
+        if st.observe_tried_at is not None and st.observe_tried_at >= len(st.attempts):
+            return []
+        if goal_inside_known(st.primitives, self.goal_xyz, self.floor):
+            return []  # a perceived object holds the goal: no view changes that
+        near = unknown_near(st.primitives, self.goal_xyz, self._tcp())
+        # boxes the refusal named (kept from the obstacles that plan used: ids change with every view)
+        return near + [p for p in st.refusal_unknown if not any(np.allclose(p.position, n.position) for n in near)]
 
     def _decide(self, st: AgentState, rec: StepRecord) -> Decision:
         return self.decider.decide(st, self._guard_context(st), rec)
@@ -335,6 +368,8 @@ class DecisionAgent:
         o = call.outcome
         out = call.output
         st.outcomes.append(o)
+        st.motion_tools.append("plan")
+        st.refusal_unknown = unknown_named(st.primitives, (out.get("failure") or {}).get("message"))
         st.q = np.asarray(self.world.q, dtype=float)
         status = out.get("status")
         kind = (out.get("failure") or {}).get("kind")
@@ -358,11 +393,66 @@ class DecisionAgent:
         st.scene_fresh = False
         rec.output, rec.tool_time_s = out, call.wall_time_s
 
-    def _tcp_error(self) -> float:
+    def _do_observe(self, st: AgentState, rec: StepRecord) -> None:
+        """Move the arm to the first feasible viewpoint out of the camera's way (TPEM, full validation)."""
+        from robonav.agent.decision import VELOCITY_MAX, VELOCITY_MIN
+        from robonav.world.scene import GoalPose
+
+        near = self._observe_near(st)
+        cands = viewpoints(near, self.goal_xyz, st.primitives, self._tcp())
+        v = OBSERVE_VELOCITY
+        if self.velocity_scale_override is not None:
+            v = min(max(float(self.velocity_scale_override), VELOCITY_MIN), VELOCITY_MAX)
+        dec = Decision(action="plan", planner=observe_planner(self.planners), velocity_scale=v,
+                       safety_margin_m=round(self.floor + 0.01, 4), time_budget_s=OBSERVE_TIME_BUDGET_S,
+                       reasoning="observe: viewpoint move")
+        rec.input = {"purpose": "viewpoint move: take the arm out of the camera's view of the unknown space",
+                     "planner": dec.planner, "velocity_scale": dec.velocity_scale,
+                     "safety_margin_m": dec.safety_margin_m, "time_budget_s": dec.time_budget_s,
+                     "viewpoints": [[round(float(c), 4) for c in vp] for vp in cands],
+                     "unknown_near": [p.id for p in near]}
+        tries, wall, moved, reached_vp = [], 0.0, False, None
+        for i, vp in enumerate(cands):
+            seed = self.seed * 1000 + 900 + 10 * st.observes + i
+            call = self.plan_tool(st.primitives, GoalPose(position=tuple(float(c) for c in vp)), dec, seed=seed)
+            o = call.outcome
+            st.outcomes.append(o)
+            st.motion_tools.append("observe")
+            wall += call.wall_time_s
+            out = dict(call.output)
+            out["viewpoint"] = [round(float(c), 4) for c in vp]
+            tries.append(out)
+            if out.get("executed_samples", 0) > 0 or out.get("collided"):
+                moved, reached_vp = out.get("executed_samples", 0) > 0, out["viewpoint"]
+                break
+        st.q = np.asarray(self.world.q, dtype=float)
+        st.observes += 1
+        st.observe_tried_at = len(st.attempts)
+        if moved:
+            st.observed_at = len(st.attempts)
+            st.scene_fresh = False  # the arm moved: look again
+        last = tries[-1] if tries else {}
+        rec.output = {
+            "viewpoint_move": True, "moved": moved, "status": last.get("status"), "failure": last.get("failure"),
+            "viewpoint": reached_vp, "tries": tries,
+            "executed_samples": int(sum(t.get("executed_samples") or 0 for t in tries)),
+            "collided": any(bool(t.get("collided")) for t in tries),
+            "execution_time_s": round(sum(t.get("execution_time_s") or 0.0 for t in tries), 4),
+            "trajectory_points": int(sum(t.get("trajectory_points") or 0 for t in tries)),
+            "planning_time_s": round(sum(t.get("planning_time_s") or 0.0 for t in tries), 4),
+            "min_true_clearance_m": last.get("min_true_clearance_m"),
+            "observe_moves_left": self.max_observes - st.observes,
+        }
+        rec.tool_time_s = wall
+
+    def _tcp(self) -> np.ndarray:
         from robonav.memory.descriptor import _kinematics
 
         pos, _ = _kinematics().fk(np.asarray(self.world.q, dtype=float))
-        return float(np.linalg.norm(pos - self.goal_xyz))
+        return np.asarray(pos, dtype=float)
+
+    def _tcp_error(self) -> float:
+        return float(np.linalg.norm(self._tcp() - self.goal_xyz))
 
     # ------------------------------------------------------------------ episode
     def run(self) -> Episode:
@@ -387,6 +477,8 @@ class DecisionAgent:
                 self._do_mem(st, rec)
             elif d.action == "plan":
                 self._do_plan(st, rec, d)
+            elif d.action == "observe":
+                self._do_observe(st, rec)
             elif d.action == "done":
                 rec.output = {"reached": True, "confirmed_by": "simulator",
                               "tcp_error_m": round(self._tcp_error(), 5)}
@@ -396,7 +488,7 @@ class DecisionAgent:
                 rec.output = {"failure": failure}
                 finished = True
             st.history.append(rec)
-            if d.action == "plan" and st.outcomes and bool(getattr(st.outcomes[-1], "collided", False)):
+            if d.action in ("plan", "observe") and st.outcomes and bool(getattr(st.outcomes[-1], "collided", False)):
                 failure = {"kind": "collision", "message": "contact with a real object during execution; "
                                                            "the episode stops (no further motion)"}
                 finished = True
@@ -419,7 +511,7 @@ class DecisionAgent:
         if "llm_unavailable" in d.notes:
             return {"kind": "llm_unavailable", "message": "the LLM gave no valid decision and --on-llm-failure is abort"}
         if st.failures:
-            last = st.outcomes[-1] if st.outcomes else None
+            last = st.plan_outcomes[-1] if st.plan_outcomes else None
             f = getattr(last, "failure", None) if last is not None else None
             if isinstance(f, dict) and f.get("kind"):
                 return {"kind": f["kind"], "message": str(f.get("message", "")) + f" (agent aborted: {d.reasoning})"}
@@ -474,9 +566,10 @@ class DecisionAgent:
         tau: list = []
         safety = SafetyContext()
         if ep.success and worked is not None:
-            o = st.outcomes[worked_i]
+            o = st.plan_outcomes[worked_i]
+            chrono = next(i for i, x in enumerate(st.outcomes) if x is o)  # observe moves come before it too
             moved_before = any(np.asarray(getattr(x, "executed_t", None) if getattr(x, "executed_t", None) is not None
-                                          else np.zeros(0)).size > 0 for x in st.outcomes[:worked_i])
+                                          else np.zeros(0)).size > 0 for x in st.outcomes[:chrono])
             path = getattr(o, "path", None)
             if not moved_before and path is not None and len(path) >= 2:
                 tau = [list(map(float, w)) for w in path]

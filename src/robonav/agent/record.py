@@ -17,6 +17,15 @@ Fields as interfaces.md defines them; definitions used here:
 * ``executed``: the 7 arm joints at the control rate, all plan calls concatenated, ``t`` from the
   start of the first execution.
 
+Observe moves (decision steps with ``tool: "observe"``, :mod:`robonav.agent.observe`) are real
+motion to a viewpoint: their executed samples are in ``executed`` (in time order with the plan
+calls), in ``collided`` and ``min_clearance_m``, their durations in ``execution_time_s``, their
+trajectory points in ``trajectory_points`` and their TPEM planning time in ``planning_time_s`` /
+``tpem_planning_time_s``. They are not plan attempts: ``planner_used`` / ``replans`` count only
+``plan`` steps (the observe step's ``input.planner`` names the planner it used). Extra field
+``observe_moves``: observe steps taken. ``reached_error_m`` is the distance to the goal, never to
+a viewpoint.
+
 Extra fields: ``scenario``, ``detector``, ``memory`` (store, availability and why not, hits used,
 entry stored), ``fallbacks``, ``steps``, ``wall_time_s``, ``decision_latency_s``,
 ``tpem_planning_time_s``, ``final_tcp_error_m``.
@@ -55,7 +64,8 @@ def build_record(ep, *, scene_name: str, goal_xyz, seed: int, scenario: str | No
     clearances = [float(g(o, "min_true_clearance_m")) for o in executed_any
                   if g(o, "min_true_clearance_m") is not None and math.isfinite(float(g(o, "min_true_clearance_m")))]
     reached_err = None
-    if outs:
+    tools = list(getattr(st, "motion_tools", None) or ["plan"] * len(outs))
+    if outs and tools[-1] == "plan":
         reached_err = _f(g(outs[-1], "reached_error_m"))
     if reached_err is None and ep.final_tcp_error_m is not None and executed_any:
         reached_err = _f(ep.final_tcp_error_m)
@@ -88,6 +98,7 @@ def build_record(ep, *, scene_name: str, goal_xyz, seed: int, scenario: str | No
         "decision_latency_s": _f(dec_t),
         "tpem_planning_time_s": _f(tpem_plan),
         "final_tcp_error_m": _f(ep.final_tcp_error_m),
+        "observe_moves": sum(1 for h in st.history if h.tool == "observe"),
     }
     return redact(rec)
 
@@ -162,7 +173,7 @@ def plot_motion(path: str | Path, scene, record: dict, report: dict | None = Non
     # where each plan call's execution ended short of the goal (a monitor stop): the replans
     ends, n = [], 0
     for d in record.get("decisions", []):
-        if d.get("tool") == "plan":
+        if d.get("tool") in ("plan", "observe"):
             n += int(d.get("output", {}).get("executed_samples") or 0)
             if d.get("output", {}).get("status") == "stopped" and n > 0:
                 ends.append(n - 1)

@@ -13,6 +13,7 @@ from urllib.parse import urlparse
 
 import numpy as np
 
+from robonav.agent.observe import DEFAULT_MAX_OBSERVES
 from robonav.errors import InputError
 
 
@@ -41,6 +42,8 @@ class RunConfig:
     velocity_scale_override: float | None = None
     #: plan around the space no view has seen (perception's SceneMap); False: detections only (ablation)
     unknown_space: bool = True
+    #: observe moves per episode (robonav.agent.observe; 0 disables them: an ablation)
+    max_observes: int = DEFAULT_MAX_OBSERVES
     extra: dict = field(default_factory=dict)
 
 
@@ -99,6 +102,8 @@ def validate_config(cfg: RunConfig) -> None:
         raise InputError(f"--llm-timeout must be > 0 s, got {cfg.llm_timeout_s}")
     if cfg.max_steps < 1 or cfg.max_plans < 1:
         raise InputError("--max-steps and --max-plans must be >= 1")
+    if cfg.max_observes < 0:
+        raise InputError(f"--max-observes must be >= 0, got {cfg.max_observes}")
     if cfg.seed < 0:
         raise InputError(f"--seed must be a non-negative integer, got {cfg.seed}")
     if cfg.kappa_threshold is not None and not (0.0 < cfg.kappa_threshold <= 1.0):
@@ -138,7 +143,7 @@ def run_scene(scene, goal, cfg: RunConfig, *, scenario: str | None = None, backe
                               step_budget=cfg.max_steps, max_plans=cfg.max_plans, on_llm_failure=cfg.on_llm_failure,
                               scene_analysis=cfg.scene_analysis, memory_k=cfg.memory_k, memory_write=cfg.memory_write,
                               scene_name=scene.name, log=log, velocity_scale_override=cfg.velocity_scale_override,
-                              unknown_space=cfg.unknown_space)
+                              unknown_space=cfg.unknown_space, max_observes=cfg.max_observes)
         ep = agent.run()
         record = build_record(ep, scene_name=scene.name, goal_xyz=np.asarray(goal.position, dtype=float), seed=cfg.seed,
                               scenario=scenario, detector=cfg.detector, redact=agent.redact)

@@ -126,10 +126,25 @@ class AgentState:
     mem_since_env: bool = False
     memory_hits: list = field(default_factory=list)   # MemoryHit of the latest mem step
     attempts: list[Attempt] = field(default_factory=list)
-    outcomes: list = field(default_factory=list)      # TPEMOutcome of every plan call
+    outcomes: list = field(default_factory=list)      # TPEMOutcome of every TPEM call (plans and observe moves), in order
+    motion_tools: list = field(default_factory=list)  # "plan" | "observe" for each entry of outcomes
     reached: bool = False
     history: list[StepRecord] = field(default_factory=list)
     env_count: int = 0
+    observes: int = 0                                 # observe steps taken (the budget counts these)
+    observe_tried_at: int | None = None               # len(attempts) at the latest observe step
+    observed_at: int | None = None                    # len(attempts) at the latest observe step that moved the arm
+    refusal_unknown: list = field(default_factory=list)  # unknown-space boxes the latest plan refusal named
+
+    @property
+    def plan_outcomes(self) -> list:
+        """The TPEMOutcome of each plan call (aligned with ``attempts``)."""
+        return [o for o, k in zip(self.outcomes, self.motion_tools) if k == "plan"]
+
+    @property
+    def observed_since_failure(self) -> bool:
+        """The arm moved to a viewpoint (and the scene was seen anew) after the latest plan."""
+        return self.observed_at is not None and self.observed_at >= len(self.attempts)
 
     @property
     def failures(self) -> list[Attempt]:

@@ -5,7 +5,12 @@ It follows the paper's Decision-Making Prompt with explicit rules over the same 
 
 1. No scene, or the scene is stale after a failed / stopped plan: ``env`` -- unless the failure
    cannot be fixed by anything (``unreachable_goal``; goal / start in collision at the margin
-   floor): then ``abort`` at once.
+   floor): then ``abort`` at once -- unless an observe move may still change the scene (below), or
+   one was just made.
+1b. ``observe`` whenever it is allowed (:func:`robonav.agent.decision.allowed_actions`: the latest
+   plan was refused ``goal_in_collision`` / ``no_plan`` with unknown space near the goal or the
+   TCP path, budget left): move the arm aside and look again before any other recovery, since
+   the space the arm hides is the likeliest blocker and a new view is the only thing that frees it.
 2. Execution-critical conditions (dense clutter, low clearance, any failure; see
    :mod:`robonav.agent.state`) and memory not yet consulted for this scene: ``mem``.
 3. The goal reached (simulator): ``done``. Nothing left to try: ``abort``.
@@ -21,7 +26,8 @@ It follows the paper's Decision-Making Prompt with explicit rules over the same 
      1 cm smaller (never below the floor), twice the time budget; stopped (``stopped_unsafe`` or
      status ``stopped``) -> ``BiTRRT`` (or the next planner), velocity x 0.6 (>= 0.1), margin
      1 cm larger (<= 0.06 m); ``goal_in_collision`` / ``start_in_collision`` -> margin at the
-     floor, else abort; ``unreachable_goal`` -> abort (no parameter changes reachability);
+     floor, else abort (after an observe move, the floor again with the next planner: the scene
+     is new); ``unreachable_goal`` -> abort (no parameter changes reachability);
    * never a (planner, velocity, margin) that already failed in this episode.
 
 Planner ladder: ``RRTConnect``, ``BiTRRT``, ``RRTstar``, ``PRM``, then the registry's others.
@@ -98,6 +104,9 @@ class RulesBackend:
         if allowed == ("abort",) and ctx.scene_unobservable:
             return {"action": "abort", "reasoning": "perception could not observe the workspace: "
                     + "; ".join((state.report or {}).get("safety_reasons") or ["view blocked"])}
+        if "observe" in allowed:
+            return {"action": "observe", "reasoning": "the last plan was refused with unknown (unseen) space near the "
+                    "goal or the path: move the arm out of the camera's way and look again"}
         if "mem" in allowed and state.critical:
             return {"action": "mem", "reasoning": "execution-critical conditions ("
                     + ", ".join(state.critical_reasons()) + "): consult memory before planning"}
@@ -117,6 +126,8 @@ class RulesBackend:
             return False
         if last.kind == "unreachable_goal":
             return True
+        if (ctx.observe_useful and ctx.observe_left > 0) or getattr(state, "observed_since_failure", False):
+            return False  # a new view may free the goal (observe next, or just made)
         return last.kind in ("goal_in_collision", "start_in_collision") and last.safety_margin_m <= ctx.margin_floor_m + 1e-9
 
     def _abort_reason(self, state) -> str:
@@ -171,10 +182,12 @@ class RulesBackend:
             if kind == "unreachable_goal":
                 return None
             if kind in ("goal_in_collision", "start_in_collision"):
-                if last.safety_margin_m <= floor + 1e-9:
+                observed = getattr(state, "observed_since_failure", False)
+                if last.safety_margin_m <= floor + 1e-9 and not observed:
                     return None
                 planner, velocity, margin = last.planner, last.velocity_scale, floor
-                reasons.append(f"{kind}: margin down to the floor {floor:g} m")
+                reasons.append(f"{kind}: margin down to the floor {floor:g} m"
+                               + (" (after an observe move: the scene is new)" if observed else ""))
             elif kind == "no_plan":
                 planner = self._next(order, last.planner)
                 velocity = last.velocity_scale

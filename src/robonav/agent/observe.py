@@ -1,0 +1,120 @@
+"""The ``observe`` move: take the arm out of the camera's way and look again.
+
+The planning obstacles include the space no view has seen yet (``robonav.perception.scene_map``:
+"unknown space" boxes, ids ``u*``; mostly the arm's own shadow from the fixed camera behind the
+robot). When such boxes make the goal infeasible (a plan refused ``goal_in_collision`` or
+``no_plan``) and lie near the goal or the way to it, moving the arm aside and perceiving again
+shrinks them: the SceneMap keeps only the columns hidden in *every* view.
+
+* **Trigger** (:func:`unknown_near`, :func:`unknown_named`): at least one unknown-space box
+  within ``OBSERVE_NEAR_M`` = 0.15 m of the goal or of the straight TCP segment from where the
+  tool is now to the goal, or named by the refusal itself (TPEM's ``goal_in_collision`` message
+  lists the obstacles the goal configurations violate, e.g. ``nearest: u3 by 14.4 mm``: the arm's
+  links, not only the tool, can be what the unseen space blocks); never when the goal lies within
+  the margin floor of a perceived object (no view changes that).
+* **Viewpoints** (:func:`viewpoints`): TCP positions on the side away from the goal (the arm must
+  not stand between the camera and the space it should see; when the goal is near y = 0, away
+  from the near boxes' centroid), tried in order, skipping any within ``VIEWPOINT_KEEPOUT_M`` of a
+  perceived object or the goal (an arm next to an object hides it from the camera); the first
+  one TPEM can plan to is executed. Each is a full TPEM call (planning with validation against the current obstacles,
+  unknown space included, time parameterisation, monitored execution), with the framework's
+  fixed parameters ``OBSERVE_PLANNER`` (or the registry's first), velocity ``OBSERVE_VELOCITY``,
+  margin floor + 0.01 m.
+* **Budget**: at most ``DEFAULT_MAX_OBSERVES`` = 2 observe moves per episode, and one per
+  refused plan (a new refusal is needed before the next one).
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+OBSERVE_NEAR_M = 0.15
+DEFAULT_MAX_OBSERVES = 2
+OBSERVE_PLANNER = "RRTConnect"
+OBSERVE_VELOCITY = 0.5
+OBSERVE_TIME_BUDGET_S = 1.0
+#: Kinds of refusal an observe move can fix (the goal or the way to it blocked by what was not seen).
+OBSERVE_KINDS = ("goal_in_collision", "no_plan")
+#: Candidate viewpoints (x, |y|, z) [m]; y takes the side away from the hidden region.
+VIEWPOINTS = ((0.35, 0.45, 0.40), (0.30, 0.30, 0.55), (0.20, 0.55, 0.45))
+#: A goal with |y| below this has no side: the hidden boxes decide [m].
+GOAL_SIDE_MIN_Y_M = 0.05
+#: A viewpoint TCP keeps at least this far from every perceived object and from the goal [m].
+VIEWPOINT_KEEPOUT_M = 0.15
+#: Points sampled along the TCP-to-goal segment for the distance test.
+SEGMENT_SAMPLES = 24
+
+
+def is_unknown(p) -> bool:
+    return str(getattr(p, "label", "")).startswith("unknown space")
+
+
+def unknown_near(primitives, goal_xyz, tcp_xyz=None, radius_m: float = OBSERVE_NEAR_M) -> list:
+    """The unknown-space boxes within ``radius_m`` of the goal or of the segment TCP -> goal."""
+    from robonav.memory.descriptor import obstacle_distance
+
+    unknown = [p for p in primitives if is_unknown(p)]
+    if not unknown:
+        return []
+    g = np.asarray(goal_xyz, dtype=float).reshape(3)
+    pts = [g[None]]
+    if tcp_xyz is not None:
+        t = np.asarray(tcp_xyz, dtype=float).reshape(3)
+        s = np.linspace(0.0, 1.0, SEGMENT_SAMPLES)[:, None]
+        pts.append(t[None] + s * (g - t)[None])
+    pts = np.concatenate(pts)
+    return [p for p in unknown if float(np.min(obstacle_distance(pts, [p]))) < radius_m]
+
+
+def goal_inside_known(primitives, goal_xyz, within_m: float) -> bool:
+    """The goal lies inside (or within ``within_m`` of) a perceived object: no observe move helps."""
+    from robonav.memory.descriptor import obstacle_distance
+
+    known = [p for p in primitives if not is_unknown(p)]
+    return bool(known) and float(obstacle_distance(np.asarray(goal_xyz, dtype=float).reshape(1, 3), known)[0]) < within_m
+
+
+_NAMED = re.compile(r"\b(u\d+) by ")
+
+
+def unknown_named(primitives, message: str | None) -> list:
+    """The unknown-space boxes a TPEM refusal message names as violated."""
+    if not message:
+        return []
+    ids = set(_NAMED.findall(str(message)))
+    return [p for p in primitives if is_unknown(p) and p.id in ids]
+
+
+def away_sign(near, goal_xyz) -> float:
+    """The y side (+1 / -1) away from the goal; for a goal near y = 0, away from the near boxes' centroid."""
+    ref = float(np.asarray(goal_xyz, dtype=float)[1])
+    if abs(ref) < GOAL_SIDE_MIN_Y_M and near:
+        ref = float(np.mean([float(p.position[1]) for p in near]))
+    return -1.0 if ref >= 0 else 1.0
+
+
+def viewpoints(near, goal_xyz, primitives=(), tcp_xyz=None) -> list[np.ndarray]:
+    """Candidate viewpoints in order (see the module doc); ``primitives``: the current obstacles;
+    a viewpoint within ``VIEWPOINT_KEEPOUT_M`` of the current TCP is skipped (nothing new to see)."""
+    from robonav.memory.descriptor import obstacle_distance
+
+    s = away_sign(near, goal_xyz)
+    known = [p for p in primitives if not is_unknown(p)]
+    g = np.asarray(goal_xyz, dtype=float)
+    out = []
+    for x, y, z in VIEWPOINTS:
+        vp = np.array([x, s * y, z])
+        if np.linalg.norm(vp - g) < VIEWPOINT_KEEPOUT_M:
+            continue
+        if tcp_xyz is not None and np.linalg.norm(vp - np.asarray(tcp_xyz, dtype=float)) < VIEWPOINT_KEEPOUT_M:
+            continue
+        if known and float(obstacle_distance(vp[None], known)[0]) < VIEWPOINT_KEEPOUT_M:
+            continue
+        out.append(vp)
+    return out
+
+
+def observe_planner(planners: tuple[str, ...]) -> str:
+    return OBSERVE_PLANNER if OBSERVE_PLANNER in planners else planners[0]

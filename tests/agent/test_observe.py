@@ -1,0 +1,132 @@
+"""The observe move's decision layer: when it is offered, what the rules policy does with it, the
+viewpoint choice (no simulator needed)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from agent_helpers import FLOOR, PLANNERS, ctx_for, make_report, state_with
+
+from robonav.agent.backends.grammar import decision_grammar
+from robonav.agent.backends.rules import RulesBackend
+from robonav.agent.decision import GuardrailError, allowed_actions, check_decision
+from robonav.agent.observe import (VIEWPOINT_KEEPOUT_M, goal_inside_known, unknown_named, unknown_near, viewpoints)
+from robonav.memory.entry import Attempt
+from robonav.world.primitives import Primitive
+
+rules = RulesBackend()
+
+
+def unknown_box(i, xy, size=(0.06, 0.06), h=0.3):
+    return Primitive(id=f"u{i}", label="unknown space (hidden from the camera)", shape="box",
+                     position=np.array([xy[0], xy[1], 0.0]), dims=(size[0], size[1], h), zone="inside", uncertainty_m=0.0)
+
+
+def refused_state(margin=0.03, fresh=True, kind="goal_in_collision"):
+    st = state_with(make_report(3, 0.12), goal=(0.60, 0.02, 0.12), fresh=fresh)
+    st.attempts.append(Attempt(planner="RRTConnect", velocity_scale=0.7, safety_margin_m=margin, status="refused", kind=kind))
+    return st
+
+
+def ctx(st, useful=True, left=2, memory=False):
+    c = ctx_for(st, memory=memory)
+    c.observe_useful, c.observe_left = useful, left
+    return c
+
+
+def test_observe_offered_only_after_a_refusal_with_unknown_space_near_and_budget():
+    st = refused_state()
+    assert "observe" in allowed_actions(ctx(st))
+    assert "observe" not in allowed_actions(ctx(st, useful=False))
+    assert "observe" not in allowed_actions(ctx(st, left=0))
+    st.scene_fresh = False  # after the refusal: look again first
+    assert "observe" not in allowed_actions(ctx(st))
+    with pytest.raises(GuardrailError, match="env"):
+        check_decision('{"action": "observe"}', ctx(st))
+    st.scene_fresh = True
+    with pytest.raises(GuardrailError, match="budget"):
+        check_decision('{"action": "observe"}', ctx(st, left=0))
+    with pytest.raises(GuardrailError, match="refused goal_in_collision"):
+        check_decision('{"action": "observe"}', ctx(st, useful=False))
+    d = check_decision('{"action": "observe", "reasoning": "look again"}', ctx(st))
+    assert d.action == "observe" and d.params() is None
+    # nothing but abort when perception saw nothing; done when reached
+    c = ctx(st)
+    c.scene_unobservable = True
+    assert allowed_actions(c) == ("abort",)
+    c = ctx(st)
+    c.reached = True
+    assert allowed_actions(c) == ("done",)
+
+
+def test_observe_needs_no_memory_but_plan_does():
+    st = refused_state()
+    a = allowed_actions(ctx(st, memory=True))
+    assert "observe" in a and "mem" in a and "plan" not in a
+
+
+def test_grammar_admits_observe_when_allowed():
+    g = decision_grammar(("observe", "abort"), PLANNERS)
+    assert '"\\"observe\\""' in g and "plan ::=" not in g
+
+
+def test_rules_reperceive_then_observe_instead_of_aborting():
+    st = refused_state(margin=FLOOR, fresh=False)  # goal in collision even at the floor
+    assert rules.propose(st, ctx(st, useful=False, left=2))["action"] == "abort"  # nothing hidden near: refuse
+    p = rules.propose(st, ctx(st))
+    assert p["action"] == "env"
+    st.scene_fresh = True
+    c = ctx(st, memory=True)
+    p = rules.propose(st, c)
+    assert p["action"] == "observe" and check_decision(p, c).action == "observe"
+
+
+def test_rules_after_an_observe_move_retry_at_the_floor_with_a_new_combination():
+    st = refused_state(margin=FLOOR)
+    st.observes, st.observe_tried_at, st.observed_at = 1, 1, 1
+    c = ctx(st, useful=False, left=1)
+    p = rules.propose(st, c)
+    d = check_decision(p, c)
+    assert d.action == "plan" and d.safety_margin_m == FLOOR and d.params() not in c.failed_params
+    # a second refusal after the observe move: nothing hidden near any more -> refuse safely
+    st.attempts.append(Attempt(planner=d.planner, velocity_scale=d.velocity_scale, safety_margin_m=FLOOR,
+                               status="refused", kind="goal_in_collision"))
+    st.scene_fresh = False
+    assert rules.propose(st, ctx(st, useful=False, left=1))["action"] == "abort"
+
+
+def test_unknown_near_goal_or_path_and_named_by_the_refusal():
+    goal = np.array([0.6, 0.0, 0.1])
+    near = unknown_box(0, (0.66, 0.0))
+    far = unknown_box(1, (0.2, -0.6))
+    on_path = unknown_box(2, (0.45, 0.3))
+    prims = [near, far, on_path]
+    assert {p.id for p in unknown_near(prims, goal)} == {"u0"}
+    assert {p.id for p in unknown_near(prims, goal, tcp_xyz=(0.3, 0.6, 0.4))} == {"u0", "u2"}
+    msg = "every IK solution (12) for the goal violates the inflated scene (nearest: u1 by 14.4 mm, p3 by 2.0 mm)"
+    assert [p.id for p in unknown_named(prims, msg)] == ["u1"]
+    assert unknown_named(prims, None) == []
+
+
+def test_goal_inside_a_perceived_object_is_no_case_for_observing():
+    box = Primitive(id="p0", label="box", shape="box", position=np.array([0.6, 0.0, 0.0]), dims=(0.1, 0.1, 0.2),
+                    zone="critical", uncertainty_m=0.01)
+    assert goal_inside_known([box, unknown_box(0, (0.7, 0.0))], (0.6, 0.0, 0.1), FLOOR)
+    assert not goal_inside_known([box], (0.6, 0.3, 0.1), FLOOR)
+
+
+def test_viewpoints_on_the_side_away_from_the_goal_and_clear_of_objects():
+    vps = viewpoints([], (0.5, 0.4, 0.1))
+    assert vps and all(v[1] < 0 for v in vps)
+    vps = viewpoints([], (0.5, -0.4, 0.1))
+    assert all(v[1] > 0 for v in vps)
+    # goal near y = 0: away from the hidden boxes
+    assert all(v[1] < 0 for v in viewpoints([unknown_box(0, (0.5, 0.05))], (0.5, 0.0, 0.1)))
+    # a viewpoint next to a perceived object (the arm would hide it) or at the current TCP is skipped
+    first = viewpoints([], (0.5, 0.4, 0.1))[0]
+    obj = Primitive(id="p0", label="bottle", shape="cylinder", position=np.array([first[0], first[1], 0.0]),
+                    dims=(0.03, 0.35), zone="inside", uncertainty_m=0.0)
+    rest = viewpoints([], (0.5, 0.4, 0.1), [obj])
+    assert all(np.linalg.norm(v - first) > VIEWPOINT_KEEPOUT_M for v in rest)
+    rest = viewpoints([], (0.5, 0.4, 0.1), tcp_xyz=first)
+    assert all(np.linalg.norm(v - first) > 1e-6 for v in rest)
