@@ -21,7 +21,7 @@ pytestmark = pytest.mark.timeout(300)
 ROW_FIELDS = ("scenario", "scene_seed", "goal_index", "planner", "status", "ok", "planning_time_s", "timings",
               "n_checked_states", "check_time_s", "checked_states_per_s", "path_length_rad", "duration_s",
               "time_optimal_s", "lower_bound_s", "optimality_ratio", "bound_ratio", "dense_min_clearance_m",
-              "invalid_accepted")
+              "endpoints_ok", "invalid_accepted")
 PLANNERS = ("RRTConnect", "BiTRRT")
 
 
@@ -75,7 +75,7 @@ def test_summary_recomputed_from_rows(run):
             assert math.isclose(s["min_dense_clearance_m"], min(r["dense_min_clearance_m"] for r in ok))
         # an accepted path keeps its inflation everywhere (checked independently, densely)
         assert s["invalid_accepted"] == sum(r["invalid_accepted"] for r in ok) == 0
-        assert all(r["dense_min_clearance_m"] >= 0.0 for r in ok)
+        assert all(r["dense_min_clearance_m"] >= 0.0 and r["endpoints_ok"] for r in ok)
 
 
 @pytest.mark.parametrize("args, needle", [
@@ -96,3 +96,13 @@ def test_bad_option_exit_2_through_the_cli(tmp_path):
     p = subprocess.run([sys.executable, "-m", "robonav.cli", "bench", "planners", "--planners", "Nope",
                         "--out", str(tmp_path / "p")], capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and "--planners" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_a_path_that_does_not_start_at_the_start_is_invalid():
+    from robonav.bench.planners import endpoints_ok
+
+    start, goal = np.zeros(7), np.full(7, 0.5)
+    assert endpoints_ok([start, goal], start, [goal])
+    assert not endpoints_ok([goal, goal], start, [goal])          # what OMPL's AORRTC returned here
+    assert not endpoints_ok([start, goal + 1e-3], start, [goal])
+    assert not endpoints_ok([], start, [goal])

@@ -19,13 +19,15 @@ geometry), ``lower_bound_s`` (per-joint rest-to-rest bound), ``optimality_ratio`
 time-optimal), ``bound_ratio`` (duration / lower bound), ``dense_min_clearance_m`` (independent
 check: the accepted path resampled so no robot point moves more than ``DENSE_STEP_M`` between
 samples, exact ``mj_geomDistance`` from the robot to every obstacle minus its sigma_i and to the
-floor minus the floor clearance; the smallest value) and ``invalid_accepted`` (an accepted path
-with ``dense_min_clearance_m < 0``).
+floor minus the floor clearance; the smallest value), ``endpoints_ok`` (the path starts at the
+start and ends at one of the goal configurations) and ``invalid_accepted`` (an accepted path with
+``dense_min_clearance_m < 0`` or wrong endpoints).
 
 Summary per (scenario, planner) (``planners_summary.json``, ``planners.md``): ``trials``,
 ``solved``, ``success_rate``; medians / p95 over the solved trials of the planning time, path
 length, optimality and bound ratios; ``checked_states_per_s`` = all collision passes / all
-collision-pass time of the group; ``min_dense_clearance_m``; ``invalid_accepted`` (count).
+collision-pass time of the group; ``min_dense_clearance_m``; ``invalid_accepted`` and
+``bad_endpoints`` (counts).
 """
 
 from __future__ import annotations
@@ -122,7 +124,7 @@ def run_trial(planner: str, start, goal_configs, scene, robot, time_budget_s: fl
            "path_length_rad": res.path_length_rad if res.ok else None, "waypoints": len(res.path),
            "believed_min_clearance_m": res.min_clearance_m if res.ok else None,
            "duration_s": None, "time_optimal_s": None, "lower_bound_s": None, "optimality_ratio": None,
-           "bound_ratio": None, "dense_min_clearance_m": None, "invalid_accepted": False}
+           "bound_ratio": None, "dense_min_clearance_m": None, "endpoints_ok": None, "invalid_accepted": False}
     if not res.ok:
         return row
     try:
@@ -133,8 +135,19 @@ def run_trial(planner: str, start, goal_configs, scene, robot, time_budget_s: fl
         row["message"] = f"time parameterisation failed: {e}"
     dmin = dense_min_clearance(scene, res.path)
     row["dense_min_clearance_m"] = dmin
-    row["invalid_accepted"] = bool(dmin < 0.0)
+    ends = endpoints_ok(res.path, start, goal_configs)
+    row["endpoints_ok"] = ends
+    row["invalid_accepted"] = bool(dmin < 0.0 or not ends)
     return row
+
+
+def endpoints_ok(path: Sequence[np.ndarray], start, goal_configs, tol: float = 1e-6) -> bool:
+    """The path starts at ``start`` and ends at one of ``goal_configs`` (max joint error <= tol [rad])."""
+    if len(path) == 0:
+        return False
+    q0, q1 = np.asarray(path[0], dtype=float), np.asarray(path[-1], dtype=float)
+    return bool(np.max(np.abs(q0 - np.asarray(start, dtype=float))) <= tol
+                and any(np.max(np.abs(q1 - np.asarray(g, dtype=float))) <= tol for g in goal_configs))
 
 
 #: A trial still running this long after its budget is killed and recorded as ``hung`` [s]: OMPL's
@@ -178,7 +191,7 @@ def _isolated_trial(planner, start, goal_configs, scene, robot, time_budget_s, s
                "n_checked_states": 0, "check_time_s": 0.0}
     base = {k: None for k in ("checked_states_per_s", "path_length_rad", "believed_min_clearance_m", "duration_s",
                               "time_optimal_s", "lower_bound_s", "optimality_ratio", "bound_ratio",
-                              "dense_min_clearance_m")}
+                              "dense_min_clearance_m", "endpoints_ok")}
     base.update({"planning_time_s": time.perf_counter() - t0, "timings": {}, "n_checked_states": 0,
                  "check_time_s": 0.0, "waypoints": 0, "invalid_accepted": False, "message": ""})
     return {**base, **row}
@@ -268,6 +281,7 @@ def summarize_rows(rows: list[dict], meta: dict | None = None) -> dict:
             "bound_ratio": {"median": _stat(col("bound_ratio"), 50), "max": _stat(col("bound_ratio"), 100)},
             "min_dense_clearance_m": min(clear) if clear else None,
             "invalid_accepted": sum(1 for r in ok if r.get("invalid_accepted")),
+            "bad_endpoints": sum(1 for r in ok if r.get("endpoints_ok") is False),
         }
     return {"format": SUMMARY_FORMAT, "meta": meta or {}, "groups": out}
 
