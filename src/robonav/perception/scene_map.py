@@ -27,7 +27,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.ndimage import binary_dilation
 
-from robonav.perception.visibility import HiddenColumns, drop_explained, hidden_columns, unknown_primitives
+from robonav.perception.visibility import (ROBOT_EXCLUSION_M, ROBOT_VOLUME_M, HiddenColumns, drop_explained,
+                                          hidden_columns, unknown_primitives)
 from robonav.world.primitives import Primitive
 
 
@@ -60,7 +61,8 @@ class SceneMap:
         if not self.object_shadows:
             occluders = binary_dilation(np.asarray(perception.robot_mask, bool), iterations=ROBOT_SHADOW_DILATION_PX)
         now = hidden_columns(f.depth_m, f.intrinsics, f.T_base_cam, q=np.asarray(q, float), robot=self.robot,
-                             occluder_mask=occluders)
+                             occluder_mask=occluders,
+                             robot_exclusion_m=ROBOT_EXCLUSION_M if self.views == 0 else ROBOT_VOLUME_M)
         current = list(perception.primitives)
         kept = []
         for o in self.objects:

@@ -14,10 +14,10 @@ floor at a column is invisible only if the column is hidden from the floor upwar
 unknown height is the height of its lowest visible point, capped at ``MAX_OBJECT_HEIGHT_M``
 (0.32 m: the tallest object that could stand hidden on the table; the scenario objects are at
 most 0.30 m). Points outside the camera's field of view are not judged (the scenario generators
-keep objects in view; see the README's limits). Columns within ``ROBOT_EXCLUSION_M`` of the
-robot's collision geometry at the current joint state are free: the robot starts in free space
-(no object within 5 cm of it, which the scenarios guarantee) and space it occupies or just left
-holds no object.
+keep objects in view; see the README's limits). In the first view, columns within ``ROBOT_EXCLUSION_M`` of the
+robot's collision geometry are free: the robot starts in free space (no object within 5 cm of it,
+which the scenarios guarantee). In later views only the space the robot occupies
+(``ROBOT_VOLUME_M``) is: an object may stand right next to where the arm has moved.
 """
 
 from __future__ import annotations
@@ -36,6 +36,8 @@ DZ_M = 0.03
 MAX_OBJECT_HEIGHT_M = 0.32
 DEPTH_TOLERANCE_M = 0.015
 ROBOT_EXCLUSION_M = 0.05
+#: After the start only the robot's own volume is known to be free (it stands there without contact) [m].
+ROBOT_VOLUME_M = 0.005
 #: Region of interest of the columns (base frame) [m]: the workspace and a margin.
 X_RANGE_M = (-0.30, 1.00)
 Y_RANGE_M = (-1.00, 1.00)
@@ -101,11 +103,14 @@ def _robot_distance(robot: RobotModel, q: np.ndarray, points: np.ndarray) -> np.
 
 def hidden_columns(depth_m: np.ndarray, intrinsics, T_base_cam: np.ndarray, q: np.ndarray | None = None,
                    robot: RobotModel | None = None, noise: DepthNoiseModel | None = D435,
-                   occluder_mask: np.ndarray | None = None) -> HiddenColumns:
+                   occluder_mask: np.ndarray | None = None,
+                   robot_exclusion_m: float = ROBOT_EXCLUSION_M) -> HiddenColumns:
     """The unknown height of every floor column, from a measured depth image (H, W) [m].
 
     ``occluder_mask`` (H, W) bool: when given, only pixels in it can hide a point (e.g. the
     robot's own pixels: the arm's shadow alone); None: anything measured in front hides it.
+    ``robot_exclusion_m``: columns this close to the robot at ``q`` are free (``ROBOT_EXCLUSION_M``
+    holds at the start only; later views pass ``ROBOT_VOLUME_M``).
     """
     c = CELL_M
     xs = np.arange(X_RANGE_M[0], X_RANGE_M[1], c) + c / 2
@@ -144,7 +149,7 @@ def hidden_columns(depth_m: np.ndarray, intrinsics, T_base_cam: np.ndarray, q: n
             if not np.any(sel):
                 break
             pts = np.stack([xs[ii[sel]], ys[jj[sel]], np.full(sel.sum(), zs[k])], 1)
-            near = _robot_distance(robot, np.asarray(q, float), pts) < ROBOT_EXCLUSION_M
+            near = _robot_distance(robot, np.asarray(q, float), pts) < robot_exclusion_m
             height[ii[sel][near], jj[sel][near]] = 0.0
     return HiddenColumns(np.array([X_RANGE_M[0], Y_RANGE_M[0]]), c, height)
 

@@ -299,6 +299,7 @@ def ompl_registry() -> dict[str, OMPLPlanner]:
         OMPLPlanner("InformedRRTstar", og.InformedRRTstar, _ranged(), anytime=True),
         OMPLRoadmapPlanner("PRMstar", og.PRMstar),
         OMPLPlanner("BITstar", og.BITstar, anytime=True),
-        OMPLPlanner("AORRTC", og.AORRTC, anytime=True),
+        # not AORRTC: in ompl 2.0 its solve() can loop without polling the termination condition
+        # (S3 seed 0 goal 3, and this suite's S4 query), so no deadline holds for it
     ]
     return {e.name: e for e in entries}
