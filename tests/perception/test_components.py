@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import box, make_scene, perceive_scene
+from perception_helpers import box, make_scene, perceive_scene
 from robonav.errors import InputError
 
 

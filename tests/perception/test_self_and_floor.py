@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import box, make_scene, perceive_scene
+from perception_helpers import box, make_scene, perceive_scene
 from robonav.sensing.render import CameraRenderer
 
 

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import box, cylinder, make_scene, perceive_scene, sphere
+from perception_helpers import box, cylinder, make_scene, perceive_scene, sphere
 
 #: Tolerances with noise on [m] / [rad]. Sizes: 2 cm, or 2.5 depth-noise sigmas at the object's
 #: range when that is larger (the far edge of the workspace is 1.3 m from the camera, sigma 9 mm).

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from conftest import GOAL, box, cylinder, make_scene, perceive_scene, sphere
+from perception_helpers import GOAL, box, cylinder, make_scene, perceive_scene, sphere
 from robonav.perception import SceneReport, parse_report, report_to_primitives, sanitize_label
 from robonav.perception.report import ReportObject
 from robonav.perception.sanitize import MAX_LABEL_CHARS

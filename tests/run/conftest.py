@@ -21,17 +21,7 @@ for helper_dir in (HERE.parent / "agent", HERE.parent / "memory"):  # scripted_s
 
 from chroma_helpers import ChromaServer, free_port  # noqa: E402
 
-#: The key the local llama.cpp server is started with; it must never appear in any output.
-LLAMA_KEY = "sk-robonav-local-7c1d2e3f4a5b6978"
-MODEL_ALIAS = "gemma3-270m-local"
-
-
-def robonav(*args, env: dict | None = None, timeout: float = 900) -> subprocess.CompletedProcess:
-    e = dict(os.environ)
-    e.setdefault("MUJOCO_GL", "egl")
-    e.update(env or {})
-    return subprocess.run([sys.executable, "-m", "robonav.cli", *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout, env=e)
+from run_cli import LLAMA_KEY, MODEL_ALIAS, robonav  # noqa: E402,F401
 
 
 @pytest.fixture(scope="session")

@@ -8,7 +8,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from conftest import LLAMA_KEY, MODEL_ALIAS, robonav
+from run_cli import LLAMA_KEY, MODEL_ALIAS, robonav
 from run_checks import check_record, load
 from scripted_server import ScriptedChatServer, reply, stall, status
 

@@ -3,7 +3,7 @@ real `chroma run` server); a store that is down never stops a run."""
 
 from __future__ import annotations
 
-from conftest import robonav
+from run_cli import robonav
 from run_checks import check_record, load
 
 

@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import robonav
+from run_cli import robonav
 from run_checks import check_record, load
 
 
