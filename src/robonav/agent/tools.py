@@ -114,7 +114,10 @@ class EnvTool:
                      seed=self.seed * 1000 + self.calls, noise=self.noise)
         self.calls += 1
         obstacles = self.obstacles(p, q)
-        dt = time.perf_counter() - t0
+        # the one-time start of a fresh simulator's offscreen renderer (a real camera is already
+        # streaming when a goal arrives) is reported apart, not counted as perception time
+        setup = float(p.timings.get("setup", 0.0))
+        dt = time.perf_counter() - t0 - setup
         rep = report_dict(p.report)
         out = {
             "obstacle_count": rep.get("obstacle_count"), "min_obstacle_distance_m": rep.get("min_obstacle_distance_m"),
@@ -122,6 +125,7 @@ class EnvTool:
             "zone_counts": rep.get("zone_counts"), "safety_reasons": rep.get("safety_reasons"),
             "detector": rep.get("detector", self.detector), "objects": compact_objects(rep),
             "perception_time_s": round(dt, 4),
+            "camera_setup_s": round(setup, 4),
             "planning_obstacles": len(obstacles),
         }
         if self.scene_map is not None:
