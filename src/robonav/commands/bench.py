@@ -3,7 +3,8 @@
 ``robonav bench --scenarios S1,...,S5 --trials 30 --agent rules [--agent openai ...] [--baseline]
 [--memory PATH] [--seed N] [--workers K] --out DIR`` runs the trials (resumable) and writes
 ``results.jsonl``, ``summary.json``, ``summary.md`` and the figures. Subcommands: ``memory``
-(with vs without memory), ``latency`` (decision latency per backend).
+(with vs without memory), ``latency`` (decision latency per backend), ``planners`` (the planner
+portfolio on S1-S4, see docs/planner-benchmark.md).
 """
 
 from __future__ import annotations

@@ -157,6 +157,9 @@ def plan_with(planner: Planner, start, goal_configs, scene: PlanningScene, time_
             timings["simplify"] = time.perf_counter() - ts
     finally:
         scene.min_advance_m = fine_threshold
+    if not _joins(path, start, goals_in[gi] if gi is not None else None):
+        return result("invalid", raw=raw, gi=gi,
+                      message="the planner's path does not run from the start to a goal configuration")
     ts = time.perf_counter()
     report = validate_path(scene, path)
     if not report.ok and path is not raw:
@@ -169,6 +172,13 @@ def plan_with(planner: Planner, start, goal_configs, scene: PlanningScene, time_
         return result("invalid", raw=raw, gi=gi, report=report,
                       message=f"path failed validation at segment {report.failed_index}: {report.reason}")
     return result("exact", path=path, raw=raw, gi=gi, report=report, direct=direct)
+
+
+def _joins(path: Sequence[np.ndarray], start: np.ndarray, goal: np.ndarray | None, tol_rad: float = 1e-6) -> bool:
+    """The path starts at ``start`` and ends at ``goal`` (a planner's answer is not trusted on that)."""
+    if len(path) < 2 or goal is None:
+        return False
+    return bool(np.max(np.abs(path[0] - start)) <= tol_rad and np.max(np.abs(path[-1] - goal)) <= tol_rad)
 
 
 def _search(planner, start, valid_goals, scene, deadline, seed, max_checks, seed_path, try_direct, timings,
