@@ -199,10 +199,12 @@ def _isolated_trial(planner, start, goal_configs, scene, robot, time_budget_s, s
 
 def benchmark_planners(scenarios: Sequence[str], goals: int, planners: Sequence[str], time_budget_s: float,
                        seed: int, out: Path, on_row: Callable[[dict], None] = lambda r: None,
-                       isolate: bool = True) -> dict:
+                       isolate: bool = False) -> dict:
     """Run the benchmark; write ``planners.jsonl``, ``planners_summary.json``, ``planners.md``; return the summary.
 
-    ``isolate``: run each trial in a forked child killed ``HANG_GRACE_S`` after its budget (status ``hung``)."""
+    ``isolate``: run each trial in a forked child killed ``HANG_GRACE_S`` after its budget (status ``hung``);
+    off by default since the planner that hung (AORRTC) left the registry: a fork of a process with
+    threads can inherit a held lock."""
     from robonav.planning.margins import SafetyMargins
     from robonav.planning.scene import build_planning_scene
     from robonav.robot.kinematics import Kinematics

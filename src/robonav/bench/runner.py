@@ -13,6 +13,7 @@ same options skips the trials already there.
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -153,7 +154,10 @@ def run_bench(trials: list[Trial], options: BenchOptions, out: Path, workers: in
             for t in todo:
                 keep(t, run_trial(t, options))
         else:
-            with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init) as pool:
+            # spawned, not forked: a fork of a process with threads (renderers, ChromaDB, llama.cpp)
+            # can inherit a held lock and hang
+            ctx = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, mp_context=ctx) as pool:
                 futures = {pool.submit(run_trial, t, options): t for t in todo}
                 for fut in as_completed(futures):
                     keep(futures[fut], fut.result())

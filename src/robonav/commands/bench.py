@@ -131,6 +131,7 @@ def register(app: typer.Typer) -> None:
         planners: Annotated[str, typer.Option("--planners", help="comma-separated planner names, or all")] = "all",
         time_budget: Annotated[float, typer.Option("--time-budget", help="planning budget per call [s]")] = 1.0,
         seed: Annotated[int, typer.Option("--seed", help="scenario seed")] = 0,
+        isolate: Annotated[bool, typer.Option("--isolate/--no-isolate", help="run each trial in a forked child killed if it ignores its deadline")] = False,
     ) -> None:
         """Every registered planner on the same problems: success, planning time, checked states/s, path quality."""
         from rich.console import Console
@@ -150,7 +151,7 @@ def register(app: typer.Typer) -> None:
             console.print(f"{r['scenario']} goal {r['goal_index']} {r['planner']}: {r['status']} "
                           f"{1000 * r['planning_time_s']:.0f} ms", highlight=False)
 
-        summary = benchmark_planners(scen, goals, names, time_budget, seed, out, on_row=on_row)
+        summary = benchmark_planners(scen, goals, names, time_budget, seed, out, on_row=on_row, isolate=isolate)
         print_table(console, summary)
         console.print(f"wrote {out / ROWS_FILE}, {out / SUMMARY_FILE}, {out / MARKDOWN_FILE}")
 
