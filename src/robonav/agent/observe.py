@@ -37,8 +37,11 @@ OBSERVE_VELOCITY = 0.5
 OBSERVE_TIME_BUDGET_S = 1.0
 #: Kinds of refusal an observe move can fix (the goal or the way to it blocked by what was not seen).
 OBSERVE_KINDS = ("goal_in_collision", "no_plan")
-#: Candidate viewpoints (x, |y|, z) [m]; y takes the side away from the hidden region.
-VIEWPOINTS = ((0.35, 0.45, 0.40), (0.30, 0.30, 0.55), (0.20, 0.55, 0.45))
+#: Candidate viewpoints (x, |y|, z) [m]; y takes the side away from the hidden region. Low and to
+#: the side first: the camera looks over the base from behind, so any part of the arm standing high
+#: near the base shadows a long strip ahead of it (S1: a side view at z 0.40 left 0.075 m^2 unseen,
+#: these 0.03-0.04 m^2, mostly the wedge the base itself hides).
+VIEWPOINTS = ((0.05, 0.55, 0.25), (0.00, 0.50, 0.35), (0.15, 0.60, 0.20), (0.35, 0.45, 0.40))
 #: A goal with |y| below this has no side: the hidden boxes decide [m].
 GOAL_SIDE_MIN_Y_M = 0.05
 #: A viewpoint TCP keeps at least this far from every perceived object and from the goal [m].

@@ -30,12 +30,18 @@ import numpy as np
 from robonav.robot.model import RobotModel, load_robot
 from robonav.sensing.noise import D435, DepthNoiseModel
 from robonav.world.primitives import Primitive
+from robonav.world.workspace import R_MIN_M
 
 CELL_M = 0.03
 DZ_M = 0.03
 MAX_OBJECT_HEIGHT_M = 0.32
 DEPTH_TOLERANCE_M = 0.015
 ROBOT_EXCLUSION_M = 0.05
+#: Columns closer than this to the base axis are free [m]: the workspace's inner radius
+#: (``robonav.world.workspace.R_MIN_M``), the base's keep-clear zone of the cell, where the
+#: scenarios never place an object; the base and shoulder hide a wedge of it from the camera
+#: behind the robot in every view, so no view could ever clear it.
+KEEP_CLEAR_RADIUS_M = R_MIN_M
 #: After the start only the robot's own volume is known to be free (it stands there without contact) [m].
 ROBOT_VOLUME_M = 0.005
 #: Region of interest of the columns (base frame) [m]: the workspace and a margin.
@@ -140,6 +146,10 @@ def hidden_columns(depth_m: np.ndarray, intrinsics, T_base_cam: np.ndarray, q: n
     height = np.minimum(lowest_visible * DZ_M, MAX_OBJECT_HEIGHT_M)
     height[height < MIN_UNKNOWN_HEIGHT_M] = 0.0
     height = np.minimum(np.ceil(height / HEIGHT_QUANTUM_M - 1e-9) * HEIGHT_QUANTUM_M, MAX_OBJECT_HEIGHT_M)
+    # the base's keep-clear zone (inside the workspace's inner radius) holds no object; the base
+    # and shoulder hide a wedge there from the camera behind the robot in every view
+    Xc, Yc = np.meshgrid(xs, ys, indexing="ij")
+    height[np.hypot(Xc, Yc) < KEEP_CLEAR_RADIUS_M] = 0.0
     if q is not None and np.any(height > 0):
         robot = robot or load_robot()
         ii, jj = np.nonzero(height > 0)
