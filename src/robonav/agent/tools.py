@@ -176,6 +176,12 @@ def outcome_summary(o) -> dict:
         v = g(extra)
         if v is not None and not callable(v):
             out[extra] = v if isinstance(v, (bool, int, str, list, dict)) else _r(v)
+    stats = g("plan") or {}
+    if isinstance(stats, dict):
+        if stats.get("predicted_conflict") is not None:
+            out["predicted_conflict"] = bool(stats["predicted_conflict"])
+        if stats.get("wait_s") is not None:
+            out["wait_s"] = _r(stats["wait_s"])
     return out
 
 

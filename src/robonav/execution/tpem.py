@@ -7,7 +7,10 @@ obstacle inflated by sigma_i (d_safe from the request, never below ``SAFETY_MARG
 planning with the requested planner, simplification, validation (conservative advancement),
 time parameterisation (TOPP-RA within the Gen3 limits times the velocity scale), validation of
 the timed trajectory at every control step, execution in the simulator with the clearance
-monitor and the moving-obstacle updates. Nothing is executed unless it was validated.
+monitor and the moving-obstacle updates. Nothing is executed unless it was validated. When a
+moving obstacle is predicted (constant velocity) to cross the validated trajectory, the arm holds
+its start until the crossing has passed (at most ``MAX_WAIT_S``, the hold itself certified under
+the prediction) instead of starting into a monitor stop.
 
 Refusals (status ``refused``, nothing executed): ``unreachable_goal`` (no IK solution),
 ``goal_in_collision`` (every IK solution violates an inflated obstacle, the floor or the robot
@@ -38,7 +41,7 @@ from robonav.execution.tracking import OracleObstacleTracker, TrueClearance
 from robonav.planning.margins import SAFETY_MARGIN_FLOOR_M, SafetyMargins
 from robonav.planning.planners import DEFAULT_PLANNER, PLANNERS, PlanResult, plan
 from robonav.planning.scene import FLOOR_ID, SELF_ID, PlanningScene, build_planning_scene
-from robonav.planning.timing import TimedTrajectory, TimeParameterizationError, time_parameterize
+from robonav.planning.timing import TimedTrajectory, TimeParameterizationError, hold_trajectory, time_parameterize
 from robonav.planning.validation import ObstaclePrediction, check_samples, check_segment
 from robonav.robot.kinematics import DEFAULT_TOOL_QUAT_WXYZ, Kinematics
 from robonav.robot.model import RobotModel, load_robot
@@ -80,6 +83,10 @@ class PlanRequest:
     max_checks: int | None = None
 
 
+#: When a moving obstacle is predicted to cross a validated trajectory, TPEM may hold the start for
+#: up to ``MAX_WAIT_S`` (in steps of ``WAIT_STEP_S``) until it has passed, rather than start and stop [s].
+MAX_WAIT_S = 5.0
+WAIT_STEP_S = 0.25
 #: A position goal (no orientation given) is tried with the default grasp first, then with the same
 #: tool-down grasp turned about the vertical by these angles [rad], in order, until one has a
 #: solution outside every inflated obstacle (in clutter a turned wrist often fits where the default does not).
@@ -426,6 +433,14 @@ class TPEM:
                                 f"({rep.reason})", t_start, timings, req, notes, scene, plan_stats=plan_stats)
         plan_stats["trajectory_states_checked"] = rep.n_states
         plan_stats["predicted_conflict"] = not prediction_ok
+        wait = None
+        if not prediction_ok and escape is None:
+            # a moving obstacle is predicted to cross the trajectory: wait for it to pass if standing
+            # still meanwhile and starting later are both certified under the prediction
+            ts = time.perf_counter()
+            wait = self._wait_for_passage(scene, tracker, traj, q0)
+            timings["wait_search"] = time.perf_counter() - ts
+            plan_stats["wait_s"] = None if wait is None else wait.duration_s
         planning_time = time.perf_counter() - t_start
 
         # --- execute (escape first, if the start was inside an inflation zone)
@@ -451,11 +466,18 @@ class TPEM:
                 # the escape ended near q1: re-time the main trajectory from where the arm is
                 traj_start_err = float(np.max(np.abs(world.q - res.path[0])))
                 plan_stats["escape_end_error_rad"] = traj_start_err
-            r_main = execute(world, traj, scene, tracker, stop_threshold_m=req.stop_threshold_m,
-                             monitor_period_steps=self._monitor_steps(dt))
-            results.append(r_main)
-            T_parts.append(r_main.t if not T_parts else r_main.t[1:])
-            Q_parts.append(r_main.q if not Q_parts else r_main.q[1:])
+            if wait is not None:
+                r_wait = execute(world, wait, scene, tracker, stop_threshold_m=req.stop_threshold_m,
+                                 monitor_period_steps=self._monitor_steps(dt), settle_s=0.0)
+                results.append(r_wait)
+                T_parts.append(r_wait.t)
+                Q_parts.append(r_wait.q)
+            if not results or results[-1].completed:
+                r_main = execute(world, traj, scene, tracker, stop_threshold_m=req.stop_threshold_m,
+                                 monitor_period_steps=self._monitor_steps(dt))
+                results.append(r_main)
+                T_parts.append(r_main.t if not T_parts else r_main.t[1:])
+                Q_parts.append(r_main.q if not Q_parts else r_main.q[1:])
         timings["execute"] = time.perf_counter() - ts
         timings["total"] = time.perf_counter() - t_start
 
@@ -496,6 +518,22 @@ class TPEM:
         self.last_outcome = out
         self._stopped_q = world.q.copy() if status == "stopped" else None
         return out
+
+    def _wait_for_passage(self, scene: PlanningScene, tracker: OracleObstacleTracker, traj: TimedTrajectory,
+                          q0: np.ndarray) -> TimedTrajectory | None:
+        """The shortest hold at ``q0`` (a multiple of ``WAIT_STEP_S``, at most ``MAX_WAIT_S``) after which
+        ``traj`` is certified under the moving obstacles' constant-velocity prediction, the hold itself
+        included; None if there is none (the monitor then stops the arm and the agent replans)."""
+        t0 = self.world.t_exec
+        pred = _prediction(scene, tracker, t0)
+        k_max = int(round(MAX_WAIT_S / WAIT_STEP_S))
+        for k in range(1, k_max + 1):
+            hold = hold_trajectory(q0, k * WAIT_STEP_S, traj)
+            if not check_samples(scene, hold.q, t0 + hold.t, pred).ok:
+                return None                 # standing still is not safe for that long: do not wait
+            if check_samples(scene, traj.q, t0 + hold.duration_s + traj.t, pred).ok:
+                return hold
+        return None
 
     def _monitor_steps(self, dt: float) -> int:
         return max(1, int(math.floor(1.0 / (self.monitor_rate_hz * dt))))

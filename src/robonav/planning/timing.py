@@ -364,6 +364,18 @@ def time_parameterize(waypoints: Sequence[np.ndarray], robot: RobotModel, veloci
                            blend_radii=radii, n_blend_checks=checks)
 
 
+def hold_trajectory(q, duration_s: float, like: TimedTrajectory) -> TimedTrajectory:
+    """Stand still at ``q`` (7,) [rad] for ``duration_s``, sampled at ``like.dt_s`` (limits copied from ``like``)."""
+    dt = float(like.dt_s)
+    n = max(2, int(round(duration_s / dt)) + 1)
+    t = np.arange(n) * dt
+    qq = np.tile(np.asarray(q, dtype=float), (n, 1))
+    z = np.zeros_like(qq)
+    return TimedTrajectory(t=t, q=qq, qd=z, qdd=z.copy(), s=np.zeros(n), sd=np.zeros(n), section=np.zeros(n, dtype=int),
+                           sections=[], duration_s=float(t[-1]), time_optimal_s=float(t[-1]), lower_bound_s=0.0,
+                           v_limit=like.v_limit, a_limit=like.a_limit, velocity_scale=like.velocity_scale, dt_s=dt)
+
+
 def limit_violation(traj: TimedTrajectory, tol: float = 1e-9) -> dict[str, float]:
     """Largest ratio |qd| / v_limit and |qdd| / a_limit over all samples (<= 1 when within limits)."""
     v = float(np.max(np.abs(traj.qd) / traj.v_limit)) if len(traj.qd) else 0.0
