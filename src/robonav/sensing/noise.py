@@ -77,21 +77,22 @@ class DepthNoiseModel:
     # ------------------------------------------------------------------ application
     def apply_depth(self, depth_m: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Noisy copy of an ideal depth image (H, W) [m]; 0 means no return."""
-        z = np.asarray(depth_m, dtype=np.float64)
+        # float32 throughout: the errors modelled are orders of magnitude above its precision
+        z = np.asarray(depth_m, dtype=np.float32)
         valid = np.isfinite(z) & (z >= self.min_range_m) & (z <= self.max_range_m)
-        zc = np.where(valid, z, self.max_range_m * 4.0)  # far stand-in for missing returns
-        disp = self.fb / zc
+        zc = np.where(valid, z, np.float32(self.max_range_m * 4.0))  # far stand-in for missing returns
+        disp = np.float32(self.fb) / zc
 
         shadow = self._stereo_shadow(disp)
         zmax = ndimage.maximum_filter(zc, size=3, mode="nearest")
         zmin = ndimage.minimum_filter(zc, size=3, mode="nearest")
-        edge = (zmax - zmin) > np.maximum(self.edge_jump_m, self.edge_jump_rel * zc)
+        edge = (zmax - zmin) > np.maximum(np.float32(self.edge_jump_m), np.float32(self.edge_jump_rel) * zc)
 
-        white = rng.standard_normal(z.shape)
+        white = rng.standard_normal(z.shape, dtype=np.float32)
         if self.correlation_px > 0:
             white = ndimage.gaussian_filter(white, self.correlation_px, mode="nearest")
             white /= max(float(white.std()), 1e-12)
-        d_noisy = disp + self.subpixel_sigma_px * white
+        d_noisy = disp + np.float32(self.subpixel_sigma_px) * white
         if self.disparity_step_px > 0:
             d_noisy = np.round(d_noisy / self.disparity_step_px) * self.disparity_step_px
         d_noisy = np.maximum(d_noisy, 1e-6)
@@ -100,8 +101,8 @@ class DepthNoiseModel:
             z_noisy = np.round(z_noisy / self.depth_unit_m) * self.depth_unit_m
 
         drop = shadow | ~valid
-        drop |= edge & (rng.random(z.shape) < self.edge_dropout_prob)
-        drop |= rng.random(z.shape) < self.speckle_dropout_prob
+        drop |= edge & (rng.random(z.shape, dtype=np.float32) < self.edge_dropout_prob)
+        drop |= rng.random(z.shape, dtype=np.float32) < self.speckle_dropout_prob
         drop |= (z_noisy < self.min_range_m) | (z_noisy > self.max_range_m)
         return np.where(drop, 0.0, z_noisy).astype(np.float32)
 
@@ -114,7 +115,7 @@ class DepthNoiseModel:
         e = disp - np.arange(w)[None, :]
         shadow = np.zeros(disp.shape, bool)
         # windowed running maximum of e to the right, by doubling (log2(S) steps)
-        run = np.full((h, w), -np.inf)
+        run = np.full((h, w), -np.inf, dtype=e.dtype)
         run[:, :-1] = e[:, 1:]
         span = 1
         while span < S:
