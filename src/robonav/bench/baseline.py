@@ -51,6 +51,7 @@ from ompl import util as ou
 
 from robonav.planning.margins import SafetyMargins
 from robonav.planning.planners.base import path_length, planning_bounds
+from robonav.planning.planners.ompl_planners import JointStateSpace
 from robonav.planning.scene import PlanningScene
 from robonav.world.primitives import Primitive
 
@@ -88,16 +89,7 @@ def build_baseline_scene(primitives: Sequence[Primitive], robot=None) -> Plannin
     return PlanningScene(primitives, robot=robot, margins=ZeroPadding())
 
 
-class _StateValidity(ob.StateValidityChecker):
-    def __init__(self, si, scene: PlanningScene):
-        super().__init__(si)
-        self.scene = scene
-
-    def isValid(self, state) -> bool:  # noqa: N802 (OMPL name)
-        return self.scene.is_valid(np.array([state[j] for j in range(7)]))
-
-
-class DiscreteChecking:
+class DiscreteChecking(JointStateSpace):
     """OMPL space information with a state validity checker on ``scene`` and OMPL's default
     (discrete) motion validator at ``resolution`` x the maximum extent, as MoveIt configures it.
 
@@ -106,49 +98,19 @@ class DiscreteChecking:
 
     def __init__(self, scene: PlanningScene, start: np.ndarray, goals: Sequence[np.ndarray],
                  resolution: float = LONGEST_VALID_SEGMENT_FRACTION):
-        self.scene = scene
         lo, hi = planning_bounds(scene, np.asarray(start, dtype=float), [np.asarray(g, dtype=float) for g in goals])
-        self.space = ob.RealVectorStateSpace(7)
-        b = ob.RealVectorBounds(7)
-        for j in range(7):
-            b.setLow(j, float(lo[j]))
-            b.setHigh(j, float(hi[j]))
-        self.space.setBounds(b)
-        self.si = ob.SpaceInformation(self.space)
-        self.validity = _StateValidity(self.si, scene)
-        self.si.setStateValidityChecker(self.validity)
+        super().__init__(scene, lo, hi)
         self.si.setStateValidityCheckingResolution(float(resolution))
         self.si.setup()   # no motion validator set: OMPL installs its DiscreteMotionValidator
         self.resolution = float(resolution)
-        self._states: list = []
 
     @property
     def segment_rad(self) -> float:
         return self.resolution * float(self.si.getMaximumExtent())
 
-    def state(self, q: np.ndarray):
-        s = self.si.allocState()
-        for j in range(7):
-            s[j] = float(q[j])
-        self._states.append(s)
-        return s
-
     def check_motion(self, qa: np.ndarray, qb: np.ndarray) -> bool:
         """OMPL's discrete motion check of the straight segment qa -> qb."""
         return bool(self.si.checkMotion(self.state(qa), self.state(qb)))
-
-    def path(self, qs: Sequence[np.ndarray]):
-        p = og.PathGeometric(self.si)
-        for q in qs:
-            p.append(self.state(q))
-        return p
-
-    @staticmethod
-    def waypoints(path) -> list[np.ndarray]:
-        return [np.array([path.getState(i)[j] for j in range(7)]) for i in range(path.getStateCount())]
-
-    def close(self) -> None:
-        self._states = []
 
 
 def plan_rrtconnect(checking: DiscreteChecking, start: np.ndarray, goals: Sequence[np.ndarray], seed: int,
@@ -172,13 +134,13 @@ def plan_rrtconnect(checking: DiscreteChecking, start: np.ndarray, goals: Sequen
     if not pdef.hasExactSolution():
         return [], [], f"{PLANNER}: no exact solution within {time_budget_s:.1f} s"
     sol = pdef.getSolutionPath()
-    raw = checking.waypoints(sol)
-    p = checking.path(raw)
+    raw = checking.path_from(sol)
+    p = checking.path_to(raw)
     ps = og.PathSimplifier(checking.si, goal)
     t_end = time.perf_counter() + SIMPLIFY_MAX_TIME_S
     n_end = scene.n_checked + SIMPLIFY_MAX_CHECKS
     ps.simplify(p, ob.PlannerTerminationCondition(lambda: time.perf_counter() >= t_end or scene.n_checked >= n_end))
-    path = checking.waypoints(p)
+    path = checking.path_from(p)
     path[0] = np.asarray(start, dtype=float)
     return path, raw, ""
 

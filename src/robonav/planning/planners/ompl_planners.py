@@ -35,7 +35,9 @@ def _q(state) -> np.ndarray:
     return np.array([state[0], state[1], state[2], state[3], state[4], state[5], state[6]])
 
 
-class _Validity(ob.StateValidityChecker):
+class SceneValidity(ob.StateValidityChecker):
+    """OMPL state validity on a :class:`PlanningScene` (``clearance``: the scene's slack)."""
+
     def __init__(self, si, scene: PlanningScene):
         super().__init__(si)
         self.scene = scene
@@ -56,14 +58,13 @@ class _Motion(ob.MotionValidator):
         return check_segment(self.scene, _q(s1), _q(s2))
 
 
-class _Problem:
-    """One OMPL problem: space, space information, validators, start and goal states."""
+class JointStateSpace:
+    """OMPL's 7-D joint space within ``lo`` .. ``hi`` [rad] and its space information, with the
+    state validity checker on ``scene``; it owns the states it allocates. Subclasses add the motion
+    validator and the checking resolution, then call ``self.si.setup()``."""
 
-    def __init__(self, scene: PlanningScene, start: np.ndarray, goals: Sequence[np.ndarray], seed: int,
-                 bounds: tuple[np.ndarray, np.ndarray] | None = None):
-        # re-seed OMPL's seed generator before anything allocates a random generator
-        ou.RNG.setSeed(int(seed) % 2_000_000_000 + 1)
-        lo, hi = bounds if bounds is not None else planning_bounds(scene, start, goals)
+    def __init__(self, scene: PlanningScene, lo: np.ndarray, hi: np.ndarray):
+        self.scene = scene
         self.space = ob.RealVectorStateSpace(7)
         b = ob.RealVectorBounds(7)
         for j in range(7):
@@ -71,20 +72,9 @@ class _Problem:
             b.setHigh(j, float(hi[j]))
         self.space.setBounds(b)
         self.si = ob.SpaceInformation(self.space)
-        self.validity = _Validity(self.si, scene)
-        self.motion = _Motion(self.si, scene)
+        self.validity = SceneValidity(self.si, scene)
         self.si.setStateValidityChecker(self.validity)
-        self.si.setMotionValidator(self.motion)
-        self.si.setStateValidityCheckingResolution(0.005)
-        self.si.setup()
-        self.pdef = ob.ProblemDefinition(self.si)
-        self._states = []
-        self.pdef.addStartState(self.state(start))
-        self.goal = ob.GoalStates(self.si)
-        for g in goals:
-            self.goal.addState(self.state(g))
-        self.pdef.setGoal(self.goal)
-        self.goals = [np.asarray(g, dtype=float) for g in goals]
+        self._states: list = []
 
     def state(self, q: np.ndarray):
         s = self.si.allocState()
@@ -102,14 +92,36 @@ class _Problem:
             p.append(self.state(q))
         return p
 
+    def close(self) -> None:
+        # the Python wrappers own the states allocated here (freeing them too would double-free)
+        self._states = []
+
+
+class _Problem(JointStateSpace):
+    """One OMPL problem: space, space information, validators, start and goal states."""
+
+    def __init__(self, scene: PlanningScene, start: np.ndarray, goals: Sequence[np.ndarray], seed: int,
+                 bounds: tuple[np.ndarray, np.ndarray] | None = None):
+        # re-seed OMPL's seed generator before anything allocates a random generator
+        ou.RNG.setSeed(int(seed) % 2_000_000_000 + 1)
+        lo, hi = bounds if bounds is not None else planning_bounds(scene, start, goals)
+        super().__init__(scene, lo, hi)
+        self.motion = _Motion(self.si, scene)
+        self.si.setMotionValidator(self.motion)
+        self.si.setStateValidityCheckingResolution(0.005)
+        self.si.setup()
+        self.pdef = ob.ProblemDefinition(self.si)
+        self.pdef.addStartState(self.state(start))
+        self.goal = ob.GoalStates(self.si)
+        for g in goals:
+            self.goal.addState(self.state(g))
+        self.pdef.setGoal(self.goal)
+        self.goals = [np.asarray(g, dtype=float) for g in goals]
+
     def goal_index(self, q_end: np.ndarray) -> int | None:
         d = [float(np.max(np.abs(q_end - g))) for g in self.goals]
         k = int(np.argmin(d))
         return k if d[k] < 1e-6 else None
-
-    def close(self) -> None:
-        # the Python wrappers own the states allocated here (freeing them too would double-free)
-        self._states = []
 
 
 def _terminator(deadline: float, scene: PlanningScene, max_checks: int | None) -> Callable[[], bool]:
