@@ -34,6 +34,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Sequence
 
+import mujoco
 import numpy as np
 
 from robonav.execution.executor import STOP_THRESHOLD_M, ExecutionResult, execute
@@ -95,11 +96,10 @@ ALTERNATE_GRASP_TURNS_RAD = (math.pi / 2, -math.pi / 2, math.pi, math.pi / 4, -m
 
 def turned_about_vertical(quat_wxyz, angle_rad: float) -> np.ndarray:
     """``quat_wxyz`` rotated by ``angle_rad`` about the base frame's z axis (wxyz)."""
-    turn = np.array([math.cos(angle_rad / 2), 0.0, 0.0, math.sin(angle_rad / 2)])
-    w1, x1, y1, z1 = turn
-    w2, x2, y2, z2 = np.asarray(quat_wxyz, dtype=float)
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, np.array([math.cos(angle_rad / 2), 0.0, 0.0, math.sin(angle_rad / 2)]),
+                       np.asarray(quat_wxyz, dtype=float))
+    return out
 
 
 #: rate of the waypoints a trajectory is reported with [Hz]: a JointTrajectory for the real Gen3's
