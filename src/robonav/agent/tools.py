@@ -47,64 +47,24 @@ def compact_objects(report: dict) -> list[dict]:
 class EnvTool:
     """a_env: perceive the world with the arm at ``q``.
 
-    Views are fused in a ``robonav.perception.scene_map.SceneMap``: the obstacles handed to planning are the detected objects plus the space no
-    view has seen yet (behind the arm or behind objects) as box obstacles, so unseen space is
-    never planned through; objects seen earlier and hidden now by the arm are kept.
+    Views are fused in a ``robonav.perception.scene_map.SceneMap``: the obstacles handed to
+    planning are the detected objects plus the space no view has seen yet (the arm's shadow) as
+    box obstacles, so unseen space is never planned through; objects seen earlier and hidden now
+    by the arm, or that the arm now stands next to, are kept.
     ``unknown_space=False`` plans on the detections alone (an ablation).
-
-    Guard against an arm that stands next to a known object (after an observe move or a stop):
-    the arm then hides or cuts the object in the image and the SceneMap frees the columns near the
-    robot, so the object may vanish from the map or come back as a smaller, misplaced fit. An
-    object of an earlier view that no current object matches (centre within ``MATCH_M``) and that
-    lies within ``ARM_NEAR_M`` of the robot now is kept (id ``k...``): what the arm is next to has
-    not moved away (static scene; moving obstacles are tracked by TPEM from the simulator).
     """
-
-    MATCH_M = 0.05
-    ARM_NEAR_M = 0.10
 
     def __init__(self, world, detector: str = "geometric", noise: bool = True, seed: int = 0,
                  unknown_space: bool = True):
         self.world, self.detector, self.noise, self.seed = world, detector, noise, int(seed)
         self.calls = 0
         self.scene_map = SceneMap() if unknown_space else None
-        self.kept_near_arm: list[str] = []
-        self._robot = None
 
     def obstacles(self, perception, q) -> list:
         """Planning obstacles after this view (detections, plus unknown space when fused)."""
         if self.scene_map is None:
             return list(perception.primitives)
-        q = np.asarray(q, dtype=float)
-        prev = [o for o in self.scene_map.objects if not o.id.startswith("u")]
-        self.scene_map.update(perception, q)
-        self._keep_objects_near_arm(prev, q)
-        return list(self.scene_map.obstacles)
-
-    def _keep_objects_near_arm(self, prev, q) -> None:
-        from dataclasses import replace
-
-        from robonav.perception.visibility import _robot_distance, drop_explained, unknown_primitives
-        from robonav.robot.model import load_robot
-
-        sm = self.scene_map
-        lost = [o for o in prev if not any(np.linalg.norm(np.asarray(o.position[:2]) - np.asarray(c.position[:2])) < self.MATCH_M
-                                           for c in sm.objects)]
-        if not lost:
-            return
-        self._robot = self._robot or load_robot()
-        keep = []
-        for o in lost:
-            r = max(float(o.dims[0]), float(o.dims[1]) if o.shape == "box" else float(o.dims[0])) / (2 if o.shape == "box" else 1)
-            c = np.asarray(o.position, dtype=float)
-            pts = np.array([c + np.array([dx, dy, dz]) for dx in (-r, 0.0, r) for dy in (-r, 0.0, r)
-                            for dz in (0.0, 0.5 * o.height, o.height)])
-            if float(np.min(_robot_distance(self._robot, q, pts))) < self.ARM_NEAR_M:
-                keep.append(o if o.id.startswith("k") else replace(o, id=f"k{sm.views}_{o.id}"))
-        if keep:
-            sm.objects = sm.objects + keep
-            sm.unknown = unknown_primitives(drop_explained(sm.columns, sm.objects))
-            self.kept_near_arm += [o.id for o in keep]
+        return list(self.scene_map.update(perception, np.asarray(q, dtype=float)))
 
     def __call__(self, q, goal_xyz):
         from robonav.perception import perceive
@@ -130,8 +90,6 @@ class EnvTool:
         }
         if self.scene_map is not None:
             out["unknown_space"] = self.scene_map.summary()
-            if self.kept_near_arm:
-                out["unknown_space"]["kept_near_arm"] = list(self.kept_near_arm)
         return p, rep, out, dt, obstacles
 
 

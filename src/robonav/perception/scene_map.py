@@ -6,7 +6,8 @@ Each new view (a :class:`robonav.perception.pipeline.Perception` taken with the 
   other's footprint) keeps the estimate from the view that saw more of its points: the arm may cover part of it now;
 * objects detected now replace what was known of their surroundings;
 * an object detected in an earlier view and hidden now (its support column is unknown in the
-  current view) is kept: the arm moved in front of it, it did not vanish;
+  current view) or within ``ARM_NEAR_M`` of the robot is kept: the arm moved in front of it or
+  next to it, it did not vanish;
 * the unknown space is what no view has seen: the intersection of every view's hidden columns
   (see :mod:`robonav.perception.visibility`), minus the columns that the known objects explain.
 
@@ -27,13 +28,19 @@ from __future__ import annotations
 import numpy as np
 from scipy.ndimage import binary_dilation
 
-from robonav.perception.visibility import (ROBOT_EXCLUSION_M, ROBOT_VOLUME_M, HiddenColumns, drop_explained,
-                                          hidden_columns, unknown_primitives)
+from robonav.perception.visibility import (ROBOT_EXCLUSION_M, ROBOT_VOLUME_M, HiddenColumns, _robot_distance,
+                                          drop_explained, hidden_columns, unknown_primitives)
+from robonav.robot.model import load_robot
 from robonav.world.primitives import Primitive
 
 
 #: Two detections in different views are the same object when their support centres are this close [m].
 SAME_OBJECT_M = 0.06
+#: An object of an earlier view that no current detection matches is kept when it lies this close
+#: to the robot [m]: an arm next to an object hides or cuts it in the image (it may vanish or come
+#: back as a smaller, misplaced fit), and what the arm stands next to has not moved away (static
+#: objects; moving ones are tracked by TPEM).
+ARM_NEAR_M = 0.10
 #: The robot mask is grown by this many pixels before it counts as the occluder (edge pixels).
 ROBOT_SHADOW_DILATION_PX = 4
 
@@ -54,6 +61,14 @@ class SceneMap:
         nx, ny = columns.height_m.shape
         return float(columns.height_m[i, j]) if 0 <= i < nx and 0 <= j < ny else 0.0
 
+    def _near_robot(self, o: Primitive, q) -> bool:
+        """Any of 27 points of ``o``'s bounding cylinder (centre, edges; bottom, middle, top) lies
+        within ``ARM_NEAR_M`` of the robot at ``q``."""
+        r = max(o.dims[0], o.dims[1]) / 2 if o.shape == "box" else o.dims[0]
+        c = np.asarray(o.position, dtype=float)
+        pts = np.array([c + (dx, dy, dz) for dx in (-r, 0.0, r) for dy in (-r, 0.0, r) for dz in (0.0, 0.5 * o.height, o.height)])
+        return float(np.min(_robot_distance(self.robot or load_robot(), np.asarray(q, float), pts))) < ARM_NEAR_M
+
     def update(self, perception, q) -> list[Primitive]:
         """Fuse one view; returns the obstacles for planning."""
         f = perception.frame
@@ -72,7 +87,7 @@ class SceneMap:
                 if o.points > current[match].points:
                     current[match] = _renamed(o, current[match].id)
                 continue
-            if self._column_height(now, o.position) >= 0.5 * o.height:
+            if self._column_height(now, o.position) >= 0.5 * o.height or self._near_robot(o, q):
                 kept.append(o if o.id.startswith("k") else _renamed(o, f"k{self.views}_{o.id}"))
         self.objects = current + kept
         self.columns = now if self.columns is None else self.columns.intersect(now)
