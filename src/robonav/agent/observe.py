@@ -30,6 +30,8 @@ import re
 
 import numpy as np
 
+from robonav.perception.visibility import is_unknown_space
+
 OBSERVE_NEAR_M = 0.15
 DEFAULT_MAX_OBSERVES = 2
 OBSERVE_PLANNER = "RRTConnect"
@@ -50,15 +52,11 @@ VIEWPOINT_KEEPOUT_M = 0.15
 SEGMENT_SAMPLES = 24
 
 
-def is_unknown(p) -> bool:
-    return str(getattr(p, "label", "")).startswith("unknown space")
-
-
 def unknown_near(primitives, goal_xyz, tcp_xyz=None, radius_m: float = OBSERVE_NEAR_M) -> list:
     """The unknown-space boxes within ``radius_m`` of the goal or of the segment TCP -> goal."""
     from robonav.memory.descriptor import obstacle_distance
 
-    unknown = [p for p in primitives if is_unknown(p)]
+    unknown = [p for p in primitives if is_unknown_space(p)]
     if not unknown:
         return []
     g = np.asarray(goal_xyz, dtype=float).reshape(3)
@@ -75,7 +73,7 @@ def goal_inside_known(primitives, goal_xyz, within_m: float) -> bool:
     """The goal lies inside (or within ``within_m`` of) a perceived object: no observe move helps."""
     from robonav.memory.descriptor import obstacle_distance
 
-    known = [p for p in primitives if not is_unknown(p)]
+    known = [p for p in primitives if not is_unknown_space(p)]
     return bool(known) and float(obstacle_distance(np.asarray(goal_xyz, dtype=float).reshape(1, 3), known)[0]) < within_m
 
 
@@ -87,7 +85,7 @@ def unknown_named(primitives, message: str | None) -> list:
     if not message:
         return []
     ids = set(_NAMED.findall(str(message)))
-    return [p for p in primitives if is_unknown(p) and p.id in ids]
+    return [p for p in primitives if is_unknown_space(p) and p.id in ids]
 
 
 def away_sign(near, goal_xyz) -> float:
@@ -104,7 +102,7 @@ def viewpoints(near, goal_xyz, primitives=(), tcp_xyz=None) -> list[np.ndarray]:
     from robonav.memory.descriptor import obstacle_distance
 
     s = away_sign(near, goal_xyz)
-    known = [p for p in primitives if not is_unknown(p)]
+    known = [p for p in primitives if not is_unknown_space(p)]
     g = np.asarray(goal_xyz, dtype=float)
     out = []
     for x, y, z in VIEWPOINTS:

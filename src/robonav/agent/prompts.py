@@ -21,6 +21,7 @@ import json
 
 from robonav.agent.decision import MARGIN_MAX, STRATEGIES, VELOCITY_MAX, VELOCITY_MIN
 from robonav.agent.state import AgentState, sanitize_text
+from robonav.perception.visibility import is_unknown_space
 
 MAX_OBJECTS_IN_PROMPT = 12
 MAX_HISTORY_IN_PROMPT = 8
@@ -101,7 +102,7 @@ def decision_input(state: AgentState, allowed: tuple[str, ...], planners: tuple[
         "safe_to_move": s.safe_to_move if s else None,
         "workspace_summary": sanitize_text(s.workspace_summary, 200) if s else None,
         "objects": objects_for_prompt(state.report, max_objects),
-        "unknown_space_boxes": sum(1 for p in state.primitives if str(getattr(p, "label", "")).startswith("unknown space")),
+        "unknown_space_boxes": sum(1 for p in state.primitives if is_unknown_space(p)),
         "observe_moves_taken": state.observes,
         "memory_available": memory_available,
         "memory_hits": memory_for_prompt(state),

@@ -54,6 +54,11 @@ HEIGHT_QUANTUM_M = 0.06
 UNKNOWN_LABEL = "unknown space (hidden from the camera)"
 
 
+def is_unknown_space(p) -> bool:
+    """``p`` is an unknown-space box made here (not a detected object)."""
+    return str(getattr(p, "label", "")).startswith("unknown space")
+
+
 @dataclass(frozen=True)
 class HiddenColumns:
     """``height_m`` (nx, ny): unknown height of each column (0 = its floor is visible); cell
