@@ -46,6 +46,8 @@ from robonav.world.primitives import Primitive
 #: Pairs up to this far beyond their requirement are reported with their distance [m]; the
 #: conservative advancement never steps further than this on any robot point.
 LOOKAHEAD_M = 0.05
+#: Proxy pairs farther than this beyond their requirement are not refined (see ``refine_below_m``) [m].
+REFINE_BELOW_M = 0.02
 #: Joint-limit tolerance for states handed in from outside (a measured, stopped arm) [rad].
 LIMIT_TOL_RAD = 1e-6
 OBSTACLE_PREFIX = "obs:"
@@ -280,6 +282,11 @@ class PlanningScene:
         self.check_time_s = 0.0
         #: CA stagnation threshold [m] (see robonav.planning.validation); planning raises it.
         self.min_advance_m = 1e-4
+        #: A proxy pair is refined to the real geoms' distance only below this slack [m]; above it
+        #: the proxy's (smaller, still valid) slack is used: refinement only lengthens a CA step.
+        self.refine_below_m = min(REFINE_BELOW_M, self.lookahead_m)
+        #: Where check_segment logs what it certifies (robonav.planning.validation.CertifiedSegments), or None.
+        self.certified_log: dict | None = None
 
     # ------------------------------------------------------------------ building
     def _build_xml(self, prims: Sequence[Primitive], robot_xml_path) -> str:
@@ -397,6 +404,7 @@ class PlanningScene:
         """
         m = self.model
         changed = False
+        self._changed()
         for p in primitives:
             i = self._obstacle_index[p.id]
             o = self.obstacles[i]
@@ -414,6 +422,7 @@ class PlanningScene:
 
     def set_obstacle_positions(self, positions: dict[int, np.ndarray]) -> None:
         """Fast path for prediction: move obstacles (by index) to support points [m], sigma unchanged."""
+        self._changed()
         for i, pos in positions.items():
             self.model.body_pos[self.obstacles[i].body_id] = pos
 
@@ -444,8 +453,15 @@ class PlanningScene:
     def _set_q(self, q: np.ndarray) -> None:
         self._qpos[:7] = q
 
+    def _changed(self) -> None:
+        """Something that certificates depend on changed: drop the log of certified segments."""
+        log = getattr(self, "certified_log", None)
+        if log:
+            log.clear()
+
     def _build_pair_table(self) -> None:
         """(a, b) -> (requirement, real a or -1 when exact, real b, rate code, obstacle) per pair."""
+        self._changed()
         table = {}
         role, real, code, req = self._role, self._real, self._code, self._req
         refine = self._refine
@@ -461,21 +477,33 @@ class PlanningScene:
         self._pairs = table
 
     def evaluate(self, q: np.ndarray):
-        """Collision pass at ``q`` (timed: adds to ``check_time_s``); see :meth:`_evaluate`.
+        """Collision pass at ``q`` with exact slacks (timed: adds to ``check_time_s``); see :meth:`_evaluate`.
 
         Serialised by a lock: OMPL's PRM calls back from two threads, and MuJoCo releases the
         interpreter lock inside ``mj_collision``, so the one MjData must be guarded."""
         with self._lock:
             t0 = _perf()
-            r = self._evaluate(q)
+            r = self._evaluate(q, self.lookahead_m)
             self.check_time_s += _perf() - t0
         return r
 
-    def _evaluate(self, q: np.ndarray):
+    def certificate(self, q: np.ndarray):
+        """Collision pass at ``q`` for conservative advancement: like :meth:`evaluate`, but a proxy
+        pair (see the module doc) farther than ``refine_below_m`` beyond its requirement keeps its
+        proxy's slack, a lower bound of the exact one (exact below ``refine_below_m``): every
+        certificate derived from it is valid, and the refinement it skips could only lengthen a step."""
+        with self._lock:
+            t0 = _perf()
+            r = self._evaluate(q, self.refine_below_m)
+            self.check_time_s += _perf() - t0
+        return r
+
+    def _evaluate(self, q: np.ndarray, refine_below: float):
         """Collision pass at ``q``: lists ``(slack, code, obstacle)`` of the reported pairs.
 
         ``slack`` = exact distance minus the pair's requirement [m] (negative: violation), for every
-        pair within ``lookahead_m`` of its requirement; ``None`` when no pair is that close.
+        pair within ``lookahead_m`` of its requirement (proxy pairs: exact below ``refine_below``,
+        their proxy's smaller slack above); ``None`` when no pair is that close.
         ``code`` indexes :meth:`LeverArms.rates`; ``obstacle`` is the obstacle index, -1 for self
         pairs, -2 for the floor. Several entries may belong to one pair.
         """
@@ -484,26 +512,26 @@ class PlanningScene:
         mujoco.mj_kinematics(m, d)
         mujoco.mj_collision(m, d)
         self.n_checked += 1
-        n = d.ncon
-        if n == 0:
+        if not d.ncon:
             return None
         con = d.contact
         pairs = self._pairs
-        la = self.lookahead_m
         slack, code, obstacle = [], [], []
         done = None
-        for (a, b), dist in zip(con.geom[:n].tolist(), con.dist[:n].tolist()):
-            req, ra, rb, c, o = pairs[(a, b)]
+        for key, dist in zip(map(tuple, con.geom.tolist()), con.dist.tolist()):
+            req, ra, rb, c, o = pairs[key]
             s = dist - req
-            if ra >= 0 and s < la:
+            if ra >= 0 and s < refine_below:
+                # a proxy pair close enough to matter: the real geoms' exact distance (a proxy
+                # encloses its geom, so the proxy's slack is a valid, smaller value otherwise)
                 if done is None:
                     done = {}
-                key = (ra, rb)
-                if key in done:
-                    s = done[key]
+                rk = (ra, rb)
+                if rk in done:
+                    s = done[rk]
                 else:
-                    s = mujoco.mj_geomDistance(m, d, ra, rb, req + la, None) - req
-                    done[key] = s
+                    s = mujoco.mj_geomDistance(m, d, ra, rb, req + refine_below, None) - req
+                    done[rk] = s
             slack.append(s)
             code.append(c)
             obstacle.append(o)
@@ -520,11 +548,13 @@ class PlanningScene:
         return float(min(self.lookahead_m, min(r[0])))
 
     def is_valid(self, q: np.ndarray) -> bool:
-        """Joint limits, self-collision, floor and every inflated obstacle (slack >= 0)."""
+        """Joint limits, self-collision, floor and every inflated obstacle (slack >= 0).
+
+        From :meth:`certificate` (what it leaves unrefined is positive either way)."""
         q = np.asarray(q, dtype=float)
         if not self.within_limits(q):
             return False
-        r = self.evaluate(q)
+        r = self.certificate(q)
         return r is None or min(r[0]) >= 0.0
 
     def clearance(self, q: np.ndarray) -> float:

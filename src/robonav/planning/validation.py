@@ -26,6 +26,8 @@ obstacles along their predicted (constant-velocity) paths, adding their speed to
 
 from __future__ import annotations
 
+from collections import deque
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
@@ -41,6 +43,9 @@ MIN_ADVANCE_M = 1e-4
 PLANNING_MIN_ADVANCE_M = 2e-3
 #: CA gives up on a single motion after this many states (it then rejects it).
 MAX_STATES_PER_MOTION = 20000
+#: Near a segment end the uncertified threshold shrinks to this fraction of the travel left to the
+#: end (see :func:`check_segment`), never below ``MIN_ADVANCE_M``.
+APPROACH_FRACTION = 0.1
 
 
 @dataclass(frozen=True)
@@ -111,6 +116,30 @@ class _Tally:
             reason="" if ok else (reason or self.reason or "uncertified"))
 
 
+class CertifiedSegments:
+    """Segments :func:`check_segment` certified while recording on a scene, with the smallest slack
+    and obstacle clearance seen at their checked states: :func:`validate_path` does not certify
+    them again (same scene, nothing moved: the log is dropped when the scene changes).
+
+    Keys are the exact bytes of both end configurations, so only the very segment that was
+    certified is skipped."""
+
+    def __init__(self):
+        self.segments: dict[tuple[bytes, bytes], tuple[float, float]] = {}
+
+    @contextmanager
+    def recording(self, scene: PlanningScene):
+        prev = scene.certified_log
+        scene.certified_log = self.segments
+        try:
+            yield self
+        finally:
+            scene.certified_log = prev
+
+    def get(self, qa: np.ndarray, qb: np.ndarray) -> tuple[float, float] | None:
+        return self.segments.get((qa.tobytes(), qb.tobytes()))
+
+
 def _step(r, rates: list, rmax: float, la: float) -> tuple[float, float]:
     """(min slack, certified parameter step) for one evaluation under per-code ``rates``."""
     ds = la / rmax
@@ -134,6 +163,18 @@ def check_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _
 
     ``speed_bound_mps`` * ``duration_s``: extra travel of the obstacles during the segment (for
     timed checks against moving obstacles); 0 for geometric paths.
+
+    Order (coarse to fine): the end state, the start state, then the middle of the largest part
+    of the segment not yet certified, and so on; every evaluated state certifies the parameter
+    interval ``[s - ds, s + ds]`` on *both* sides of it (the travel bound does not depend on the
+    direction). A blocked segment is usually rejected after a few states, and a state's certificate
+    is used twice as far as by a one-directional sweep.
+
+    Rejection as uncertified (see ``MIN_ADVANCE_M``): a state whose certified travel is below the
+    scene's ``min_advance_m``, except within ``APPROACH_FRACTION`` of that travel of a segment end,
+    where the threshold shrinks in proportion to the travel left to the end (down to
+    ``MIN_ADVANCE_M``): a motion into (or out of) a configuration with little slack, such as a
+    tight goal, is certified by states that get closer to it geometrically, not refused.
     """
     qa = np.asarray(qa, dtype=float)
     qb = np.asarray(qb, dtype=float)
@@ -147,41 +188,67 @@ def check_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _
     rates_v = scene.levers.rates(np.abs(dq)) + speed_bound_mps * duration_s
     rmax = float(rates_v.max())
     la = scene.lookahead_m
-    ev = scene.evaluate
+    ev = scene.certificate
     if rmax <= 0.0:
         r = ev(qa)
         ms = tally.take(scene, r, qa) if tally is not None else (la if r is None else min(r[0]))
         return ms >= 0.0
     rates = rates_v.tolist()
-    # end state first (cheap rejection), and the interval it certifies
-    r = ev(qb)
-    if tally is not None:
-        tally.take(scene, r, qb)
-    ms, ds = _step(r, rates, rmax, la)
-    if ms < 0.0:
-        return False
-    s_end = 1.0 - ds
-    s = 0.0
-    n = 0
-    while s < s_end:
-        q = qa + s * dq
+    log = scene.certified_log if speed_bound_mps * duration_s == 0.0 else None
+    if log is not None and tally is None:
+        tally = _Tally()          # the log keeps the smallest slack / clearance of what it certifies
+
+    def certified(s: float, q: np.ndarray):
+        """Certified half-width around parameter ``s`` (None: the state violates a requirement)."""
         r = ev(q)
         if tally is not None:
             tally.take(scene, r, q)
         ms, ds = _step(r, rates, rmax, la)
-        if ms < 0.0:
+        return None if ms < 0.0 else ds
+
+    db = certified(1.0, qb)
+    if db is None:
+        return False
+    da = certified(0.0, qa)
+    if da is None:
+        return False
+    gaps = deque()
+    if da < 1.0 - db:
+        gaps.append((da, 1.0 - db))
+    else:
+        _log(log, qa, qb, tally, la)
+        return True
+    n = 2
+    while gaps:
+        lo, hi = gaps.popleft()
+        s = 0.5 * (lo + hi)
+        q = qa + s * dq
+        ds = certified(s, q)
+        if ds is None:
             return False
-        if ds * rmax < min_adv:
-            if tally is not None and not tally.reason:
-                tally.reason, tally.bad_q = "uncertified", q
-            return False
-        s += ds
         n += 1
+        travel = ds * rmax
+        if travel < min_adv:
+            to_end = min(s, 1.0 - s) * rmax
+            if travel < max(MIN_ADVANCE_M, APPROACH_FRACTION * to_end) or to_end * APPROACH_FRACTION >= min_adv:
+                if tally is not None and not tally.reason:
+                    tally.reason, tally.bad_q = "uncertified", q
+                return False
         if n > MAX_STATES_PER_MOTION:
             if tally is not None and not tally.reason:
                 tally.reason, tally.bad_q = "uncertified", q
             return False
+        if lo < s - ds:
+            gaps.append((lo, s - ds))
+        if s + ds < hi:
+            gaps.append((s + ds, hi))
+    _log(log, qa, qb, tally, la)
     return True
+
+
+def _log(log, qa, qb, tally, la) -> None:
+    if log is not None:
+        log[(qa.tobytes(), qb.tobytes())] = (min(tally.min_slack, la), min(tally.min_clear, la))
 
 
 def check_curve(scene: PlanningScene, fn: Callable[[float], np.ndarray], deriv_bound: np.ndarray,
@@ -203,7 +270,7 @@ def check_curve(scene: PlanningScene, fn: Callable[[float], np.ndarray], deriv_b
             if tally is not None and not tally.reason:
                 tally.reason, tally.bad_q = "limits", q
             return False
-        r = scene.evaluate(q)
+        r = scene.certificate(q)
         if tally is not None:
             tally.take(scene, r, q)
         if rmax <= 0.0:
@@ -224,8 +291,12 @@ def check_curve(scene: PlanningScene, fn: Callable[[float], np.ndarray], deriv_b
             return True
 
 
-def validate_path(scene: PlanningScene, path: Sequence[np.ndarray]) -> ValidationReport:
-    """Validate a piecewise-linear joint path (waypoints (N, 7) [rad]) with the CA guarantee."""
+def validate_path(scene: PlanningScene, path: Sequence[np.ndarray],
+                  certified: CertifiedSegments | None = None) -> ValidationReport:
+    """Validate a piecewise-linear joint path (waypoints (N, 7) [rad]) with the CA guarantee.
+
+    ``certified``: segments certified already in this scene (:class:`CertifiedSegments`), taken
+    as they are (their smallest slack / clearance enter the report)."""
     tally = _Tally()
     Q = [np.asarray(q, dtype=float) for q in path]
     if len(Q) == 0:
@@ -234,6 +305,11 @@ def validate_path(scene: PlanningScene, path: Sequence[np.ndarray]) -> Validatio
         ok = check_segment(scene, Q[0], Q[0], tally)
         return tally.report(ok, scene, 0, Q[0])
     for i in range(len(Q) - 1):
+        known = certified.get(Q[i], Q[i + 1]) if certified is not None else None
+        if known is not None:
+            tally.min_slack = min(tally.min_slack, known[0])
+            tally.min_clear = min(tally.min_clear, known[1])
+            continue
         if not check_segment(scene, Q[i], Q[i + 1], tally):
             return tally.report(False, scene, i, Q[i])
     return tally.report(True, scene)
@@ -282,7 +358,7 @@ def check_samples(scene: PlanningScene, Q: np.ndarray, t: np.ndarray | None = No
     if N - start == 1:
         if moving:
             scene.set_obstacle_positions(prediction.at(float(t[start])))
-        r = scene.evaluate(Qs[0])
+        r = scene.certificate(Qs[0])
         ms = tally.take(scene, r, Qs[0])
         return tally.report(ms >= 0.0, scene, start, Qs[0])
     absd = np.abs(np.diff(Qs, axis=0))                      # (M, 7)
@@ -299,7 +375,7 @@ def check_samples(scene: PlanningScene, Q: np.ndarray, t: np.ndarray | None = No
         while k < last:
             if moving:
                 scene.set_obstacle_positions(prediction.at(float(t[start + k])))
-            r = scene.evaluate(Qs[k])
+            r = scene.certificate(Qs[k])
             ms = tally.take(scene, r, Qs[k])
             if ms < 0.0:
                 return tally.report(False, scene, start + k, Qs[k])
@@ -327,7 +403,7 @@ def check_samples(scene: PlanningScene, Q: np.ndarray, t: np.ndarray | None = No
         # reached the last sample exactly: evaluate it
         if moving:
             scene.set_obstacle_positions(prediction.at(float(t[start + last])))
-        r = scene.evaluate(Qs[last])
+        r = scene.certificate(Qs[last])
         ms = tally.take(scene, r, Qs[last])
         return tally.report(ms >= 0.0, scene, start + last, Qs[last])
     finally:
