@@ -14,7 +14,11 @@
 3. OMPL ``reduceVertices`` again (skipped with ``preserve_clearance``), then a pass that drops any
    waypoint whose neighbours connect directly (with the clearance rule if asked).
 
-Budgets are counts of collision passes, so the result depends on the seed, not the machine.
+Budgets are counts of collision passes, so the result depends on the seed, not the machine. The
+shortcut budget scales with what the search cost (:func:`shortcut_budget`): an easy query is not
+charged 3,000 passes of shortcutting, and a path that is already nearly straight in joint space
+(length at most ``SHORT_PATH_RATIO`` times the start-goal distance) gets no random shortcuts, only
+the vertex reductions.
 """
 
 from __future__ import annotations
@@ -28,18 +32,34 @@ from robonav.planning.ompl_space import JointProblem
 from robonav.planning.scene import PlanningScene
 from robonav.planning.validation import _Tally, check_segment
 
-#: Collision passes the shortcutting may spend.
+#: Collision passes the shortcutting may spend (at most).
 SHORTCUT_MAX_CHECKS = 3000
+#: ... and at least, whatever the search cost.
+SHORTCUT_MIN_CHECKS = 300
+#: Shortcut passes per collision pass of the search (the budget scales with the query's difficulty).
+SHORTCUT_PER_SEARCH_CHECK = 1.0
+#: The random shortcuts stop after this many failures in a row (roboplan's convergence count).
+SHORTCUT_MAX_FAILS = 20
+#: A path at most this much longer than the straight start-goal distance gets no random shortcuts.
+SHORT_PATH_RATIO = 1.2
 
 
-def _seg_clear(scene: PlanningScene, a, b) -> tuple[bool, float]:
+def shortcut_budget(search_checks: int) -> int:
+    """Collision passes the shortcutting may spend after a search that cost ``search_checks``."""
+    return int(min(SHORTCUT_MAX_CHECKS, max(SHORTCUT_MIN_CHECKS, SHORTCUT_PER_SEARCH_CHECK * search_checks)))
+
+
+def _seg_clear(scene: PlanningScene, a, b, need_clearance: bool = True) -> tuple[bool, float]:
+    if not need_clearance:
+        return check_segment(scene, a, b), 0.0
     t = _Tally()
     ok = check_segment(scene, a, b, t)
     return ok, (t.min_clear if t.n else scene.lookahead_m)
 
 
 def shortcut_path(scene: PlanningScene, path, seed: int, deadline: float, preserve_clearance: bool = False,
-                  keep_m: float = 0.0, max_checks: int = SHORTCUT_MAX_CHECKS) -> list[np.ndarray]:
+                  keep_m: float = 0.0, max_checks: int = SHORTCUT_MAX_CHECKS,
+                  max_fails: int = SHORTCUT_MAX_FAILS) -> list[np.ndarray]:
     """Random point-to-point shortcuts (see module doc); returns a valid path."""
     rng = np.random.default_rng([int(seed), 0x5C])
     P = [np.asarray(q, dtype=float) for q in path]
@@ -52,7 +72,7 @@ def shortcut_path(scene: PlanningScene, path, seed: int, deadline: float, preser
     def accept(c_new, c_old) -> bool:
         return (not preserve_clearance) or c_new >= c_old - 1e-6 or c_new >= keep_m
 
-    while len(P) > 2 and fails < 40 and time.perf_counter() < deadline and scene.n_checked - n0 < max_checks:
+    while len(P) > 2 and fails < max_fails and time.perf_counter() < deadline and scene.n_checked - n0 < max_checks:
         lengths = np.array([np.linalg.norm(b - a) for a, b in zip(P[:-1], P[1:])])
         cum = np.concatenate([[0.0], np.cumsum(lengths)])
         s1, s2 = np.sort(rng.uniform(0.0, cum[-1], 2))
@@ -66,7 +86,7 @@ def shortcut_path(scene: PlanningScene, path, seed: int, deadline: float, preser
         if np.linalg.norm(qb - qa) >= s2 - s1 - 1e-9:
             fails += 1
             continue
-        ok, c_new = _seg_clear(scene, qa, qb)
+        ok, c_new = _seg_clear(scene, qa, qb, preserve_clearance)
         if ok and accept(c_new, min(clear[i:j + 1])):
             c_a = _seg_clear(scene, P[i], qa)[1] if preserve_clearance else 0.0
             c_b = _seg_clear(scene, qb, P[j + 1])[1] if preserve_clearance else 0.0
@@ -78,7 +98,7 @@ def shortcut_path(scene: PlanningScene, path, seed: int, deadline: float, preser
     # drop waypoints whose neighbours connect directly
     k = 1
     while k < len(P) - 1 and time.perf_counter() < deadline and scene.n_checked - n0 < 2 * max_checks:
-        ok, c_new = _seg_clear(scene, P[k - 1], P[k + 1])
+        ok, c_new = _seg_clear(scene, P[k - 1], P[k + 1], preserve_clearance)
         if ok and accept(c_new, min(clear[k - 1], clear[k])):
             P = P[:k] + P[k + 1:]
             clear = clear[:k - 1] + [c_new] + clear[k + 1:]
@@ -102,14 +122,20 @@ def ompl_reduce(scene: PlanningScene, path, seed: int) -> list[np.ndarray]:
 
 
 def simplify_path(scene: PlanningScene, path, deadline: float, seed: int, preserve_clearance: bool = False,
-                  keep_m: float = 0.0, max_checks: int = SHORTCUT_MAX_CHECKS) -> list[np.ndarray]:
-    """The full simplification (see module doc)."""
+                  keep_m: float = 0.0, max_checks: int | None = None) -> list[np.ndarray]:
+    """The full simplification (see module doc); ``max_checks``: the shortcut budget (default
+    ``SHORTCUT_MAX_CHECKS``)."""
     P = [np.asarray(q, dtype=float) for q in path]
     if len(P) < 3:
         return P
+    if max_checks is None:
+        max_checks = SHORTCUT_MAX_CHECKS
     if not preserve_clearance:
         P = ompl_reduce(scene, P, seed)
-    P = shortcut_path(scene, P, seed, deadline, preserve_clearance, keep_m, max_checks)
+    straight = float(np.linalg.norm(P[-1] - P[0]))
+    length = float(sum(np.linalg.norm(b - a) for a, b in zip(P[:-1], P[1:])))
+    if length > SHORT_PATH_RATIO * straight:
+        P = shortcut_path(scene, P, seed, deadline, preserve_clearance, keep_m, max_checks)
     if not preserve_clearance and len(P) > 2:
         P = ompl_reduce(scene, P, seed + 1)
     return P

@@ -3,13 +3,21 @@
 ``plan(start, goal_configs, scene, time_budget, seed, planner=...)`` runs, for every planner:
 
 1. input checks: the start must be valid (else ``invalid_start``); goal configurations that are
-   invalid in the scene are dropped (none left: ``invalid_goal``);
+   invalid in the scene are dropped (none left: ``invalid_goal``); so are *goal screening*
+   valid goals (and starts) closer than ``MIN_ADVANCE_M`` (0.1 mm) to a requirement, which no
+   certified motion can reach: they are refused at once, not searched for until the budget ends
+   (a goal with more slack than that is reached by the tight final approach of
+   :func:`robonav.planning.validation.check_segment`);
 2. a direct connection start -> goal (the certified straight segment) for each goal;
 3. the planner proper (``Planner.solve``) within what is left of the budget;
-4. simplification (:mod:`robonav.planning.simplify`: OMPL's vertex reduction plus budgeted
-   shortcuts; BiTRRT's shortcuts must keep the clearance of the part they replace);
+4. simplification (:mod:`robonav.planning.simplify`: OMPL's vertex reduction plus shortcuts
+   whose budget scales with what the search cost; BiTRRT's shortcuts must keep the clearance of
+   the part they replace);
 5. validation of the final path with conservative advancement: a path that fails is never
-   returned as a solution (status ``invalid``).
+   returned as a solution (status ``invalid``). A segment certified by
+   :func:`~robonav.planning.validation.check_segment` during the simplification (same scene,
+   same call) is not certified a second time; every other segment, the planner's own edges
+   included, is.
 """
 
 from __future__ import annotations
@@ -21,7 +29,9 @@ from typing import Protocol, Sequence
 import numpy as np
 
 from robonav.planning.scene import PlanningScene
-from robonav.planning.validation import PLANNING_MIN_ADVANCE_M, ValidationReport, check_segment, validate_path
+from robonav.planning.simplify import shortcut_budget
+from robonav.planning.validation import (MIN_ADVANCE_M, PLANNING_MIN_ADVANCE_M, CertifiedSegments, ValidationReport,
+                                         check_segment, validate_path)
 
 #: Status values of a :class:`PlanResult`.
 STATUSES = ("exact", "invalid_start", "invalid_goal", "timeout", "invalid", "error")
@@ -82,8 +92,9 @@ class Planner(Protocol):
               deadline: float, seed: int, max_checks: int | None) -> tuple[list[np.ndarray], int | None, str]:
         """Raw path (start ... goal), index of the goal reached (None: no path), message."""
 
-    def simplify(self, path: list[np.ndarray], scene: PlanningScene, deadline: float, seed: int) -> list[np.ndarray]:
-        """A shorter valid path through the same free space."""
+    def simplify(self, path: list[np.ndarray], scene: PlanningScene, deadline: float, seed: int,
+                 max_checks: int | None = None) -> list[np.ndarray]:
+        """A shorter valid path through the same free space (``max_checks``: collision passes it may spend)."""
 
 
 def path_length(path: Sequence[np.ndarray]) -> float:
@@ -119,15 +130,25 @@ def plan_with(planner: Planner, start, goal_configs, scene: PlanningScene, time_
     if not scene.is_valid(start):
         bad = ", ".join(f"{k} ({v * 1000:.1f} mm)" for k, v in scene.violations(start)) or "uncertified"
         return result("invalid_start", message=f"start configuration violates: {bad}")
-    valid_goals = [(i, g) for i, g in enumerate(goals_in) if scene.is_valid(g)]
-    if not valid_goals:
+    if scene.slack(start) < MIN_ADVANCE_M:
+        return result("invalid_start", message=f"the start is valid but within {MIN_ADVANCE_M * 1000:.1f} mm of a "
+                      "requirement: no motion out of it can be certified")
+    valid = [(i, g) for i, g in enumerate(goals_in) if scene.is_valid(g)]
+    if not valid:
         return result("invalid_goal", message=f"none of the {len(goals_in)} goal configurations is valid")
+    # goal screening: a goal closer than the finest CA threshold to a requirement cannot be reached
+    # by a certified motion; refuse it up front instead of spending the budget on it
+    valid_goals = [(i, g) for i, g in valid if scene.slack(g) >= MIN_ADVANCE_M]
+    if not valid_goals:
+        return result("invalid_goal", message=f"the {len(valid)} valid goal configuration(s) lie within "
+                      f"{MIN_ADVANCE_M * 1000:.1f} mm of a requirement: no motion into them can be certified")
 
     raw: list[np.ndarray] = []
     gi: int | None = None
     direct = False
     fine_threshold = scene.min_advance_m
     scene.min_advance_m = max(fine_threshold, PLANNING_MIN_ADVANCE_M)
+    certified = CertifiedSegments()
     try:
         raw, gi, direct, seeded, early = _search(planner, start, valid_goals, scene, deadline, seed, max_checks,
                                                  seed_path, try_direct, timings, time_budget)
@@ -136,8 +157,11 @@ def plan_with(planner: Planner, start, goal_configs, scene: PlanningScene, time_
         path = list(raw)
         if len(path) > 2:
             ts = time.perf_counter()
+            budget = shortcut_budget(scene.n_checked - n0)
             try:
-                path = planner.simplify(list(raw), scene, max(deadline, time.perf_counter() + 0.25), seed)
+                with certified.recording(scene):
+                    path = planner.simplify(list(raw), scene, max(deadline, time.perf_counter() + 0.25), seed,
+                                            max_checks=budget)
             except Exception:
                 path = list(raw)
             timings["simplify"] = time.perf_counter() - ts
@@ -147,7 +171,7 @@ def plan_with(planner: Planner, start, goal_configs, scene: PlanningScene, time_
         return result("invalid", raw=raw, gi=gi,
                       message="the planner's path does not run from the start to a goal configuration")
     ts = time.perf_counter()
-    report = validate_path(scene, path)
+    report = validate_path(scene, path, certified=certified)
     if not report.ok and path is not raw:
         # the simplified path failed the independent check: fall back to the raw path
         report_raw = validate_path(scene, raw)

@@ -212,6 +212,7 @@ class BiTRRT:
         return None
 
     # ------------------------------------------------------------------ post-processing
-    def simplify(self, path, scene: PlanningScene, deadline: float, seed: int):
+    def simplify(self, path, scene: PlanningScene, deadline: float, seed: int, max_checks: int | None = None):
         """OMPL vertex reduction, then clearance-preserving shortcuts (see :mod:`robonav.planning.simplify`)."""
-        return simplify_path(scene, path, deadline, seed, preserve_clearance=True, keep_m=self.clearance_keep * scene.lookahead_m)
+        return simplify_path(scene, path, deadline, seed, preserve_clearance=True, keep_m=self.clearance_keep * scene.lookahead_m,
+                             max_checks=max_checks)

@@ -74,8 +74,8 @@ class OMPLPlanner:
         finally:
             prob.close()
 
-    def simplify(self, path, scene, deadline, seed):
-        return simplify_path(scene, path, deadline, seed)
+    def simplify(self, path, scene, deadline, seed, max_checks=None):
+        return simplify_path(scene, path, deadline, seed, max_checks=max_checks)
 
 
 class OMPLRoadmapPlanner(OMPLPlanner):
