@@ -133,16 +133,32 @@ def register(app: typer.Typer) -> None:
     @bench_app.command("planners")
     def bench_planners(
         out: Annotated[Path, typer.Option("--out", help="output directory")],
-        scenarios: Annotated[str, typer.Option("--scenarios", help="comma-separated S1..S5")] = "S1,S2,S3,S4",
-        goals: Annotated[int, typer.Option("--goals", help="goals per scenario")] = 10,
+        suite: Annotated[str, typer.Option("--suite", help="easy (S1-S4 from the start) | blocked (S3/S4 goal to goal, "
+                                                           "straight segment blocked) | hard (MotionBenchMaker-style families)")] = "easy",
+        scenarios: Annotated[str, typer.Option("--scenarios", help="easy suite: comma-separated S1..S4; blocked: S3,S4")] = "S1,S2,S3,S4",
+        families: Annotated[str, typer.Option("--families", help="hard suite: comma-separated families, or all")] = "all",
+        goals: Annotated[int, typer.Option("--goals", help="easy suite: goals per scenario")] = 10,
         planners: Annotated[str, typer.Option("--planners", help="comma-separated planner names, or all")] = "all",
         time_budget: Annotated[float, typer.Option("--time-budget", help="planning budget per call [s]")] = 1.0,
-        seed: Annotated[int, typer.Option("--seed", help="scenario seed")] = 0,
+        seed: Annotated[int, typer.Option("--seed", help="first scene seed")] = 0,
+        seeds: Annotated[int | None, typer.Option("--seeds", help="scene seeds seed..seed+N-1 (default: easy 1, blocked 6, hard 4)")] = None,
+        direct: Annotated[bool, typer.Option("--direct/--no-direct", help="try the straight segment first (as TPEM does)")] = False,
+        peer: Annotated[str | None, typer.Option("--peer", help="also run a peer planner on every query: roboplan")] = None,
+        peer_step: Annotated[float, typer.Option("--peer-step", help="the peer's discrete edge-check step [rad]")] = 0.01,
         isolate: Annotated[bool, typer.Option("--isolate/--no-isolate", help="run each trial in a forked child killed if it ignores its deadline")] = False,
     ) -> None:
-        """Every registered planner on the same problems: success, planning time, checked states/s, path quality."""
+        """Registered planners (and a peer) on the same queries: success, planning time, checked states/s, path quality."""
         from rich.console import Console
 
+        from robonav.bench.hard import parse_families
+        from robonav.bench.planner_suites import (
+            BLOCKED_SCENARIOS,
+            DEFAULT_SEEDS,
+            blocked_queries,
+            check_suite,
+            easy_queries,
+            hard_queries,
+        )
         from robonav.bench.planners import (
             MARKDOWN_FILE,
             ROWS_FILE,
@@ -153,19 +169,49 @@ def register(app: typer.Typer) -> None:
             print_table,
         )
         from robonav.bench.runner import parse_scenarios
+        from robonav.robot.model import load_robot
 
-        scen = parse_scenarios(scenarios)
+        kind = check_suite(suite)
         names = parse_planners(planners)
         check_options(goals, time_budget, seed)
+        n_seeds = DEFAULT_SEEDS[kind] if seeds is None else seeds
+        if n_seeds < 1:
+            raise InputError(f"--seeds must be >= 1, got {n_seeds}")
+        if not (0.0 < peer_step <= 0.5):
+            raise InputError(f"--peer-step must be in (0, 0.5] rad, got {peer_step}")
+        seed_list = list(range(seed, seed + n_seeds))
+        if kind == "hard":
+            groups = parse_families(families)
+        else:
+            groups = parse_scenarios(scenarios if kind == "easy" or scenarios != "S1,S2,S3,S4" else ",".join(BLOCKED_SCENARIOS))
+            allowed = ("S1", "S2", "S3", "S4") if kind == "easy" else BLOCKED_SCENARIOS
+            bad = [g for g in groups if g not in allowed]
+            if bad:
+                raise InputError(f"--scenarios: {bad[0]} is not part of the {kind} suite (valid: {', '.join(allowed)})")
+        peer_obj = None
+        if peer is not None:
+            from robonav.bench.peers import make_peer
+
+            peer_obj = make_peer(peer, step_rad=peer_step)
         console = Console(stderr=True)
         if not console.is_terminal:
-            console.width = 220   # the table has 12 columns; do not squeeze it into 80 in logs
+            console.width = 220   # the table has 13 columns; do not squeeze it into 80 in logs
+        robot = load_robot()
+        console.print(f"building the {kind} suite ({', '.join(groups)}; seeds {seed_list[0]}..{seed_list[-1]})", highlight=False)
+        if kind == "easy":
+            queries = easy_queries(groups, goals, seed_list, robot)
+        elif kind == "blocked":
+            queries = blocked_queries(groups, seed_list, robot)
+        else:
+            queries = hard_queries(groups, seed_list, robot)
 
         def on_row(r):
-            console.print(f"{r['scenario']} goal {r['goal_index']} {r['planner']}: {r['status']} "
-                          f"{1000 * r['planning_time_s']:.0f} ms", highlight=False)
+            console.print(f"{r['problem']} {r['planner']}: {r['status']} {1000 * r['planning_time_s']:.0f} ms", highlight=False)
 
-        summary = benchmark_planners(scen, goals, names, time_budget, seed, out, on_row=on_row, isolate=isolate)
+        meta = {"suite": kind, "scenarios": groups, "seeds": seed_list, "goals": goals if kind == "easy" else None,
+                "seed": seed, "queries": len(queries)}
+        summary = benchmark_planners(queries, names, time_budget, out, on_row=on_row, isolate=isolate, try_direct=direct,
+                                     peer=peer_obj, meta=meta)
         print_table(console, summary)
         console.print(f"wrote {out / ROWS_FILE}, {out / SUMMARY_FILE}, {out / MARKDOWN_FILE}")
 

@@ -42,6 +42,7 @@ import tempfile
 import time
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
+from importlib import metadata
 from itertools import combinations
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -60,6 +61,13 @@ OBSTACLE_PREFIX = "obs:"
 DEFAULT_STEP_RAD = 0.01
 #: roboplan's default: the longest edge [rad]; also its direct start-goal try and extension step.
 DEFAULT_MAX_CONNECTION_RAD = 3.0
+
+
+def _version() -> str:
+    try:
+        return metadata.version("roboplan")
+    except metadata.PackageNotFoundError:
+        return "unknown"
 
 
 def _fmt(v) -> str:
@@ -203,6 +211,14 @@ class RoboplanPeer:
         self.scene.setCollisions([(a, b) for a, b in combinations(bodies, 2) if frozenset((a, b)) not in allowed], False)
         self.robot_body_pairs = len(allowed)
         self._obstacles: list[str] = []
+
+    def describe(self) -> dict:
+        """Name, version and settings (for benchmark metadata)."""
+        return {"name": self.name, "version": _version(), "step_rad": self.step_rad,
+                "max_connection_rad": self.max_connection_rad, "shortcut": self.shortcut,
+                "settings": f"roboplan {_version()}, RRT-Connect, edge check step {self.step_rad:g} rad (bisection), "
+                            f"max connection {self.max_connection_rad:g} rad, shortcutting {'on' if self.shortcut else 'off'}, "
+                            f"padding in the geometry"}
 
     # ------------------------------------------------------------------ obstacles
     def set_obstacles(self, primitives: Sequence[Primitive], sigmas_m: Mapping[str, float]) -> None:
