@@ -157,6 +157,81 @@ def _step(r, rates: list, rmax: float, la: float) -> tuple[float, float]:
     return ms, ds
 
 
+class _Segment:
+    """A straight joint segment qa -> qb under CA: per-pair travel rates [m per unit parameter]
+    and the evaluation of states on it (``radius``: the parameter half-width a state certifies)."""
+
+    __slots__ = ("scene", "qa", "qb", "dq", "rates", "rmax", "la", "ev", "tally")
+
+    def __init__(self, scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _Tally | None, extra_rate: float = 0.0):
+        self.scene, self.qa, self.qb, self.tally = scene, qa, qb, tally
+        self.dq = qb - qa
+        rates_v = scene.levers.rates(np.abs(self.dq)) + extra_rate
+        self.rmax = float(rates_v.max())
+        self.rates = rates_v.tolist()
+        self.la = scene.lookahead_m
+        self.ev = scene.certificate
+
+    def radius(self, r, q) -> float | None:
+        """Certified half-width around a state with evaluation ``r`` (None: it violates a requirement)."""
+        if self.tally is not None:
+            self.tally.take(self.scene, r, q)
+        ms, ds = _step(r, self.rates, self.rmax, self.la)
+        return None if ms < 0.0 else ds
+
+    def at(self, s: float) -> np.ndarray:
+        return self.qa + s * self.dq
+
+    def cover(self, gaps: deque, min_adv: float, n0: int = 0, provisional_half: float = 0.0,
+              certified: list | None = None) -> bool:
+        """Evaluate the middle of each parameter gap until all are covered (coarse to fine).
+
+        Certify mode (``provisional_half`` = 0): False on a violation or an uncertified state (see
+        :func:`check_segment`). Scan mode (``provisional_half`` > 0): a state covers at least
+        ``provisional_half`` on each side, small certificates are not refused, and the certified
+        intervals ``(s - ds, s + ds)`` are appended to ``certified``; False only on a violation."""
+        rmax = self.rmax
+        tally = self.tally
+        n = n0
+        while gaps:
+            lo, hi = gaps.popleft()
+            s = 0.5 * (lo + hi)
+            q = self.at(s)
+            ds = self.radius(self.ev(q), q)
+            if ds is None:
+                return False
+            n += 1
+            if provisional_half > 0.0:
+                certified.append((s - ds, s + ds))
+                ds = max(ds, provisional_half)
+            else:
+                travel = ds * rmax
+                if travel < min_adv:
+                    to_end = min(s, 1.0 - s) * rmax
+                    if travel < max(MIN_ADVANCE_M, APPROACH_FRACTION * to_end) or to_end * APPROACH_FRACTION >= min_adv:
+                        if tally is not None and not tally.reason:
+                            tally.reason, tally.bad_q = "uncertified", q
+                        return False
+            if n > MAX_STATES_PER_MOTION:
+                if tally is not None and not tally.reason:
+                    tally.reason, tally.bad_q = "uncertified", q
+                return False
+            if lo < s - ds:
+                gaps.append((lo, s - ds))
+            if s + ds < hi:
+                gaps.append((s + ds, hi))
+        return True
+
+
+def _limits_ok(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _Tally | None) -> bool:
+    if scene.within_limits(qa) and scene.within_limits(qb):
+        return True
+    if tally is not None and not tally.reason:
+        tally.reason = "limits"
+        tally.bad_q = qa if not scene.within_limits(qa) else qb
+    return False
+
+
 def check_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _Tally | None = None,
                   speed_bound_mps: float = 0.0, duration_s: float = 0.0) -> bool:
     """True iff the straight joint segment qa -> qb is valid at every point (CA, see module doc).
@@ -171,78 +246,111 @@ def check_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _
     is used twice as far as by a one-directional sweep.
 
     Rejection as uncertified (see ``MIN_ADVANCE_M``): a state whose certified travel is below the
-    scene's ``min_advance_m``, except within ``APPROACH_FRACTION`` of that travel of a segment end,
-    where the threshold shrinks in proportion to the travel left to the end (down to
-    ``MIN_ADVANCE_M``): a motion into (or out of) a configuration with little slack, such as a
-    tight goal, is certified by states that get closer to it geometrically, not refused.
+    scene's ``min_advance_m``, except closer to a segment end than ``min_advance_m /
+    APPROACH_FRACTION`` of travel, where the threshold is ``APPROACH_FRACTION`` times the travel
+    left to the end (never below ``MIN_ADVANCE_M``): a motion into (or out of) a configuration with
+    little slack, such as a tight goal, is certified by states that close in on it geometrically.
     """
     qa = np.asarray(qa, dtype=float)
     qb = np.asarray(qb, dtype=float)
-    if not (scene.within_limits(qa) and scene.within_limits(qb)):
-        if tally is not None and not tally.reason:
-            tally.reason = "limits"
-            tally.bad_q = qa if not scene.within_limits(qa) else qb
+    if not _limits_ok(scene, qa, qb, tally):
         return False
-    dq = qb - qa
-    min_adv = scene.min_advance_m
-    rates_v = scene.levers.rates(np.abs(dq)) + speed_bound_mps * duration_s
-    rmax = float(rates_v.max())
-    la = scene.lookahead_m
-    ev = scene.certificate
-    if rmax <= 0.0:
-        r = ev(qa)
-        ms = tally.take(scene, r, qa) if tally is not None else (la if r is None else min(r[0]))
-        return ms >= 0.0
-    rates = rates_v.tolist()
     log = scene.certified_log if speed_bound_mps * duration_s == 0.0 else None
     if log is not None and tally is None:
         tally = _Tally()          # the log keeps the smallest slack / clearance of what it certifies
-
-    def certified(s: float, q: np.ndarray):
-        """Certified half-width around parameter ``s`` (None: the state violates a requirement)."""
-        r = ev(q)
-        if tally is not None:
-            tally.take(scene, r, q)
-        ms, ds = _step(r, rates, rmax, la)
-        return None if ms < 0.0 else ds
-
-    db = certified(1.0, qb)
+    seg = _Segment(scene, qa, qb, tally, speed_bound_mps * duration_s)
+    if seg.rmax <= 0.0:
+        return seg.radius(seg.ev(qa), qa) is not None
+    db = seg.radius(seg.ev(qb), qb)
     if db is None:
         return False
-    da = certified(0.0, qa)
+    da = seg.radius(seg.ev(qa), qa)
     if da is None:
         return False
-    gaps = deque()
-    if da < 1.0 - db:
-        gaps.append((da, 1.0 - db))
-    else:
-        _log(log, qa, qb, tally, la)
-        return True
-    n = 2
-    while gaps:
-        lo, hi = gaps.popleft()
-        s = 0.5 * (lo + hi)
-        q = qa + s * dq
-        ds = certified(s, q)
-        if ds is None:
-            return False
-        n += 1
-        travel = ds * rmax
-        if travel < min_adv:
-            to_end = min(s, 1.0 - s) * rmax
-            if travel < max(MIN_ADVANCE_M, APPROACH_FRACTION * to_end) or to_end * APPROACH_FRACTION >= min_adv:
-                if tally is not None and not tally.reason:
-                    tally.reason, tally.bad_q = "uncertified", q
-                return False
-        if n > MAX_STATES_PER_MOTION:
-            if tally is not None and not tally.reason:
-                tally.reason, tally.bad_q = "uncertified", q
-            return False
-        if lo < s - ds:
-            gaps.append((lo, s - ds))
-        if s + ds < hi:
-            gaps.append((s + ds, hi))
-    _log(log, qa, qb, tally, la)
+    gaps = deque([(da, 1.0 - db)] if da < 1.0 - db else [])
+    if not seg.cover(gaps, scene.min_advance_m, n0=2):
+        return False
+    _log(log, qa, qb, tally, seg.la)
+    return True
+
+
+@dataclass
+class Scan:
+    """What :func:`scan_segment` found: ``ok`` (no sampled state violates a requirement),
+    ``gaps`` (parameter intervals of the segment no certificate covers), ``cert_b`` (the end
+    state's evaluation), the smallest slack / obstacle clearance at the sampled states [m]."""
+
+    ok: bool
+    gaps: list
+    cert_b: object = None
+    min_slack_m: float = float("inf")
+    min_clearance_m: float = float("inf")
+
+
+def scan_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, scan_travel_m: float,
+                 cert_a=None, cert_b=None) -> Scan:
+    """Lazy check of qa -> qb: states no farther apart than ``scan_travel_m`` of travel (any robot
+    point, the CA bound), coarse to fine, each also certifying what its exact slacks allow; where
+    certificates cover the segment it is certified, the rest is returned as ``gaps`` for
+    :func:`certify_gaps`. ``cert_a`` / ``cert_b``: the end states' evaluations when known.
+
+    A scan proves nothing about the gaps: a planner may use it to search, and must certify the
+    gaps of the motions it returns (``certify_gaps``) before anything relies on them."""
+    qa = np.asarray(qa, dtype=float)
+    qb = np.asarray(qb, dtype=float)
+    tally = _Tally()
+    if not _limits_ok(scene, qa, qb, tally):
+        return Scan(False, [])
+    seg = _Segment(scene, qa, qb, tally)
+    if cert_b is None:
+        cert_b = seg.ev(qb)
+    db = seg.radius(cert_b, qb)
+    if db is None:
+        return Scan(False, [], cert_b)
+    if seg.rmax <= 0.0:
+        return Scan(True, [], cert_b, tally.min_slack, tally.min_clear)
+    da = seg.radius(seg.ev(qa) if cert_a is None else cert_a, qa)
+    if da is None:
+        return Scan(False, [], cert_b)
+    half = 0.5 * scan_travel_m / seg.rmax
+    certified = [(-1.0, da), (1.0 - db, 2.0)]
+    gaps = deque([(max(da, half), 1.0 - max(db, half))] if max(da, half) < 1.0 - max(db, half) else [])
+    if not seg.cover(gaps, 0.0, n0=2, provisional_half=half, certified=certified):
+        return Scan(False, [], cert_b)
+    return Scan(True, _uncovered(certified), cert_b, tally.min_slack, tally.min_clear)
+
+
+def _uncovered(intervals: list) -> list:
+    """Parts of [0, 1] outside the union of ``intervals`` (lo, hi), in order."""
+    out, reach = [], 0.0
+    for lo, hi in sorted(intervals):
+        if lo > reach:
+            out.append((reach, min(lo, 1.0)))
+        reach = max(reach, hi)
+        if reach >= 1.0:
+            break
+    if reach < 1.0:
+        out.append((reach, 1.0))
+    return [(a, b) for a, b in out if b > a]
+
+
+def certify_gaps(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, gaps, tally: _Tally | None = None,
+                 known: tuple[float, float] | None = None) -> bool:
+    """Certify the parameter ``gaps`` of qa -> qb that a :func:`scan_segment` left (CA, certify
+    mode, as :func:`check_segment`): True iff the whole segment is then certified. On success the
+    segment enters the scene's certified log (``known``: the scan's smallest slack / clearance)."""
+    qa = np.asarray(qa, dtype=float)
+    qb = np.asarray(qb, dtype=float)
+    log = scene.certified_log
+    if tally is None:
+        tally = _Tally()
+    seg = _Segment(scene, qa, qb, tally)
+    if gaps and not seg.cover(deque(gaps), scene.min_advance_m):
+        return False
+    if known is not None:
+        tally.min_slack = min(tally.min_slack, known[0])
+        tally.min_clear = min(tally.min_clear, known[1])
+    _log(log, qa, qb, tally, seg.la)
     return True
 
 

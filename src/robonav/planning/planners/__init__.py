@@ -14,9 +14,10 @@ import numpy as np
 from robonav.planning.planners.base import STATUSES, Planner, PlanResult, path_length, plan_with
 from robonav.planning.planners.bitrrt import BiTRRT
 from robonav.planning.planners.bubble import BubbleConnect
+from robonav.planning.planners.lazy import LazyRRTConnect
 from robonav.planning.planners.ompl_planners import OMPLPlanner, ompl_registry
 
-_REGISTRY: dict = {**ompl_registry(), "BiTRRT": BiTRRT(), "BubbleConnect": BubbleConnect()}
+_REGISTRY: dict = {**ompl_registry(), "BiTRRT": BiTRRT(), "BubbleConnect": BubbleConnect(), "LazyRRTConnect": LazyRRTConnect()}
 #: Registered planner names.
 PLANNERS: tuple[str, ...] = tuple(_REGISTRY)
 DEFAULT_PLANNER = "RRTConnect"

@@ -14,10 +14,9 @@
    whose budget scales with what the search cost; BiTRRT's shortcuts must keep the clearance of
    the part they replace);
 5. validation of the final path with conservative advancement: a path that fails is never
-   returned as a solution (status ``invalid``). A segment certified by
-   :func:`~robonav.planning.validation.check_segment` during the simplification (same scene,
-   same call) is not certified a second time; every other segment, the planner's own edges
-   included, is.
+   returned as a solution (status ``invalid``). A segment that conservative advancement
+   (:func:`~robonav.planning.validation.check_segment` / ``certify_gaps``) certified during this
+   call, in the same scene, is not certified a second time; every other segment is.
 """
 
 from __future__ import annotations
@@ -150,21 +149,21 @@ def plan_with(planner: Planner, start, goal_configs, scene: PlanningScene, time_
     scene.min_advance_m = max(fine_threshold, PLANNING_MIN_ADVANCE_M)
     certified = CertifiedSegments()
     try:
-        raw, gi, direct, seeded, early = _search(planner, start, valid_goals, scene, deadline, seed, max_checks,
-                                                 seed_path, try_direct, timings, time_budget)
-        if early is not None:
-            return result(*early)
-        path = list(raw)
-        if len(path) > 2:
-            ts = time.perf_counter()
-            budget = shortcut_budget(scene.n_checked - n0)
-            try:
-                with certified.recording(scene):
+        with certified.recording(scene):
+            raw, gi, direct, seeded, early = _search(planner, start, valid_goals, scene, deadline, seed, max_checks,
+                                                     seed_path, try_direct, timings, time_budget)
+            if early is not None:
+                return result(*early)
+            path = list(raw)
+            if len(path) > 2:
+                ts = time.perf_counter()
+                budget = shortcut_budget(scene.n_checked - n0)
+                try:
                     path = planner.simplify(list(raw), scene, max(deadline, time.perf_counter() + 0.25), seed,
                                             max_checks=budget)
-            except Exception:
-                path = list(raw)
-            timings["simplify"] = time.perf_counter() - ts
+                except Exception:
+                    path = list(raw)
+                timings["simplify"] = time.perf_counter() - ts
     finally:
         scene.min_advance_m = fine_threshold
     if not _joins(path, start, goals_in[gi] if gi is not None else None):

@@ -78,7 +78,7 @@ class BubbleConnect:
     name = "BubbleConnect"
     anytime = False
 
-    def __init__(self, range_rad: float = 1.0, stop_travel_m: float = 0.004, goal_bias: float = 0.15):
+    def __init__(self, range_rad: float = 3.0, stop_travel_m: float = 0.004, goal_bias: float = 0.15):
         self.range_rad = float(range_rad)
         self.goal_bias = float(goal_bias)
         self.stop_travel_m = float(stop_travel_m)
