@@ -28,6 +28,7 @@ joints move by ``dq`` along a straight joint-space segment.
 
 from __future__ import annotations
 
+import copy
 import math
 import threading
 import xml.etree.ElementTree as ET
@@ -222,6 +223,7 @@ class PlanningScene:
         self._qpos = self.data.qpos
         self.q_lower = np.asarray(self.robot.q_lower, dtype=float)
         self.q_upper = np.asarray(self.robot.q_upper, dtype=float)
+        self._lo_list, self._hi_list = self.q_lower.tolist(), self.q_upper.tolist()
         self.tcp_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tcp")
 
         robot_bodies = {mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in ROBOT_BODIES}
@@ -276,6 +278,9 @@ class PlanningScene:
         refine = self._is_proxy[:, None] | self._is_proxy[None, :]
         self._refine = refine
         self._speed = np.zeros(len(self.obstacles))
+        # the same model with margins = requirements (no look-ahead): a cheap yes/no check
+        self._quick_model = copy.copy(self.model)
+        self._quick_data = mujoco.MjData(self._quick_model)
         self._apply_requirements()
         self._lock = threading.RLock()
         self.n_checked = 0
@@ -389,6 +394,12 @@ class PlanningScene:
         body_margin = np.zeros(m.nbody)
         np.maximum.at(body_margin, m.geom_bodyid, m.geom_margin)
         m.body_margin[:] = body_margin
+        mq = self._quick_model
+        mq.geom_margin[:] = np.where(m.geom_margin > 0.0, m.geom_margin - 0.5 * la, 0.0)
+        mq.geom_gap[:] = 0.0
+        body_margin = np.zeros(m.nbody)
+        np.maximum.at(body_margin, mq.geom_bodyid, mq.geom_margin)
+        mq.body_margin[:] = body_margin
         self._sigma = np.array([o.sigma_m for o in self.obstacles])
         self._build_pair_table()
 
@@ -410,8 +421,9 @@ class PlanningScene:
             o = self.obstacles[i]
             if p.shape != o.primitive.shape or tuple(p.dims) != tuple(o.primitive.dims):
                 raise ValueError(f"obstacle {p.id}: shape or size changed; rebuild the planning scene")
-            m.body_pos[o.body_id] = np.asarray(p.position, dtype=float)
-            m.body_quat[o.body_id] = _yaw_quat(p.yaw if p.shape == "box" else 0.0)
+            for mm in (m, self._quick_model):
+                mm.body_pos[o.body_id] = np.asarray(p.position, dtype=float)
+                mm.body_quat[o.body_id] = _yaw_quat(p.yaw if p.shape == "box" else 0.0)
             terms = self.margins.breakdown(p)
             if abs(terms["sigma"] - o.sigma_m) > 1e-12:
                 changed = True
@@ -425,6 +437,7 @@ class PlanningScene:
         self._changed()
         for i, pos in positions.items():
             self.model.body_pos[self.obstacles[i].body_id] = pos
+            self._quick_model.body_pos[self.obstacles[i].body_id] = pos
 
     @property
     def obstacle_speeds(self) -> np.ndarray:
@@ -475,6 +488,8 @@ class PlanningScene:
                 ref = bool(refine[a, b])
                 table[(a, b)] = (float(req[a, b]), int(real[a]) if ref else -1, int(real[b]), int(code[a, b]), obstacle)
         self._pairs = table
+        ng = self.model.ngeom
+        self._pair_rows = [[table.get((a, b)) for b in range(ng)] for a in range(ng)]
 
     def evaluate(self, q: np.ndarray):
         """Collision pass at ``q`` with exact slacks (timed: adds to ``check_time_s``); see :meth:`_evaluate`.
@@ -487,25 +502,53 @@ class PlanningScene:
             self.check_time_s += _perf() - t0
         return r
 
-    def certificate(self, q: np.ndarray):
+    def certificate(self, q: np.ndarray, fail_fast: bool = False):
         """Collision pass at ``q`` for conservative advancement: like :meth:`evaluate`, but a proxy
         pair (see the module doc) farther than ``refine_below_m`` beyond its requirement keeps its
         proxy's slack, a lower bound of the exact one (exact below ``refine_below_m``): every
-        certificate derived from it is valid, and the refinement it skips could only lengthen a step."""
+        certificate derived from it is valid, and the refinement it skips could only lengthen a step.
+
+        ``fail_fast``: when an exactly computed pair already violates its requirement, the proxy
+        pairs are not refined (the state is invalid whatever they give; their proxy slacks stay)."""
         with self._lock:
             t0 = _perf()
-            r = self._evaluate(q, self.refine_below_m)
+            r = self._evaluate(q, self.refine_below_m, fail_fast)
             self.check_time_s += _perf() - t0
         return r
 
-    def _evaluate(self, q: np.ndarray, refine_below: float):
+    def quick_violation(self, q: np.ndarray) -> bool:
+        """True iff ``q`` violates a requirement (joint limits not included): a collision pass of
+        the model copy whose margins are the bare requirements, so only violating pairs are
+        reported (proxy pairs refined). The yes/no answer of :meth:`is_valid` for a fraction of
+        the cost, without a certificate."""
+        with self._lock:
+            t0 = _perf()
+            m, d = self._quick_model, self._quick_data
+            d.qpos[:7] = q
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_collision(m, d)
+            self.n_checked += 1
+            bad = False
+            if d.ncon:
+                con = d.contact
+                table = self._pair_rows
+                for (a, b), dist in zip(con.geom.tolist(), con.dist.tolist()):
+                    req, ra, rb, c, o = table[a][b]
+                    if dist - req < 0.0 and (ra < 0 or mujoco.mj_geomDistance(m, d, ra, rb, req, None) < req):
+                        bad = True
+                        break
+            self.check_time_s += _perf() - t0
+        return bad
+
+    def _evaluate(self, q: np.ndarray, refine_below: float, fail_fast: bool = False):
         """Collision pass at ``q``: lists ``(slack, code, obstacle)`` of the reported pairs.
 
         ``slack`` = exact distance minus the pair's requirement [m] (negative: violation), for every
         pair within ``lookahead_m`` of its requirement (proxy pairs: exact below ``refine_below``,
-        their proxy's smaller slack above); ``None`` when no pair is that close.
-        ``code`` indexes :meth:`LeverArms.rates`; ``obstacle`` is the obstacle index, -1 for self
-        pairs, -2 for the floor. Several entries may belong to one pair.
+        their proxy's smaller slack above; with ``fail_fast`` left unrefined when an exact pair is
+        negative); ``None`` when no pair is that close. ``code`` indexes :meth:`LeverArms.rates`;
+        ``obstacle`` is the obstacle index, -1 for self pairs, -2 for the floor. Several entries may
+        belong to one pair.
         """
         m, d = self.model, self.data
         self._qpos[:7] = q
@@ -515,30 +558,41 @@ class PlanningScene:
         if not d.ncon:
             return None
         con = d.contact
-        pairs = self._pairs
+        table = self._pair_rows
         slack, code, obstacle = [], [], []
-        done = None
-        for key, dist in zip(map(tuple, con.geom.tolist()), con.dist.tolist()):
-            req, ra, rb, c, o = pairs[key]
+        refine = None
+        worst_exact = 0.0
+        for (a, b), dist in zip(con.geom.tolist(), con.dist.tolist()):
+            req, ra, rb, c, o = table[a][b]
             s = dist - req
-            if ra >= 0 and s < refine_below:
-                # a proxy pair close enough to matter: the real geoms' exact distance (a proxy
-                # encloses its geom, so the proxy's slack is a valid, smaller value otherwise)
-                if done is None:
-                    done = {}
-                rk = (ra, rb)
-                if rk in done:
-                    s = done[rk]
-                else:
-                    s = mujoco.mj_geomDistance(m, d, ra, rb, req + refine_below, None) - req
-                    done[rk] = s
+            if ra >= 0:
+                if s < refine_below:
+                    # a proxy pair close enough to matter: refined to the real geoms' exact distance
+                    # below (a proxy encloses its geom: its slack is a valid, smaller value otherwise)
+                    if refine is None:
+                        refine = []
+                    refine.append((len(slack), ra, rb, req))
+            elif s < worst_exact:
+                worst_exact = s
             slack.append(s)
             code.append(c)
             obstacle.append(o)
+        if refine is not None and not (fail_fast and worst_exact < 0.0):
+            done = {}
+            for k, ra, rb, req in refine:
+                rk = (ra, rb)
+                v = done.get(rk)
+                if v is None:
+                    v = done[rk] = mujoco.mj_geomDistance(m, d, ra, rb, req + refine_below, None) - req
+                slack[k] = v
         return slack, code, obstacle
 
     def within_limits(self, q: np.ndarray, tol: float = LIMIT_TOL_RAD) -> bool:
-        return bool(np.all(q >= self.q_lower - tol) and np.all(q <= self.q_upper + tol))
+        # plain floats: on seven numbers this is several times faster than numpy's comparisons
+        for v, lo, hi in zip(q.tolist() if isinstance(q, np.ndarray) else q, self._lo_list, self._hi_list):
+            if not (lo - tol <= v <= hi + tol):
+                return False
+        return True
 
     def slack(self, q: np.ndarray) -> float:
         """Smallest distance-minus-requirement over all pairs [m], capped at ``lookahead_m``."""

@@ -29,6 +29,7 @@ from __future__ import annotations
 from collections import deque
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Callable, Sequence
 
 import numpy as np
@@ -170,7 +171,7 @@ class _Segment:
         self.rmax = float(rates_v.max())
         self.rates = rates_v.tolist()
         self.la = scene.lookahead_m
-        self.ev = scene.certificate
+        self.ev = partial(scene.certificate, fail_fast=True)     # a violation rejects the segment anyway
 
     def radius(self, r, q) -> float | None:
         """Certified half-width around a state with evaluation ``r`` (None: it violates a requirement)."""
@@ -274,6 +275,10 @@ def check_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _
     return True
 
 
+#: Parameters probed yes/no (:meth:`PlanningScene.quick_violation`) before a scan's certificates.
+QUICK_PROBES = (1.0, 0.5, 0.25, 0.125)
+
+
 @dataclass
 class Scan:
     """What :func:`scan_segment` found: ``ok`` (no sampled state violates a requirement),
@@ -301,9 +306,16 @@ def scan_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, scan_trav
     tally = _Tally()
     if not _limits_ok(scene, qa, qb, tally):
         return Scan(False, [])
-    seg = _Segment(scene, qa, qb, tally)
+    # cheap yes/no probes first, where a blocked edge out of a tree node usually fails: its end,
+    # then halfway, a quarter and an eighth of the way (measured on the hard suite: 80-99 % of
+    # blocked random edges fail at one of these)
+    dq = qb - qa
+    for frac in (QUICK_PROBES if cert_b is None else QUICK_PROBES[1:]):
+        if scene.quick_violation(qb if frac == 1.0 else qa + frac * dq):
+            return Scan(False, [])
     if cert_b is None:
-        cert_b = seg.ev(qb)
+        cert_b = scene.certificate(qb, True)
+    seg = _Segment(scene, qa, qb, tally)
     db = seg.radius(cert_b, qb)
     if db is None:
         return Scan(False, [], cert_b)

@@ -50,6 +50,7 @@ class _Tree:
         self.gaps: list = []
         self.known: list = []
         self.n = 0
+        self.n_cut = 0
 
     def add(self, q: np.ndarray, parent: int, cert, gaps=(), known=(math.inf, math.inf)) -> int:
         if self.n == len(self.X):
@@ -70,9 +71,12 @@ class _Tree:
         return i
 
     def nearest(self, q: np.ndarray) -> int:
+        if self.n == 1:
+            return 0
         d = self.X[:self.n] - q
         d2 = np.einsum("ij,ij->i", d, d)
-        d2[~self.alive[:self.n]] = np.inf
+        if self.n_cut:
+            d2[~self.alive[:self.n]] = np.inf
         return int(np.argmin(d2))
 
     def branch(self, i: int) -> list[int]:
@@ -88,10 +92,28 @@ class _Tree:
         while stack:
             k = stack.pop()
             self.alive[k] = False
+            self.n_cut += 1
             stack.extend(self.children[k])
         p = self.parent[i]
         if p >= 0:
             self.children[p].remove(i)
+
+
+class _Samples:
+    """Uniform samples in [lo, hi] (7,) [rad], drawn from ``rng`` in blocks (one numpy call per
+    block instead of one per sample; the sequence depends only on the generator's seed)."""
+
+    def __init__(self, rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray, block: int = 256):
+        self.rng, self.lo, self.hi, self.block = rng, lo, hi, block
+        self.buf = np.empty((0, 7))
+        self.k = 0
+
+    def next(self) -> np.ndarray:
+        if self.k == len(self.buf):
+            self.buf = self.rng.uniform(self.lo, self.hi, size=(self.block, 7))
+            self.k = 0
+        self.k += 1
+        return self.buf[self.k - 1]
 
 
 class LazyRRTConnect:
@@ -117,8 +139,6 @@ class LazyRRTConnect:
         scan = scan_segment(scene, q0, q1, self.scan_travel_m, cert_a=tree.cert[i],
                             cert_b=target_cert if reach else None)
         if not scan.ok:
-            if self.short_rad and max_len > self.short_rad and dist > self.short_rad:
-                return self._extend(scene, tree, i, target, self.short_rad, target_cert)
             return False, i, False
         j = tree.add(q1, i, scan.cert_b, scan.gaps, (scan.min_slack_m, scan.min_clearance_m))
         return True, j, reach
@@ -140,9 +160,7 @@ class LazyRRTConnect:
         rng = np.random.default_rng([int(seed), 0x1A2C])
         start = np.asarray(start, dtype=float)
         lo, hi = planning_bounds(scene, start, goals)
-        import os
-        if os.environ.get('FULLB'): lo, hi = scene.q_lower, scene.q_upper
-        self.short_rad = float(os.environ.get('SHORT', '0'))
+        samples = _Samples(rng, lo, hi)
         n0 = scene.n_checked
         ta, tb = _Tree(), _Tree()
         ta.add(start, -1, scene.certificate(start))
@@ -154,11 +172,11 @@ class LazyRRTConnect:
         cuts = 0
         while time.perf_counter() < deadline and (max_checks is None or scene.n_checked - n0 < max_checks):
             grow, other = trees[k % 2], trees[(k + 1) % 2]
-            k += 1
-            q_rand = rng.uniform(lo, hi)
+            q_rand = samples.next()
             added, new, _ = self._extend(scene, grow, grow.nearest(q_rand), q_rand, self.range_rad)
             if not added:
-                continue
+                continue              # the same tree again: the trees take turns by successful extensions
+            k += 1
             q_new = grow.X[new]
             j = other.nearest(q_new)
             while time.perf_counter() < deadline:
