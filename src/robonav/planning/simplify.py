@@ -40,6 +40,8 @@ SHORTCUT_MIN_CHECKS = 300
 SHORTCUT_PER_SEARCH_CHECK = 1.0
 #: The random shortcuts stop after this many failures in a row (roboplan's convergence count).
 SHORTCUT_MAX_FAILS = 20
+#: A shortcut candidate is checked only if it shortens the path by this fraction of its length.
+SHORTCUT_MIN_GAIN = 0.01
 #: A path at most this much longer than the straight start-goal distance gets no random shortcuts.
 SHORT_PATH_RATIO = 1.2
 
@@ -83,8 +85,8 @@ def shortcut_path(scene: PlanningScene, path, seed: int, deadline: float, preser
             continue
         qa = P[i] + (P[i + 1] - P[i]) * ((s1 - cum[i]) / max(lengths[i], 1e-12))
         qb = P[j] + (P[j + 1] - P[j]) * ((s2 - cum[j]) / max(lengths[j], 1e-12))
-        if np.linalg.norm(qb - qa) >= s2 - s1 - 1e-9:
-            fails += 1
+        if (s2 - s1) - float(np.linalg.norm(qb - qa)) < SHORTCUT_MIN_GAIN * cum[-1]:
+            fails += 1         # not worth a check: it would shorten the path by less than the minimum gain
             continue
         ok, c_new = _seg_clear(scene, qa, qb, preserve_clearance)
         if ok and accept(c_new, min(clear[i:j + 1])):

@@ -142,8 +142,9 @@ class CertifiedSegments:
 
 
 def _step(r, rates: list, rmax: float, la: float) -> tuple[float, float]:
-    """(min slack, certified parameter step) for one evaluation under per-code ``rates``."""
-    ds = la / rmax
+    """(min slack, certified parameter step) for one evaluation under per-code ``rates``
+    (a zero-length segment, ``rmax`` = 0: the whole parameter range)."""
+    ds = la / rmax if rmax > 0.0 else float("inf")
     if r is None:
         return la, ds
     ms = la
@@ -259,6 +260,15 @@ def check_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _
     log = scene.certified_log if speed_bound_mps * duration_s == 0.0 else None
     if log is not None and tally is None:
         tally = _Tally()          # the log keeps the smallest slack / clearance of what it certifies
+    if speed_bound_mps * duration_s == 0.0:
+        # cheap yes/no probes inside the segment first: most rejected segments fail at one of them
+        dq = qb - qa
+        for frac in SEGMENT_PROBES:
+            q = qa + frac * dq
+            if scene.quick_violation(q):
+                if tally is not None:
+                    tally.take(scene, scene.certificate(q, True), q)      # what it violates, for the report
+                return False
     seg = _Segment(scene, qa, qb, tally, speed_bound_mps * duration_s)
     if seg.rmax <= 0.0:
         return seg.radius(seg.ev(qa), qa) is not None
@@ -277,6 +287,8 @@ def check_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _
 
 #: Parameters probed yes/no (:meth:`PlanningScene.quick_violation`) before a scan's certificates.
 QUICK_PROBES = (1.0, 0.5, 0.25, 0.125)
+#: ... and before :func:`check_segment`'s (a segment between two known-valid configurations).
+SEGMENT_PROBES = (0.5, 0.25, 0.75)
 
 
 @dataclass
