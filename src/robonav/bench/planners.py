@@ -57,10 +57,11 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from robonav.bench.peers import peer_note
+from robonav.bench.planner_suites import Query
 from robonav.errors import InputError
 from robonav.jsonio import to_jsonable
 from robonav.planning.margins import SafetyMargins
-from robonav.bench.planner_suites import Query
 from robonav.planning.planners import PLANNERS, path_length, plan
 from robonav.planning.scene import FLOOR_ID, build_planning_scene
 from robonav.planning.timing import TimeParameterizationError, time_parameterize
@@ -431,6 +432,8 @@ def markdown_table(summary: dict) -> str:
     if peer:
         text += (f"\nAgainst {peer['name']} ({peer.get('settings', '')}), same queries, interleaved; ratio = ours / peer, "
                  "medians over the queries both solved:\n\n" + "\n".join(_md(COMPARISON_COLUMNS, comparison_rows(summary))) + "\n")
+    else:
+        text += f"\n{peer_note()}.\n"
     return text
 
 
@@ -450,3 +453,5 @@ def print_table(console, summary: dict) -> None:
         for r in comparison_rows(summary):
             t2.add_row(*r)
         console.print(t2)
+    elif not summary.get("meta", {}).get("peer"):
+        console.print(peer_note(), highlight=False)
