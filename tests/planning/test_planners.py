@@ -3,7 +3,7 @@ passage, runs are repeatable, bad inputs are reported."""
 
 import numpy as np
 import pytest
-from planning_helpers import goal_configs, robot, window_primitives
+from planning_helpers import IndependentClearance, dense, goal_configs, robot, scene_of, window_primitives
 
 from robonav.planning import PLANNERS, SafetyMargins, build_planning_scene, get_planner, plan, validate_path
 from robonav.planning.validation import check_segment
@@ -66,13 +66,18 @@ def test_same_seed_same_path(s4_query, name):
 
 def test_bitrrt_solves_the_narrow_passage_with_more_clearance(window):
     ps, start, goals = window
+    checker = IndependentClearance(scene_of(window_primitives()))
     clear = {}
     for name in ("RRTConnect", "BiTRRT"):
         vals = []
         for seed in range(5):
-            res = plan(start, goals, ps, time_budget=5.0, seed=seed, planner=name, try_direct=False)
+            # bounded by collision passes (machine-independent; BiTRRT's seed 2 needs ~40,000 here),
+            # the wall-clock budget only as a backstop on a loaded machine
+            res = plan(start, goals, ps, time_budget=60.0, seed=seed, planner=name, try_direct=False, max_checks=80000)
             assert res.ok, f"{name} seed {seed}: {res.status} {res.message}"
-            vals.append(res.min_clearance_m)
+            # the path's smallest robot-object distance, measured independently along the densely
+            # resampled path (the report's figure is the smallest at the states CA evaluated)
+            vals.append(min(min(v for k, v in checker.at(q).items() if k != "floor") for q in dense(res.path, 0.01)))
         clear[name] = float(np.mean(vals))
     assert clear["BiTRRT"] > clear["RRTConnect"], clear
 
