@@ -30,14 +30,16 @@ It follows the paper's Decision-Making Prompt with explicit rules over the same 
      is new); ``unreachable_goal`` -> abort (no parameter changes reachability);
    * never a (planner, velocity, margin) that already failed in this episode.
 
-Planner ladder: ``RRTConnect``, ``BiTRRT``, ``RRTstar``, ``PRM``, then the registry's others.
+Planner ladder: ``RRTConnect``, ``LazyRRTConnect`` (when registered; it solved 38 of 42 hard-suite
+queries to RRTConnect's 27 and BiTRRT's 11 of 21, docs/planner-benchmark.md), ``BiTRRT``,
+``RRTstar``, ``PRM``, then the registry's others.
 """
 
 from __future__ import annotations
 
 from robonav.agent.decision import GuardContext, allowed_actions
 
-LADDER = ("RRTConnect", "BiTRRT", "RRTstar", "PRM")
+LADDER = ("RRTConnect", "LazyRRTConnect", "BiTRRT", "RRTstar", "PRM")
 SPARSE_VELOCITY = 0.7
 DENSE_VELOCITY = 0.4
 STOP_VELOCITY_FACTOR = 0.6
