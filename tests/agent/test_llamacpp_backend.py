@@ -23,8 +23,9 @@ def backend():
 def test_grammar_compiles_for_every_action_set():
     import llama_cpp
 
-    for allowed in [("env",), ("mem",), ("plan",), ("env", "abort"), ("plan", "abort"), ("done",), ("mem", "plan")]:
-        llama_cpp.LlamaGrammar.from_string(decision_grammar(allowed, PLANNERS), verbose=False)
+    for style in ("full", "compact"):
+        for allowed in [("env",), ("mem",), ("plan",), ("env", "abort"), ("plan", "abort"), ("done",), ("mem", "plan")]:
+            llama_cpp.LlamaGrammar.from_string(decision_grammar(allowed, PLANNERS, style=style), verbose=False)
 
 
 def test_decider_with_the_small_model_yields_a_checked_decision(backend):
@@ -43,3 +44,35 @@ def test_decider_with_the_small_model_yields_a_checked_decision(backend):
     assert obj["action"] in allowed_actions(ctx_for(st))
     if obj["action"] == "plan":
         assert obj["planner"] in PLANNERS and 0.05 <= float(obj["velocity"]) <= 1.0
+
+
+def test_compact_prompt_is_short_in_the_models_tokens(backend):
+    """The compact prompt of a dense scene with failures and memory fits in a few hundred tokens
+    (the full one is about 1,100): prompt evaluation is most of a small model's latency."""
+    from robonav.agent.backends.llamacpp_backend import gemma_prompt, load_model
+    from robonav.agent.prompts import compact_decision_messages
+    from robonav.memory.entry import Attempt
+
+    st = state_with(make_report(11, 0.03))
+    for k, p in enumerate(("RRTConnect", "BiTRRT", "PRM")):
+        st.attempts.append(Attempt(planner=p, velocity_scale=0.4, safety_margin_m=0.03 + 0.01 * k, status="refused",
+                                   kind="no_plan"))
+    llm = load_model(backend.path, backend.n_ctx, backend.n_threads)
+    n = len(llm.tokenize(gemma_prompt(compact_decision_messages(st, ("plan", "abort"), True)).encode()))
+    assert n <= 300, n
+
+
+def test_field_by_field_decoding_gives_a_checked_decision(backend):
+    assert backend.prompt_style == "compact"
+    st = state_with(make_report(6, 0.08))
+    st.mem_since_env = True
+    ctx = ctx_for(st)
+    dec = Decider(backend, PLANNERS, timeout_s=120)
+    rec = StepRecord(step=0, tool="?")
+    d = dec.decide(st, ctx, rec)
+    obj = parse_json_object(rec.raw[0])                  # the assembled reply is one JSON object
+    assert set(obj) == {"action", "planner", "velocity", "safety_margin_m", "reasoning"} or set(obj) == {"action", "reasoning"}
+    assert obj["action"] in allowed_actions(ctx) and rec.decided_by in ("llm", "fallback")
+    if obj["action"] == "plan":
+        assert obj["planner"] in PLANNERS and 0.05 <= obj["velocity"] <= 1.0 and 0.02 <= obj["safety_margin_m"] <= 0.10
+    assert d.action in allowed_actions(ctx)

@@ -38,18 +38,21 @@ the backend's API key (if any) by ``***``.
 
 from __future__ import annotations
 
+import dataclasses
+import threading
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from robonav.agent.backends import DecisionSpace, RulesBackend
+from robonav.agent.backends import Completion, DecisionSpace, RulesBackend
 from robonav.agent.backends.grammar import scene_analysis_grammar, scene_analysis_schema
 from robonav.agent.decision import (Decision, GuardContext, GuardrailError, allowed_actions, check_decision,
                                     parse_json_object)
 from robonav.agent.observe import (DEFAULT_MAX_OBSERVES, OBSERVE_KINDS, OBSERVE_TIME_BUDGET_S, OBSERVE_VELOCITY,
                                    goal_inside_known, observe_planner, unknown_named, unknown_near, viewpoints)
-from robonav.agent.prompts import (MAX_OBJECTS_IN_PROMPT, RISKS, SCENE_ANALYSIS_MAX_OBJECTS, decision_messages,
+from robonav.agent.prompts import (MAX_OBJECTS_IN_PROMPT, RISKS, SCENE_ANALYSIS_MAX_OBJECTS,
+                                   compact_decision_messages, decision_messages, decision_signature,
                                    objects_for_prompt, scene_analysis_messages)
 from robonav.agent.state import AgentState, StepRecord, situation_from_report
 from robonav.agent.tools import EnvTool, MemTool, PlanTool
@@ -98,6 +101,7 @@ class Decider:
         self._secrets = [s for s in [getattr(backend, "secret", None)] if s and len(s) >= 4]
         self._transport_streak = 0
         self._circuit_open: str | None = None
+        self._speculation: _Speculation | None = None
 
     def redact(self, obj):
         if not self._secrets:
@@ -123,6 +127,60 @@ class Decider:
         except GuardrailError as e:  # a bug in the policy: fail loudly, never act on it
             raise RuntimeError(f"rules policy proposed an invalid step {prop}: {e}") from e
 
+    def _messages(self, st: AgentState, allowed: tuple[str, ...], feedback: str | None) -> list[dict]:
+        """The Decision-Making Prompt in the backend's style (``compact`` for small local models)."""
+        if getattr(self.backend, "prompt_style", "full") == "compact":
+            return compact_decision_messages(st, allowed, self.memory_available(), feedback)
+        return decision_messages(st, allowed, self.planners, self.limits, self.memory_available(), feedback,
+                                 max_objects=getattr(self.backend, "prompt_objects", MAX_OBJECTS_IN_PROMPT))
+
+    def speculate(self, st: AgentState, ctx: GuardContext, step: int) -> bool:
+        """Ask the LLM now, in a background thread, for the decision of step ``step``, given the state
+        ``st`` the agent expects then (the next perception of a world that has not moved since the
+        last one). :meth:`decide` uses the reply only if the real state then has the same decision
+        signature, and checks it against the real guardrail context. Returns whether it started."""
+        allowed = allowed_actions(ctx)
+        if (self._circuit_open or not getattr(self.backend, "is_llm", False) or self._speculation is not None
+                or (len(allowed) == 1 and allowed[0] in FORCED_ACTIONS)):
+            return False
+        spec = _Speculation(signature=decision_signature(st, allowed), step=step)
+        msgs = self._messages(st, allowed, None)
+        space = DecisionSpace(allowed, self.planners, self.limits)
+
+        def ask():
+            spec.completion = self.backend.complete(msgs, space=space, timeout_s=self.llm_timeout_s,
+                                                    seed=self.seed * 1000 + step * 2)
+
+        spec.thread = threading.Thread(target=ask, name="llm-speculation", daemon=True)
+        spec.thread.start()
+        self._speculation = spec
+        return True
+
+    def _take_speculation(self, st: AgentState, allowed: tuple[str, ...], step: int, timeout_s: float) -> Completion | None:
+        """The speculative reply for this step if its signature matches (waiting for it at most
+        ``timeout_s``), else None. A speculation never outlives the step it was made for."""
+        spec, self._speculation = self._speculation, None
+        if spec is None:
+            return None
+        spec.thread.join(timeout=max(0.0, timeout_s))
+        if spec.thread.is_alive() or spec.completion is None:
+            spec.thread.join()   # one model, one caller at a time: never overlap two calls
+            return None
+        if spec.step != step or spec.signature != decision_signature(st, allowed):
+            return None
+        return spec.completion
+
+    def _compare_with_rules(self, st: AgentState, ctx: GuardContext, d: Decision, rec: StepRecord) -> None:
+        """Record what the rules policy would have proposed in the same state (decision quality)."""
+        try:
+            r = check_decision(self.rules.propose(st, ctx), ctx)
+        except GuardrailError:
+            return
+        rec.rules_would = {"action": r.action, "planner": r.planner, "velocity_scale": r.velocity_scale,
+                           "safety_margin_m": r.safety_margin_m}
+        rec.agrees_with_rules = (r.action == d.action and (d.action != "plan" or (
+            r.planner == d.planner and r.velocity_scale == d.velocity_scale and r.safety_margin_m == d.safety_margin_m)))
+
     def decide(self, st: AgentState, ctx: GuardContext, rec: StepRecord) -> Decision:
         t0 = time.perf_counter()
         if not getattr(self.backend, "is_llm", False):
@@ -140,6 +198,8 @@ class Decider:
         space = DecisionSpace(allowed, self.planners, self.limits)
         reason = None
         any_reply = False
+        if self._speculation is not None and self._speculation.step != rec.step:
+            self._take_speculation(st, allowed, rec.step, 0.0)   # a stale one: wait for it, drop it
         if self._circuit_open:
             reason = self._circuit_open
         else:
@@ -150,10 +210,12 @@ class Decider:
                 if remaining <= 0.05:
                     reason = (reason or "") + (" ; " if reason else "") + "no time left for a retry within the timeout"
                     break
-                msgs = decision_messages(st, allowed, self.planners, self.limits, self.memory_available(), feedback,
-                                         max_objects=getattr(self.backend, "prompt_objects", MAX_OBJECTS_IN_PROMPT))
-                c = self.backend.complete(msgs, space=space, timeout_s=remaining,
-                                          seed=self.seed * 1000 + rec.step * 2 + attempt)
+                c = self._take_speculation(st, allowed, rec.step, remaining) if attempt == 0 else None
+                if c is not None:
+                    rec.speculative = True
+                else:
+                    c = self.backend.complete(self._messages(st, allowed, feedback), space=space, timeout_s=remaining,
+                                              seed=self.seed * 1000 + rec.step * 2 + attempt)
                 rec.attempts.append({"raw": self.redact(c.text), "error": self.redact(c.error),
                                      "latency_s": round(c.latency_s, 4)})
                 rec.raw.append(self.redact(c.text))
@@ -167,6 +229,7 @@ class Decider:
                         continue
                     rec.decided_by, rec.latency_s = "llm", time.perf_counter() - t0
                     self._transport_streak = 0
+                    self._compare_with_rules(st, ctx, d, rec)
                     return d
                 if c.text is not None:
                     any_reply = True
@@ -185,6 +248,14 @@ class Decider:
         rec.decided_by, rec.latency_s = "fallback", time.perf_counter() - t0
         return d
 
+
+
+@dataclass
+class _Speculation:
+    signature: tuple
+    step: int
+    thread: threading.Thread | None = None
+    completion: Completion | None = None
 
 
 @dataclass
@@ -283,6 +354,15 @@ class DecisionAgent:
         return self.decider.decide(st, self._guard_context(st), rec)
 
     # ------------------------------------------------------------------ tools
+    def _speculate(self, st: AgentState, step: int) -> None:
+        """Before a perception of a world that has not moved since the last one (after a refused
+        plan), let the LLM decide the next step meanwhile, on the scene it expects to see again
+        (:meth:`Decider.speculate`; used only if the new scene matches)."""
+        if st.report is None or st.moved_since_env or self.scene_analysis or not getattr(self.backend, "is_llm", False):
+            return
+        expected = dataclasses.replace(st, scene_fresh=True, mem_since_env=False, memory_hits=[])
+        self.decider.speculate(expected, self._guard_context(expected), step + 1)
+
     def _do_env(self, st: AgentState, rec: StepRecord) -> None:
         p, rep, out, dt, obstacles = self.env(st.q, self.goal_xyz)
         st.report, st.primitives, st.perception = rep, obstacles, p
@@ -291,6 +371,7 @@ class DecisionAgent:
         st.situation = situation_from_report(rep, st.primitives, self.goal_xyz)
         st.scene_fresh, st.mem_since_env, st.memory_hits = True, False, []
         st.env_count += 1
+        st.outcomes_at_env = len(st.outcomes)
         out["execution_critical"] = st.critical_reasons()
         rec.output, rec.tool_time_s = out, dt
         if self.scene_analysis and getattr(self.backend, "is_llm", False) and not self.decider.circuit_open:
@@ -466,6 +547,7 @@ class DecisionAgent:
                                                      if d.action == "plan" else "")
                      + (f"  [fallback: {rec.fallback_reason}]" if rec.fallback_reason else ""))
             if d.action == "env":
+                self._speculate(st, step)
                 self._do_env(st, rec)
                 if first_report is None:
                     first_report = st.report

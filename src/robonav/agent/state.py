@@ -89,15 +89,27 @@ class StepRecord:
     fallback_reason: str | None = None
     reasoning: str = ""
     notes: list = field(default_factory=list)
+    #: the LLM decided: what the rules policy would have proposed in the same state, and whether
+    #: the two agree (same action; for plan also the same planner, velocity and margin)
+    rules_would: dict | None = None
+    agrees_with_rules: bool | None = None
+    #: the LLM's reply was asked for while the previous tool (a perception of an unchanged world) ran
+    speculative: bool = False
 
     def to_json(self) -> dict:
-        return {
+        out = {
             "step": self.step, "tool": self.tool, "input": self.input, "output": self.output,
             "decided_by": self.decided_by, "backend": self.backend, "raw": self.raw,
             "attempts": self.attempts, "latency_s": round(self.latency_s, 6),
             "tool_time_s": round(self.tool_time_s, 6), "fallback_reason": self.fallback_reason,
             "reasoning": self.reasoning, "notes": self.notes,
         }
+        if self.rules_would is not None:
+            out["rules_would"] = self.rules_would
+            out["agrees_with_rules"] = self.agrees_with_rules
+        if self.speculative:
+            out["speculative"] = True
+        return out
 
 
 @dataclass
@@ -124,6 +136,12 @@ class AgentState:
     observe_tried_at: int | None = None               # len(attempts) at the latest observe step
     observed_at: int | None = None                    # len(attempts) at the latest observe step that moved the arm
     refusal_unknown: list = field(default_factory=list)  # unknown-space boxes the latest plan refusal named
+    outcomes_at_env: int = 0                          # len(outcomes) at the latest env step
+
+    @property
+    def moved_since_env(self) -> bool:
+        """The arm moved after the latest perception (so the world, as the camera sees it, may differ)."""
+        return any(o.moved for o in self.outcomes[self.outcomes_at_env:])
 
     @property
     def plan_outcomes(self) -> list:

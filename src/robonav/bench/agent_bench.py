@@ -6,8 +6,7 @@
   Rows: replans, planning time (record's, and TPEM-only), success, whether a remembered
   trajectory seeded the planner, the hits' kappa. The summary compares the two conditions over
   the warm trials (all but the first of each family, which has no experience to draw on).
-* :func:`decision_latency` -- per-backend decision latency [s] per decision step over full
-  episodes (rules, llamacpp, openai), with how many steps fell back to the rules policy.
+(Decision latency per backend is part of ``robonav bench llm``, :mod:`robonav.bench.llm_bench`.)
 """
 
 from __future__ import annotations
@@ -113,40 +112,6 @@ def summarize_memory_rows(rows: list[dict]) -> dict:
     return out
 
 
-def decision_latency(backends: Iterable[str] = ("rules", "llamacpp"), scenario: str = "S3", seeds: Iterable[int] = (0,),
-                     goal_index: int = 0, llm_options: dict | None = None, log=lambda m: None) -> dict:
-    """Per-backend decision latency over full episodes. Returns ``{backend: {...}}`` with the
-    latency statistics of the steps the backend itself decided and the count of fallbacks."""
-    opts = dict(llm_options or {})
-    out: dict = {}
-    for name in backends:
-        by: dict[str, list[float]] = {"rules": [], "llm": [], "fallback": [], "framework": []}
-        attempts: list[float] = []
-        successes = runs = collisions = 0
-        for s in seeds:
-            sc = generate_scenario(scenario, int(s), n_goals=max(1, goal_index + 1))
-            cfg = RunConfig(agent=name, seed=int(s), **{k: v for k, v in opts.items() if hasattr(RunConfig, k)})
-            record, _ = run_scene(sc, sc.goal(goal_index), cfg, scenario=scenario)
-            runs += 1
-            successes += bool(record["success"])
-            collisions += bool(record["collided"])
-            for d in record["decisions"]:
-                by.setdefault(d["decided_by"], []).append(d["latency_s"])
-                attempts += [a["latency_s"] for a in d.get("attempts") or []]
-            log(f"{name} {scenario} seed {s}: {len(record['decisions'])} steps, success={record['success']}")
-        own = by["llm"] if name != "rules" else by["rules"]
-        out[name] = {"runs": runs, "successes": successes, "collisions": collisions,
-                     "steps": sum(len(v) for v in by.values()),
-                     "steps_by": {k: len(v) for k, v in by.items()},
-                     # a step the backend itself decided (first or retried reply valid)
-                     "decision_latency_s": _stats(own),
-                     # one call to the backend (an LLM request), whatever came of it
-                     "call_latency_s": _stats(attempts),
-                     # a step the rules policy took after the LLM failed (its LLM time included)
-                     "fallback_step_latency_s": _stats(by["fallback"])}
-    return out
-
-
 def memory_rows_to_jsonl(rows: list[dict], path: str | Path) -> Path:
     import json
 
@@ -156,4 +121,4 @@ def memory_rows_to_jsonl(rows: list[dict], path: str | Path) -> Path:
     return path
 
 
-__all__ = ["decision_latency", "jittered_variant", "memory_benchmark", "summarize_memory_rows", "memory_rows_to_jsonl"]
+__all__ = ["jittered_variant", "memory_benchmark", "summarize_memory_rows", "memory_rows_to_jsonl"]

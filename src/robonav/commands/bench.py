@@ -3,7 +3,7 @@
 ``robonav bench --scenarios S1,...,S5 --trials 30 --agent rules [--agent openai ...] [--baseline]
 [--memory PATH] [--seed N] [--workers K] --out DIR`` runs the trials (resumable) and writes
 ``results.jsonl``, ``summary.json``, ``summary.md`` and the figures. Subcommands: ``memory``
-(with vs without memory), ``latency`` (decision latency per backend), ``planners`` (the planner
+(with vs without memory), ``llm`` (the paper's LLM comparison), ``planners`` (the planner
 portfolio on S1-S4, see docs/planner-benchmark.md).
 """
 
@@ -114,21 +114,31 @@ def register(app: typer.Typer) -> None:
         (out / "memory_summary.json").write_text(json.dumps(res["summary"], indent=2) + "\n")
         typer.echo(json.dumps(res["summary"], indent=2))
 
-    @bench_app.command("latency")
-    def bench_latency(
+    @bench_app.command("llm")
+    def bench_llm(
         out: Annotated[Path, typer.Option("--out", help="output directory")],
-        agent: Annotated[list[str] | None, typer.Option("--agent", help="backends (repeatable)")] = None,
-        scenario: str = "S3",
-        seeds: Annotated[int, typer.Option("--seeds", help="episodes per backend")] = 2,
+        scenarios: Annotated[str, typer.Option("--scenarios", help="comma-separated scenario names")] = "S1,S2,S3,S4",
+        trials: Annotated[int, typer.Option("--trials", help="trials per scenario and entry")] = 5,
+        endpoint: Annotated[list[str] | None, typer.Option("--endpoint", help="an OpenAI-compatible endpoint URL[#MODEL] (repeatable; key from $OPENAI_API_KEY)")] = None,
+        gguf: Annotated[list[str] | None, typer.Option("--gguf", help="a local GGUF model file (repeatable)")] = None,
+        bundled: Annotated[bool, typer.Option("--bundled/--no-bundled", help="include the bundled Gemma 3 270M")] = True,
+        seed: Annotated[int, typer.Option("--seed", help="base seed")] = 0,
+        llm_timeout: Annotated[float, typer.Option("--llm-timeout", help="seconds per decision step")] = 30.0,
     ) -> None:
-        """Decision latency per backend over full episodes."""
-        from robonav.bench.agent_bench import decision_latency
+        """The paper's LLM comparison: per backend / model success, planning time, decision latency,
+        fallback rate, guardrail corrections, agreement with the rules policy (the reference row)."""
+        from robonav.bench.llm_bench import PLOT_FILE, ROWS_FILE, TABLE_FILE, llm_benchmark, markdown_table, parse_entries
+        from robonav.bench.runner import parse_scenarios
 
-        res = decision_latency(agent or ["rules", "llamacpp"], scenario=scenario.upper(), seeds=range(seeds),
-                               log=lambda m: typer.echo(m, err=True))
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "latency.json").write_text(json.dumps(res, indent=2) + "\n")
-        typer.echo(json.dumps(res, indent=2))
+        if not (llm_timeout > 0):
+            raise InputError(f"--llm-timeout must be > 0 s, got {llm_timeout}")
+        if seed < 0:
+            raise InputError(f"--seed must be a non-negative integer, got {seed}")
+        entries = parse_entries(endpoint or [], gguf or [], bundled=bundled)
+        summary = llm_benchmark(entries, parse_scenarios(scenarios), trials, seed, out, llm_timeout_s=llm_timeout,
+                                log=lambda m: typer.echo(m, err=True))
+        typer.echo(markdown_table(summary))
+        typer.echo(f"wrote {out / ROWS_FILE}, {out / TABLE_FILE}, {out / PLOT_FILE}")
 
     @bench_app.command("planners")
     def bench_planners(

@@ -44,6 +44,9 @@ class LLMBackend(ABC):
 
     name: str = "llm"
     is_llm: bool = True
+    #: the Decision-Making Prompt's form (``robonav.agent.prompts.PROMPT_STYLES``): ``full`` for
+    #: hosted models, ``compact`` for small local ones
+    prompt_style: str = "full"
 
     @property
     def model(self) -> str | None:
