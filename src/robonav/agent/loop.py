@@ -217,7 +217,8 @@ class Decider:
                     c = self.backend.complete(self._messages(st, allowed, feedback), space=space, timeout_s=remaining,
                                               seed=self.seed * 1000 + rec.step * 2 + attempt)
                 rec.attempts.append({"raw": self.redact(c.text), "error": self.redact(c.error),
-                                     "latency_s": round(c.latency_s, 4)})
+                                     "latency_s": round(c.latency_s, 4),
+                                     **({"cpu_s": round(c.cpu_s, 4)} if c.cpu_s is not None else {})})
                 rec.raw.append(self.redact(c.text))
                 if c.text is not None and not c.transport:
                     any_reply = True

@@ -29,8 +29,10 @@ instruction. The guardrails (:mod:`robonav.agent.decision`) hold whatever the re
 from __future__ import annotations
 
 import json
+import os
 
 from robonav.agent.state import AgentState
+from robonav.errors import InputError
 from robonav.limits import STRATEGIES, AgentLimits
 from robonav.numeric import rounded
 from robonav.perception.visibility import is_unknown_space
@@ -163,6 +165,14 @@ def decision_messages(state: AgentState, allowed: tuple[str, ...], planners: tup
         msgs.append({"role": "user", "content": "Your previous reply was refused: " + printable(feedback, 400)
                      + ". Reply again with one valid JSON object."})
     return msgs
+
+
+def resolve_prompt_style(value: str | None, default: str) -> str:
+    """The prompt style from an option, else ``ROBONAV_LLM_PROMPT``, else ``default``; InputError if unknown."""
+    style = (value or os.environ.get("ROBONAV_LLM_PROMPT") or default).strip().lower()
+    if style not in PROMPT_STYLES:
+        raise InputError(f"--llm-prompt {style!r}: expected one of {', '.join(PROMPT_STYLES)}")
+    return style
 
 
 COMPACT_SYSTEM = (

@@ -43,6 +43,8 @@ class RunConfig:
     llm_model: str | None = None
     llm_timeout_s: float = 30.0
     llm_json_mode: str | None = None
+    #: the Decision-Making Prompt's form: full | compact (default: compact for llamacpp, full for openai)
+    llm_prompt: str | None = None
     on_llm_failure: str = "rules"
     scene_analysis: bool = False
     max_steps: int = 20
@@ -74,7 +76,7 @@ def check_memory_spec(spec: str | None) -> None:
 
 def make_agent_backend(cfg: RunConfig):
     opts = {"base_url": cfg.llm_base_url, "api_key": cfg.llm_api_key, "model": cfg.llm_model,
-            "timeout_s": cfg.llm_timeout_s, "json_mode": cfg.llm_json_mode}
+            "timeout_s": cfg.llm_timeout_s, "json_mode": cfg.llm_json_mode, "prompt_style": cfg.llm_prompt}
     if cfg.agent == "llamacpp":
         opts.pop("base_url"), opts.pop("api_key"), opts.pop("json_mode")
     return make_backend(cfg.agent, **{k: v for k, v in opts.items() if v is not None})

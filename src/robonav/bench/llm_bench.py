@@ -13,7 +13,9 @@ prefix cached). Per entry:
 
 * ``success`` (collision-free), ``collisions``, ``planning_time_s`` (median / p95, the paper's);
 * ``decision_latency_s`` (median / p95) over the steps the model decided (its reply passed the
-  guardrails), and over every step the model was asked for;
+  guardrails), and over every step the model was asked for; ``decision_cpu_s``: the CPU time of
+  those decisions for an in-process model (its latency on an idle core: on a shared machine the
+  wall time also counts the other jobs);
 * ``model_share``: decided by the model / steps it was asked for (the rest fell back to rules);
   ``fallback_rate`` = 1 - model_share;
 * ``corrections``: guardrail corrections (clamped values) per model decision, and retries;
@@ -46,6 +48,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (after the non-interactive backend is chosen)
 
 ROWS_FILE = "llm_rows.jsonl"
+RECORDS_FILE = "llm_results.jsonl"
 SUMMARY_FILE = "llm_summary.json"
 TABLE_FILE = "llm_summary.md"
 PLOT_FILE = "llm_comparison.png"
@@ -103,6 +106,8 @@ def trial_row(entry: LLMEntry, scenario: str, trial: int, record: dict) -> dict:
         "success": bool(record["success"]), "collided": bool(record["collided"]),
         "failure": (record.get("failure") or {}).get("kind"), "planning_time_s": record["planning_time_s"],
         "asked_latency_s": [d["latency_s"] for d in asked], "model_latency_s": [d["latency_s"] for d in by_model],
+        "model_cpu_s": [sum(a.get("cpu_s") or 0.0 for a in d.get("attempts") or []) for d in by_model
+                        if any(a.get("cpu_s") is not None for a in d.get("attempts") or [])],
         "asked": len(asked), "by_model": len(by_model), "retries": sum(max(0, len(d.get("attempts") or []) - 1)
                                                                    for d in by_model),
         "corrections": sum(len(d.get("notes") or []) for d in by_model),
@@ -134,6 +139,8 @@ def summarize(rows: list[dict]) -> list[dict]:
             "planning_time_s_median": _pct([r["planning_time_s"] for r in rs], 50),
             "planning_time_s_p95": _pct([r["planning_time_s"] for r in rs], 95),
             "decision_latency_s_median": _pct(model_lat, 50), "decision_latency_s_p95": _pct(model_lat, 95),
+            "decision_cpu_s_median": _pct([x for r in rs for x in r["model_cpu_s"]], 50),
+            "decision_cpu_s_p95": _pct([x for r in rs for x in r["model_cpu_s"]], 95),
             "asked_latency_s_median": _pct(asked_lat, 50), "asked_latency_s_p95": _pct(asked_lat, 95),
             "asked": asked, "by_model": by_model, "model_share": (by_model / asked) if asked else None,
             "fallback_rate": (1 - by_model / asked) if asked else None,
@@ -157,8 +164,8 @@ def _fmt(v, f="{:.2f}", pct=False) -> str:
 
 def markdown_table(summary: list[dict]) -> str:
     head = ("| entry | trials | success | collisions | planning time median / p95 (s) | decision latency median / p95 (s) "
-            "| decided by the model | guardrail corrections / decision | unsafe executed | agrees with rules | "
-            "success agreeing / disagreeing |\n|---|---|---|---|---|---|---|---|---|---|---|\n")
+            "| decision CPU time median / p95 (s) | decided by the model | guardrail corrections / decision | unsafe executed | agrees with rules | "
+            "success agreeing / disagreeing |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     lines = []
     for s in summary:
         llm = s["agent"] != "rules"
@@ -166,10 +173,11 @@ def markdown_table(summary: list[dict]) -> str:
             f"| {s['entry']} | {s['trials']} | {_fmt(s['success_rate'], pct=True)} | {s['collisions']} | "
             f"{_fmt(s['planning_time_s_median'])} / {_fmt(s['planning_time_s_p95'])} | "
             + (f"{_fmt(s['decision_latency_s_median'])} / {_fmt(s['decision_latency_s_p95'])} | "
+               f"{_fmt(s['decision_cpu_s_median'])} / {_fmt(s['decision_cpu_s_p95'])} | "
                f"{_fmt(s['model_share'], pct=True)} ({s['by_model']}/{s['asked']}) | "
                f"{_fmt(s['corrections_per_decision'])} | {s['unsafe_executed']} | {_fmt(s['agreement'], pct=True)} | "
                f"{_fmt(s['success_when_agreeing'], pct=True)} / {_fmt(s['success_when_disagreeing'], pct=True)} "
-               f"({s['trials_disagreeing']} trials) |" if llm else "- | - | - | 0 | (reference) | - |"))
+               f"({s['trials_disagreeing']} trials) |" if llm else "- | - | - | - | 0 | (reference) | - |"))
     return head + "\n".join(lines) + "\n"
 
 
@@ -211,7 +219,7 @@ def llm_benchmark(entries: Sequence[LLMEntry], scenarios: Sequence[str], trials:
                                       **e.options) for e in entries}
     rows: list[dict] = []
     try:
-        with open(out / ROWS_FILE, "w") as fh:
+        with open(out / ROWS_FILE, "w") as fh, open(out / RECORDS_FILE, "w") as fr:
             for scen in scenarios:
                 for i in range(trials):
                     scene = generate_scenario(scen, seed + i // N_GOALS)
@@ -222,7 +230,9 @@ def llm_benchmark(entries: Sequence[LLMEntry], scenarios: Sequence[str], trials:
                         row = trial_row(e, scen, i, record)
                         rows.append(row)
                         fh.write(json.dumps(row) + "\n")
+                        fr.write(json.dumps({"entry": e.label, **record}) + "\n")
                         fh.flush()
+                        fr.flush()
                         log(f"{scen} #{i} {e.label}: {'ok' if row['success'] else row['failure']}, "
                             f"{row['by_model']}/{row['asked']} by the model")
     finally:

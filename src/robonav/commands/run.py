@@ -32,6 +32,7 @@ def register(app: typer.Typer) -> None:
         llm_api_key: Annotated[str | None, typer.Option("--llm-api-key", help="API key (prefer $OPENAI_API_KEY: command lines are visible to other users)", show_default=False)] = None,
         llm_timeout: Annotated[float, typer.Option("--llm-timeout", help="seconds per decision step for the LLM (retry included)")] = 30.0,
         llm_json_mode: Annotated[str | None, typer.Option("--llm-json-mode", help="openai: object (response_format json_object, default) | schema (+ the step's JSON schema, llama.cpp-python servers) | off")] = None,
+        llm_prompt: Annotated[str | None, typer.Option("--llm-prompt", help="the decision prompt: compact (small local models; the llamacpp default) | full (the paper's, the openai default)")] = None,
         on_llm_failure: Annotated[str, typer.Option("--on-llm-failure", help="rules: the rules policy takes the step; abort: refuse safely (failure llm_unavailable)")] = "rules",
         scene_analysis: Annotated[bool, typer.Option("--scene-analysis/--no-scene-analysis", help="LLM backends: also ask the paper's Scene Analysis Prompt after each perception (advisory, recorded)")] = False,
         max_steps: Annotated[int, typer.Option("--max-steps", help="decision step budget")] = 20,
@@ -54,7 +55,7 @@ def register(app: typer.Typer) -> None:
         g = goal_from_options(scn, goal_index, list(goal) if goal is not None else None)
         cfg = RunConfig(agent=agent.strip().lower(), seed=seed, detector=detector, noise=not no_noise, memory=memory,
                         memory_write=not memory_readonly, kappa_threshold=kappa_threshold, llm_base_url=llm_base_url,
-                        llm_api_key=llm_api_key, llm_model=llm_model, llm_timeout_s=llm_timeout, llm_json_mode=llm_json_mode,
+                        llm_api_key=llm_api_key, llm_model=llm_model, llm_timeout_s=llm_timeout, llm_json_mode=llm_json_mode, llm_prompt=llm_prompt,
                         on_llm_failure=on_llm_failure, scene_analysis=scene_analysis, max_steps=max_steps,
                         max_plans=max_plans, velocity_scale_override=velocity,
                         unknown_space=unknown_space)

@@ -28,6 +28,9 @@ class Completion:
     latency_s: float
     error: str | None = None
     transport: bool = False
+    #: CPU time of the calling thread [s] (an in-process model computing in this thread: its time
+    #: on an idle core, whatever else loads the machine); None when not measured (remote models)
+    cpu_s: float | None = None
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,7 @@ import openai
 
 from robonav.agent.backends.base import Completion, DecisionSpace, LLMBackend
 from robonav.agent.backends.grammar import decision_schema
+from robonav.agent.prompts import resolve_prompt_style
 from robonav.errors import InputError
 
 DEFAULT_BASE_URL = "https://api.openai.com/v1"
@@ -39,10 +40,11 @@ JSON_MODES = ("object", "schema", "off")
 
 class OpenAIBackend(LLMBackend):
     name = "openai"
-    OPTIONS = ("base_url", "api_key", "model", "timeout_s", "json_mode", "temperature")
+    OPTIONS = ("base_url", "api_key", "model", "timeout_s", "json_mode", "temperature", "prompt_style")
 
     def __init__(self, base_url: str | None = None, api_key: str | None = None, model: str | None = None,
-                 timeout_s: float | None = None, json_mode: str | None = None, temperature: float = 0.0):
+                 timeout_s: float | None = None, json_mode: str | None = None, temperature: float = 0.0,
+                 prompt_style: str | None = None):
         json_mode = (json_mode or os.environ.get("ROBONAV_LLM_JSON_MODE") or "object").strip().lower()
         if json_mode not in JSON_MODES:
             raise InputError(f"--llm-json-mode {json_mode!r}: expected one of {', '.join(JSON_MODES)}")
@@ -53,6 +55,7 @@ class OpenAIBackend(LLMBackend):
         self.timeout_s = float(timeout_s or DEFAULT_TIMEOUT_S)
         self.json_mode = json_mode
         self.temperature = float(temperature)
+        self.prompt_style = resolve_prompt_style(prompt_style, "full")   # hosted models: the paper's prompt
         self._client = openai.OpenAI(base_url=self.base_url, api_key=self._api_key, timeout=self.timeout_s,
                                      max_retries=0)
         self._openai = openai
