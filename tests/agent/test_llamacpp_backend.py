@@ -76,3 +76,23 @@ def test_field_by_field_decoding_gives_a_checked_decision(backend):
     if obj["action"] == "plan":
         assert obj["planner"] in PLANNERS and 0.05 <= obj["velocity"] <= 1.0 and 0.02 <= obj["safety_margin_m"] <= 0.10
     assert d.action in allowed_actions(ctx)
+
+
+def test_field_by_field_decoding_never_offers_a_plan_that_already_failed(backend):
+    """With every plan of the space failed but one, the model can only say that one (the guardrails
+    would refuse the others and cost a retry)."""
+    from robonav.agent.backends import DecisionSpace
+    from robonav.agent.backends.grammar import margin_literals, velocity_literals
+    from robonav.agent.prompts import compact_decision_messages
+
+    st = state_with(make_report(5, 0.05))
+    st.mem_since_env = True
+    vels, margins = velocity_literals(), margin_literals()
+    keep = (PLANNERS[-1], vels[len(vels) // 2], margins[-1])
+    failed = frozenset((p, round(float(v), 4), round(float(m), 4)) for p in PLANNERS for v in vels for m in margins
+                       if (p, v, m) != keep)
+    space = DecisionSpace(("plan",), tuple(PLANNERS), failed=failed)
+    c = backend.complete(compact_decision_messages(st, ("plan",), True), space=space, timeout_s=60)
+    obj = parse_json_object(c.text)
+    assert (obj["planner"], float(obj["velocity"]), float(obj["safety_margin_m"])) == (
+        keep[0], float(keep[1]), float(keep[2]))

@@ -145,7 +145,7 @@ class Decider:
             return False
         spec = _Speculation(signature=decision_signature(st, allowed), step=step)
         msgs = self._messages(st, allowed, None)
-        space = DecisionSpace(allowed, self.planners, self.limits)
+        space = DecisionSpace(allowed, self.planners, self.limits, frozenset(ctx.failed_params))
 
         def ask():
             spec.completion = self.backend.complete(msgs, space=space, timeout_s=self.llm_timeout_s,
@@ -195,7 +195,7 @@ class Decider:
             rec.decided_by, rec.latency_s = "framework", time.perf_counter() - t0
             return Decision(action=allowed[0], reasoning=f"{allowed[0]} is the only valid action now "
                                                           f"({_FORCED_WHY[allowed[0]]})")
-        space = DecisionSpace(allowed, self.planners, self.limits)
+        space = DecisionSpace(allowed, self.planners, self.limits, frozenset(ctx.failed_params))
         reason = None
         any_reply = False
         if self._speculation is not None and self._speculation.step != rec.step:

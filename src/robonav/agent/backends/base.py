@@ -40,6 +40,10 @@ class DecisionSpace:
     allowed_actions: tuple[str, ...]
     planners: tuple[str, ...]
     limits: AgentLimits = DEFAULT_AGENT_LIMITS
+    #: the (planner, velocity scale, margin [m]) plans that already failed in this episode (each
+    #: rounded to 4 decimals, as ``Decision.params``): the guardrails refuse them, so a backend that
+    #: decodes field by field does not offer them
+    failed: frozenset = frozenset()
 
 
 class LLMBackend(ABC):

@@ -104,6 +104,16 @@ def _choice_grammar(values, end: str) -> str:
 REASONING_GRAMMAR = 'root ::= [^"\\\\\\x00-\\x1f]{0,%d} "\\""' % COMPACT_REASONING_MAX_CHARS
 
 
+def _open_plans(space: DecisionSpace) -> set[tuple[str, str, str]]:
+    """The (planner, velocity literal, margin literal) plans the reply grammar still offers: every
+    combination of the allowed values but those that already failed (the guardrails would refuse
+    them and the step would cost a retry)."""
+    def key(p, v, m):
+        return (p, round(float(v), 4), round(float(m), 4))
+    return {(p, v, m) for p in space.planners for v in velocity_literals(space.limits)
+            for m in margin_literals(space.limits) if key(p, v, m) not in space.failed}
+
+
 class LlamaCppBackend(LLMBackend):
     name = "llamacpp"
     #: a small local model gets the 6 nearest objects (prompt evaluation dominates its latency)
@@ -176,14 +186,20 @@ class LlamaCppBackend(LLMBackend):
             text += self._generate(prompt + text, self._grammar(_choice_grammar(actions, '"')), 8, seed)
         action = text[len('{"action":"'):-1]
         if action == "plan":
+            open_plans = _open_plans(space)
             text += ',"planner":"'
-            text += self._generate(prompt + text, self._grammar(_choice_grammar(space.planners, '"')), 12, seed)
+            planners = [p for p in space.planners if any(o[0] == p for o in open_plans)] or list(space.planners)
+            text += self._generate(prompt + text, self._grammar(_choice_grammar(planners, '"')), 12, seed)
+            planner = text[text.rindex(':"') + 2:-1]
             text += ',"velocity":'
-            text += self._generate(prompt + text, self._grammar(_choice_grammar(velocity_literals(space.limits), ",")),
-                                   6, seed)
+            velocities = [v for v in velocity_literals(space.limits) if (planner, v) in {o[:2] for o in open_plans}]
+            text += self._generate(prompt + text, self._grammar(_choice_grammar(
+                velocities or velocity_literals(space.limits), ",")), 6, seed)
+            velocity = text[text.rindex(':') + 1:-1]
             text += '"safety_margin_m":'
-            text += self._generate(prompt + text, self._grammar(_choice_grammar(margin_literals(space.limits), ",")),
-                                   6, seed)
+            margins = [m for m in margin_literals(space.limits) if (planner, velocity, m) in open_plans]
+            text += self._generate(prompt + text, self._grammar(_choice_grammar(
+                margins or margin_literals(space.limits), ",")), 6, seed)
         else:
             text += ","
         text += '"reasoning":"'
