@@ -25,10 +25,7 @@ def test_model_path_prints_the_mjcf():
 
 
 def test_fk_prints_json(kin, robot):
-    args = []
-    for v in robot.home:
-        args += ["--q", repr(float(v))]
-    p = robonav("fk", *args)
+    p = robonav("fk", "--q", *(repr(float(v)) for v in robot.home))
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     pos, quat = kin.fk(robot.home)
@@ -36,7 +33,7 @@ def test_fk_prints_json(kin, robot):
 
 
 def test_fk_bad_input_exit_2():
-    for args in (["--q", "0", "--q", "0"], ["--q", "nan"] * 7, ["--q", "0", "--q", "4"] + ["--q", "0"] * 5):
+    for args in (["--q", "0", "0"], ["--q"] + ["nan"] * 7, ["--q", "0", "4"] + ["0"] * 5, ["--q", "0", "--q", "0"]):
         p = robonav("fk", *args)
         assert p.returncode == 2 and "--q" in p.stderr and "Traceback" not in p.stderr
 
@@ -50,5 +47,5 @@ def test_scenario_prints_scene_json():
 
 
 def test_ik_reports_unreachable_with_exit_1():
-    p = robonav("ik", "--goal", "2.0", "--goal", "0", "--goal", "0.1", "--seeds", "2")
+    p = robonav("ik", "--goal", "2.0", "-0.5", "0.1", "--seeds", "2")
     assert p.returncode == 1 and json.loads(p.stdout)["reachable"] is False

@@ -168,3 +168,48 @@ class AgentLimits:
 
 
 DEFAULT_AGENT_LIMITS = AgentLimits.derive(DEFAULT_LIMITS)
+
+
+@dataclass(frozen=True)
+class SceneLimits:
+    """Caps on a scene file (``robonav-scene/1``), checked by :mod:`robonav.world.scene` before
+    (sizes, counts, nesting) or while (ranges) it is validated; a scene beyond them is bad input.
+
+    The scenes this project is for hold a few dozen objects within a metre of the base; the caps
+    are far beyond that and far below what breaks the simulator (MuJoCo's broad phase ran out of
+    its arena at about 2,000 objects) or the machine (a 44 MB file took 3.2 GB to refuse).
+
+    Attributes:
+        max_file_bytes: largest scene file read [bytes] (an S4 scene with 30 goals is about 6 kB).
+        max_objects: most objects in a scene.
+        max_goals: most goals in a scene.
+        max_nesting: deepest JSON nesting (the format itself needs 5 levels).
+        max_coordinate_m: largest |x|, |y|, |z| of an object's position (also where its motion
+            takes it) or of a goal [m].
+        max_extent_m: largest object size / diameter / height [m].
+        max_speed_mps: fastest obstacle motion [m/s] (2 m/s: ISO 13855's approach speed of a
+            human hand; a faster obstacle is not one a monitored arm can keep clear of).
+        max_motion_time_s: latest ``start_s`` / ``stop_s`` of an obstacle motion [s].
+    """
+
+    max_file_bytes: int = 1_048_576
+    max_objects: int = 256
+    max_goals: int = 1000
+    max_nesting: int = 16
+    max_coordinate_m: float = 10.0
+    max_extent_m: float = 10.0
+    max_speed_mps: float = 2.0
+    max_motion_time_s: float = 3600.0
+
+    def __post_init__(self):
+        own = type(self).__name__
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name.startswith("max_") and f.type == "int":
+                if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                    raise ValueError(f"{own}.{f.name} must be a positive integer, got {v!r}")
+            else:
+                _check_number(own, f.name, v, lo=0.0, lo_open=True)
+
+
+DEFAULT_SCENE_LIMITS = SceneLimits()

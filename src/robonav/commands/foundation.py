@@ -22,11 +22,12 @@ def register(app: typer.Typer) -> None:
 
     @app.command("fk")
     def fk(
-        q: Annotated[list[float], typer.Option("--q", help="7 joint angles [rad], Kinova order/signs")],
+        q: Annotated[tuple[float, float, float, float, float, float, float],
+                     typer.Option("--q", help="7 joint angles Q1 ... Q7 [rad] after one --q, Kinova order/signs")],
     ) -> None:
         """Forward kinematics: print the TCP position [m] and orientation (wxyz) as JSON."""
-        if len(q) != 7 or not all(math.isfinite(v) for v in q):
-            raise InputError(f"--q: expected 7 finite joint angles [rad], got {len(q)} values")
+        if not all(math.isfinite(v) for v in q):
+            raise InputError(f"--q: expected 7 finite joint angles [rad], got {list(q)}")
         from robonav.robot.kinematics import Kinematics
 
         kin = Kinematics()
@@ -41,16 +42,17 @@ def register(app: typer.Typer) -> None:
 
     @app.command("ik")
     def ik(
-        goal: Annotated[list[float], typer.Option("--goal", help="TCP position X Y Z [m], base frame")],
-        quat: Annotated[list[float] | None, typer.Option("--quat", help="orientation W X Y Z (default: grasp orientation)")] = None,
+        goal: Annotated[tuple[float, float, float], typer.Option("--goal", help="TCP position X Y Z [m], base frame")],
+        quat: Annotated[tuple[float, float, float, float] | None,
+                        typer.Option("--quat", help="orientation W X Y Z (default: grasp orientation)")] = None,
         seeds: Annotated[int, typer.Option(min=1, max=64, help="IK restarts")] = 8,
         seed: int = 0,
     ) -> None:
         """Inverse kinematics: print the joint solutions (nearest to home first) as JSON."""
-        if len(goal) != 3 or not all(math.isfinite(v) for v in goal):
-            raise InputError(f"--goal: expected 3 finite numbers X Y Z [m], got {goal}")
-        if quat is not None and (len(quat) != 4 or not all(math.isfinite(v) for v in quat) or np.linalg.norm(quat) < 1e-9):
-            raise InputError(f"--quat: expected 4 finite numbers W X Y Z with nonzero norm, got {quat}")
+        if not all(math.isfinite(v) for v in goal):
+            raise InputError(f"--goal: expected 3 finite numbers X Y Z [m], got {list(goal)}")
+        if quat is not None and (not all(math.isfinite(v) for v in quat) or not 1e-9 < np.linalg.norm(quat) < 1e150):
+            raise InputError(f"--quat: expected 4 finite numbers W X Y Z with a nonzero norm, got {list(quat)}")
         from robonav.robot.kinematics import Kinematics
 
         res = Kinematics().ik(np.array(goal), quat_wxyz=quat, n_seeds=seeds, rng=np.random.default_rng(seed))

@@ -21,7 +21,7 @@ def register(app: typer.Typer) -> None:
         detector: Annotated[str, typer.Option("--detector", help="geometric (default) | oracle (ablation)")] = "geometric",
         noise: Annotated[bool, typer.Option("--noise/--no-noise", help="depth sensor noise (on by default)")] = True,
         goal_index: Annotated[int | None, typer.Option("--goal-index", help="goal of the scene (default 0)")] = None,
-        goal: Annotated[list[float] | None, typer.Option("--goal", help="goal X Y Z [m] instead of --goal-index")] = None,
+        goal: Annotated[tuple[float, float, float] | None, typer.Option("--goal", help="goal X Y Z [m] instead of --goal-index")] = None,
     ) -> None:
         """Perceive a scene from the fixed RGB-D camera; write scene_report.json, rgb/depth/masks/overlay.png."""
         from robonav.commands.common import goal_from_options, scene_from_options
@@ -34,7 +34,7 @@ def register(app: typer.Typer) -> None:
         sc = scene_from_options(scene, scenario, seed)
         g = None
         if sc.goals or goal is not None or goal_index is not None:
-            g = goal_from_options(sc, goal_index, goal)
+            g = goal_from_options(sc, goal_index, list(goal) if goal is not None else None)
         if out.exists() and not out.is_dir():
             raise InputError(f"--out: {out} exists and is not a directory")
 
