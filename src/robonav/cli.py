@@ -14,6 +14,10 @@ import sys
 import typer
 
 from robonav.errors import InputError
+from robonav.text import printable
+
+#: Longest error message printed (messages quote user input; it is made printable first).
+MAX_MESSAGE_CHARS = 2000
 
 app = typer.Typer(
     name="robonav",
@@ -46,7 +50,7 @@ def main() -> None:
         # with standalone_mode=False click returns the code of a typer.Exit instead of exiting
         code = app(standalone_mode=False)
     except InputError as e:
-        typer.echo(f"error: {e}", err=True)
+        typer.echo(f"error: {printable(e, MAX_MESSAGE_CHARS)}", err=True)
         sys.exit(2)
     except typer.Exit as e:
         sys.exit(e.exit_code)

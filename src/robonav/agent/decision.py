@@ -11,7 +11,9 @@ plus the tool to call)::
 each documented where it is enforced:
 
 * **Parsing**: one JSON object (a fenced ```json block or surrounding prose is tolerated, a
-  second object is not needed); fields typed and finite (pydantic).
+  second object is not needed); fields typed and finite (pydantic). A reply longer than
+  ``REPLY_MAX_CHARS`` is refused unread (a decision is one short object); what the record keeps
+  of any reply is capped at ``RAW_MAX_CHARS`` (``reasoning``: ``REASONING_MAX_CHARS``, printable).
 * **Actions** (tool order): ``env`` | ``mem`` | ``plan`` | ``observe`` | ``done`` | ``abort``, allowed as
   :func:`allowed_actions` says: ``env`` first (no ``plan`` before a scene exists), and again
   only once the arm has moved (the world changes only during execution); ``plan``
@@ -65,6 +67,11 @@ ACTIONS = ("env", "mem", "plan", "observe", "done", "abort")
 Action = Literal["env", "mem", "plan", "observe", "done", "abort"]
 #: Longest reasoning text kept from a reply.
 REASONING_MAX_CHARS = 500
+#: Longest reply the guardrails read (a decision is one JSON object of a few hundred characters).
+REPLY_MAX_CHARS = 20_000
+#: Longest part of a raw reply / an error text the run record keeps (the rest is counted, not stored).
+RAW_MAX_CHARS = 2_000
+ERROR_MAX_CHARS = 300
 
 
 class Proposal(BaseModel):
@@ -212,6 +219,9 @@ def parse_json_object(text: str | None) -> dict:
     if text is None or not str(text).strip():
         raise GuardrailError("empty reply: answer with one JSON object")
     s = str(text).strip()
+    if len(s) > REPLY_MAX_CHARS:
+        raise GuardrailError(f"reply of {len(s)} characters refused unread (at most {REPLY_MAX_CHARS}): "
+                             f"answer with one short JSON object")
     try:
         obj = json.loads(s)
     except json.JSONDecodeError:

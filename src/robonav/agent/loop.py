@@ -33,7 +33,9 @@ back at all, the LLM is not asked again in this episode (each later step is a re
 ``on_llm_failure="abort"`` instead ends the episode safely with failure ``llm_unavailable``.
 
 Secrets: every string that enters the trace passes :meth:`DecisionAgent.redact`, which replaces
-the backend's API key (if any) by ``***``.
+the backend's API key (if any) by ``***``, and any piece of it that starts or ends the key
+(:func:`robonav.text.redact`). Replies and errors are redacted first, then read and cut: the
+record keeps at most ``RAW_MAX_CHARS`` of a reply and ``ERROR_MAX_CHARS`` of an error.
 """
 
 from __future__ import annotations
@@ -45,8 +47,8 @@ import numpy as np
 
 from robonav.agent.backends import DecisionSpace, RulesBackend
 from robonav.agent.backends.grammar import scene_analysis_grammar, scene_analysis_schema
-from robonav.agent.decision import (Decision, GuardContext, GuardrailError, allowed_actions, check_decision,
-                                    parse_json_object)
+from robonav.agent.decision import (ERROR_MAX_CHARS, RAW_MAX_CHARS, Decision, GuardContext, GuardrailError,
+                                    allowed_actions, check_decision, parse_json_object)
 from robonav.agent.observe import (DEFAULT_MAX_OBSERVES, OBSERVE_KINDS, OBSERVE_TIME_BUDGET_S, OBSERVE_VELOCITY,
                                    goal_inside_known, observe_planner, unknown_named, unknown_near, viewpoints)
 from robonav.agent.prompts import (MAX_OBJECTS_IN_PROMPT, RISKS, SCENE_ANALYSIS_MAX_OBJECTS, decision_messages,
@@ -62,7 +64,7 @@ from robonav.numeric import finite_or_none
 from robonav.planning.planners import PLANNERS
 from robonav.record import concatenate_executed
 from robonav.robot.kinematics import tcp_position
-from robonav.text import printable
+from robonav.text import capped, printable, redact
 from robonav.world.scene import GoalPose
 
 DEFAULT_STEP_BUDGET = 20
@@ -100,17 +102,8 @@ class Decider:
         self._circuit_open: str | None = None
 
     def redact(self, obj):
-        if not self._secrets:
-            return obj
-        if isinstance(obj, str):
-            for s in self._secrets:
-                obj = obj.replace(s, "***")
-            return obj
-        if isinstance(obj, dict):
-            return {k: self.redact(v) for k, v in obj.items()}
-        if isinstance(obj, (list, tuple)):
-            return [self.redact(v) for v in obj]
-        return obj
+        """``obj`` with the backend's key and every piece of it that starts or ends it replaced by ``***``."""
+        return redact(obj, self._secrets)
 
     @property
     def circuit_open(self) -> str | None:
@@ -154,13 +147,15 @@ class Decider:
                                          max_objects=getattr(self.backend, "prompt_objects", MAX_OBJECTS_IN_PROMPT))
                 c = self.backend.complete(msgs, space=space, timeout_s=remaining,
                                           seed=self.seed * 1000 + rec.step * 2 + attempt)
-                rec.attempts.append({"raw": self.redact(c.text), "error": self.redact(c.error),
+                text, error = self.redact(c.text), self.redact(c.error)   # redact first, then read and cut
+                error = printable(error, ERROR_MAX_CHARS) if error is not None else None
+                rec.attempts.append({"raw": capped(text, RAW_MAX_CHARS), "error": error,
                                      "latency_s": round(c.latency_s, 4)})
-                rec.raw.append(self.redact(c.text))
-                if c.text is not None and not c.transport:
+                rec.raw.append(capped(text, RAW_MAX_CHARS))
+                if text is not None and not c.transport:
                     any_reply = True
                     try:
-                        d = check_decision(c.text, ctx)
+                        d = check_decision(text, ctx)
                     except GuardrailError as e:
                         feedback = str(e)
                         reason = f"attempt {attempt + 1}: {e}"
@@ -168,10 +163,10 @@ class Decider:
                     rec.decided_by, rec.latency_s = "llm", time.perf_counter() - t0
                     self._transport_streak = 0
                     return d
-                if c.text is not None:
+                if text is not None:
                     any_reply = True
-                feedback = c.error or "no reply"
-                reason = f"attempt {attempt + 1}: {self.redact(c.error) or 'no reply'}"
+                feedback = error or "no reply"
+                reason = f"attempt {attempt + 1}: {error or 'no reply'}"
             self._transport_streak = 0 if any_reply else self._transport_streak + 1
             if self._transport_streak >= CIRCUIT_AFTER:
                 self._circuit_open = (f"llm_unavailable: no reply in {CIRCUIT_AFTER} consecutive steps, "
@@ -306,10 +301,12 @@ class DecisionAgent:
             kw["schema"] = scene_analysis_schema(ids)
         c = self.backend.complete(scene_analysis_messages(st), space=None, timeout_s=self.llm_timeout_s,
                                   task="scene", seed=self.seed, **kw)
-        out = {"raw": self.redact(c.text), "latency_s": round(c.latency_s, 4), "error": self.redact(c.error)}
-        if c.text is not None:
+        text, error = self.redact(c.text), self.redact(c.error)   # redact first, then read and cut
+        out = {"raw": capped(text, RAW_MAX_CHARS), "latency_s": round(c.latency_s, 4),
+               "error": printable(error, ERROR_MAX_CHARS) if error is not None else None}
+        if text is not None:
             try:
-                obj = parse_json_object(c.text)
+                obj = parse_json_object(text)
                 items = [{"id": printable(i.get("id", ""), 16), "risk": i.get("risk")}
                          for i in obj.get("obstacle_analysis", []) if isinstance(i, dict) and i.get("risk") in RISKS]
                 out["analysis"] = {"obstacle_analysis": items,

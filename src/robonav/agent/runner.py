@@ -85,7 +85,8 @@ def open_run_memory(cfg: RunConfig, log=print):
     if cfg.memory is None:
         return None, None
     try:
-        return open_memory(cfg.memory, threshold=cfg.kappa_threshold or KAPPA_THRESHOLD), None
+        return open_memory(cfg.memory, threshold=cfg.kappa_threshold or KAPPA_THRESHOLD,
+                           read_only=not cfg.memory_write), None
     except MemoryUnavailable as e:
         log(f"warning: memory unavailable ({e}); continuing without memory")
         return None, str(e)

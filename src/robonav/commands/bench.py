@@ -58,6 +58,7 @@ def register(app: typer.Typer) -> None:
         from robonav.agent.backends import BACKEND_NAMES
         from robonav.agent.runner import check_memory_spec
         from robonav.bench.report import write_report
+        from robonav.commands.common import prepare_out_dir
         from robonav.bench.runner import BASELINE, BenchOptions, bench_meta, parse_scenarios, plan_trials, run_bench
 
         scen = parse_scenarios(scenarios)
@@ -71,6 +72,7 @@ def register(app: typer.Typer) -> None:
         if workers is not None and workers < 1:
             raise InputError(f"--workers must be >= 1, got {workers}")
         workers = workers or os.cpu_count() or 1
+        prepare_out_dir(out, ("results.jsonl", "summary.json", "summary.md"))
         configs = list(dict.fromkeys(agents + ([BASELINE] if baseline else [])))
         plan = plan_trials(scen, trials, configs, seed)
         options = BenchOptions(seed=seed, memory=memory, detector=detector, llm_base_url=llm_base_url,
@@ -104,9 +106,11 @@ def register(app: typer.Typer) -> None:
         """With vs without experience memory on repeated similar scenes: replans and planning time."""
         from robonav.bench.agent_bench import memory_benchmark, memory_rows_to_jsonl
         from robonav.bench.runner import parse_scenarios
+        from robonav.commands.common import prepare_out_dir
 
         if families < 1 or variants < 2:
             raise InputError("--families must be >= 1 and --variants >= 2")
+        prepare_out_dir(out, ("memory_rows.jsonl", "memory_summary.json"))
         res = memory_benchmark(parse_scenarios(scenarios), base_seeds=range(seed, seed + families), variants=variants,
                                seed=seed, log=lambda m: typer.echo(m, err=True))
         out.mkdir(parents=True, exist_ok=True)
@@ -123,7 +127,9 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Decision latency per backend over full episodes."""
         from robonav.bench.agent_bench import decision_latency
+        from robonav.commands.common import prepare_out_dir
 
+        prepare_out_dir(out, ("latency.json",))
         res = decision_latency(agent or ["rules", "llamacpp"], scenario=scenario.upper(), seeds=range(seeds),
                                log=lambda m: typer.echo(m, err=True))
         out.mkdir(parents=True, exist_ok=True)
@@ -154,9 +160,12 @@ def register(app: typer.Typer) -> None:
         )
         from robonav.bench.runner import parse_scenarios
 
+        from robonav.commands.common import prepare_out_dir
+
         scen = parse_scenarios(scenarios)
         names = parse_planners(planners)
         check_options(goals, time_budget, seed)
+        prepare_out_dir(out, (ROWS_FILE, SUMMARY_FILE, MARKDOWN_FILE))
         console = Console(stderr=True)
         if not console.is_terminal:
             console.width = 220   # the table has 12 columns; do not squeeze it into 80 in logs

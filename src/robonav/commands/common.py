@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Sequence
 from pathlib import Path
 
 from robonav.errors import InputError
@@ -28,3 +30,22 @@ def goal_from_options(scene: Scene, goal_index: int | None, goal: list[float] | 
             raise InputError(f"--goal: expected 3 finite numbers X Y Z [m], got {goal}")
         return GoalPose(position=tuple(float(v) for v in goal))
     return scene.goal(0 if goal_index is None else goal_index)
+
+
+def prepare_out_dir(out: Path, files: Sequence[str] = (), option: str = "--out") -> Path:
+    """``--out DIR`` made usable before anything runs or moves: not an existing file, created
+    (with its parents) if missing, writable, and none of ``files`` (names inside it that the
+    command will write) an existing directory. Raises :class:`InputError` naming the problem."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{option}: {out} exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"{option}: cannot create directory {out}: {e.strerror or e}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise InputError(f"{option}: directory {out} is not writable")
+    for name in files:
+        if (out / name).is_dir():
+            raise InputError(f"{option}: {out / name} is a directory; it must be a file this command can write")
+    return out

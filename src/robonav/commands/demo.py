@@ -38,6 +38,7 @@ def register(app: typer.Typer) -> None:
 
         from robonav.agent.runner import RunConfig, open_run_memory, run_scene
         from robonav.bench.trajectory_figure import render_trajectory
+        from robonav.commands.common import prepare_out_dir
         from robonav.errors import InputError
         from robonav.jsonio import write_json
         from robonav.perception.pictures import write_pictures
@@ -49,8 +50,8 @@ def register(app: typer.Typer) -> None:
         if seed < 0:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
         console = Console(width=None if Console().is_terminal else 150)
+        prepare_out_dir(out, ("summary.json", "trajectory.png"))
         scene = generate_scenario(DEMO_SCENARIO, seed)
-        out.mkdir(parents=True, exist_ok=True)
         mem_dir = out / "memory"
         shutil.rmtree(mem_dir, ignore_errors=True)
         cfg = RunConfig(agent="rules", seed=seed, memory=str(mem_dir))

@@ -69,6 +69,7 @@ def register(app: typer.Typer) -> None:
         """Validate a scene file; list its objects (inside/outside the workspace) and goal reachability."""
         from rich.console import Console
         from rich.table import Table
+        from rich.text import Text
 
         from robonav.robot.kinematics import Kinematics
         from robonav.world.scene import load_scene
@@ -76,12 +77,13 @@ def register(app: typer.Typer) -> None:
 
         scene = load_scene(scene_file)
         console = Console()
-        table = Table(title=f"scene '{scene.name}': {len(scene.objects)} objects")
+        # text from the file is shown as text: never as rich markup ("[/]", "[link=...]")
+        table = Table(title=Text(f"scene '{scene.name}': {len(scene.objects)} objects"))
         for col in ("id", "label", "shape", "support point [m]", "workspace", "moving"):
             table.add_column(col)
         for o in scene.objects:
             inside = footprint_in_workspace(o.position, o.footprint_radius, o.position[2])
-            table.add_row(o.id, o.label, o.shape, "(" + ", ".join(f"{v:.3f}" for v in o.position) + ")",
+            table.add_row(Text(o.id), Text(o.label), o.shape, "(" + ", ".join(f"{v:.3f}" for v in o.position) + ")",
                           "inside" if inside else "outside", "yes" if o.moving else "")
         console.print(table)
         kin = Kinematics()

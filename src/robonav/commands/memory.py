@@ -15,7 +15,7 @@ import typer
 MemoryOpt = Annotated[str, typer.Option("--memory", help="a directory (embedded ChromaDB) or http://HOST:PORT")]
 
 
-def _open(spec: str, threshold: float | None = None):
+def _open(spec: str, threshold: float | None = None, read_only: bool = False):
     from robonav.agent.runner import check_memory_spec
     from robonav.memory.descriptor import KAPPA_THRESHOLD
     from robonav.memory.store import MemoryUnavailable, open_memory
@@ -25,7 +25,7 @@ def _open(spec: str, threshold: float | None = None):
         typer.echo(f"error: no memory store at {spec}", err=True)
         raise typer.Exit(1)
     try:
-        return open_memory(spec, threshold=threshold or KAPPA_THRESHOLD)
+        return open_memory(spec, threshold=threshold or KAPPA_THRESHOLD, read_only=read_only)
     except MemoryUnavailable as e:
         typer.echo(f"error: {e}", err=True)
         raise typer.Exit(1) from None
@@ -41,7 +41,7 @@ def register(app: typer.Typer) -> None:
         """Entries, successes / failures, planners that worked, descriptor size."""
         from robonav.memory.store import MemoryUnavailable
 
-        store = _open(memory)
+        store = _open(memory, read_only=True)
         try:
             s = store.stats()
         except MemoryUnavailable as e:
@@ -55,7 +55,8 @@ def register(app: typer.Typer) -> None:
         typer.echo(f"{s['store']} store {s['spec']} (collection {s['collection']}): {s['entries']} entries, "
                    f"{s['successes']} successful ({s['with_trajectory']} with a trajectory), {s['failures']} failed; "
                    f"planners that worked: " + (", ".join(f"{k} x{v}" for k, v in sorted(s["planners"].items())) or "-")
-                   + f"; descriptor {s['descriptor_dim']} values, kappa threshold {s['kappa_threshold']}")
+                   + f"; descriptor {s['descriptor_dim']} values, kappa threshold {s['kappa_threshold']}"
+                   + (f"; {s['unreadable']} entries could not be read (damaged store)" if s["unreadable"] else ""))
 
     @mem_app.command("search")
     def search(
@@ -75,6 +76,7 @@ def register(app: typer.Typer) -> None:
         from robonav.errors import InputError
         from robonav.memory.store import MemoryUnavailable
         from robonav.robot.model import load_robot
+        from robonav.text import printable
 
         if source not in ("perceived", "truth"):
             raise InputError(f"--from {source!r}: expected perceived or truth")
@@ -94,7 +96,7 @@ def register(app: typer.Typer) -> None:
             world = SimWorld(sc)
             world.reset(q)
             obstacles = list(perceive_world(world, q, g.position, seed=seed).primitives)
-        store = _open(memory)
+        store = _open(memory, read_only=True)
         try:
             hits = store.query(obstacles, q, g.position, k=k, threshold=threshold)
         except MemoryUnavailable as e:
@@ -109,11 +111,11 @@ def register(app: typer.Typer) -> None:
         if not rows:
             typer.echo(f"no entry with kappa >= {store.threshold if threshold is None else threshold}")
             return
-        for r in rows:
-            typer.echo(f"kappa {r['kappa']:.3f}  {r['id'][:12]}  scene {r['scene']}  "
+        for r in rows:   # entries come from a store others may write: printable only
+            typer.echo(printable(f"kappa {r['kappa']:.3f}  {r['id'][:12]}  scene {r['scene']}  "
                        f"{'success' if r['success'] else 'failure'}  planner {r['planner']}  v {r['velocity_scale']}  "
                        f"margin {r['safety_margin_m']}  failed {','.join(r['failed_planners']) or '-'}  "
-                       f"tau {r['trajectory_points']} pts")
+                       f"tau {r['trajectory_points']} pts", 1000))
 
     @mem_app.command("clear")
     def clear(memory: MemoryOpt,

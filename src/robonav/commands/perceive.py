@@ -24,7 +24,7 @@ def register(app: typer.Typer) -> None:
         goal: Annotated[tuple[float, float, float] | None, typer.Option("--goal", help="goal X Y Z [m] instead of --goal-index")] = None,
     ) -> None:
         """Perceive a scene from the fixed RGB-D camera; write scene_report.json, rgb/depth/masks/overlay.png."""
-        from robonav.commands.common import goal_from_options, scene_from_options
+        from robonav.commands.common import goal_from_options, prepare_out_dir, scene_from_options
         from robonav.perception import DETECTORS
 
         if seed < 0:
@@ -35,8 +35,7 @@ def register(app: typer.Typer) -> None:
         g = None
         if sc.goals or goal is not None or goal_index is not None:
             g = goal_from_options(sc, goal_index, list(goal) if goal is not None else None)
-        if out.exists() and not out.is_dir():
-            raise InputError(f"--out: {out} exists and is not a directory")
+        prepare_out_dir(out, ("scene_report.json", "rgb.png", "depth.png", "masks.png", "overlay.png"))
 
         from robonav.perception import perceive_world
         from robonav.perception.pictures import write_pictures
@@ -78,8 +77,10 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
         if detector not in DETECTORS:
             raise InputError(f"--detector: unknown detector {detector!r} (valid: {', '.join(DETECTORS)})")
-        if out is not None and out.exists() and not out.is_dir():
-            raise InputError(f"--out: {out} exists and is not a directory")
+        if out is not None:
+            from robonav.commands.common import prepare_out_dir
+
+            prepare_out_dir(out, ("eval.json", "rows.jsonl"))
         from robonav.bench.perception_eval import print_summary, run_benchmark, write_results
 
         result = run_benchmark(names, scenes, detector=detector, noise=noise, first_seed=seed, progress=True)

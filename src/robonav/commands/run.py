@@ -44,9 +44,10 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Plan and execute one goal of a scene with the decision agent; write DIR/result.json."""
         from robonav.agent.runner import RunConfig, run_scene, validate_config
-        from robonav.commands.common import goal_from_options, scene_from_options
+        from robonav.commands.common import goal_from_options, prepare_out_dir, scene_from_options
         from robonav.errors import InputError
-        from robonav.record.files import write_run_outputs
+        from robonav.record.files import RUN_FILES, write_run_outputs
+        from robonav.text import printable
 
         if seed < 0:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
@@ -59,10 +60,11 @@ def register(app: typer.Typer) -> None:
                         max_plans=max_plans, velocity_scale_override=velocity,
                         unknown_space=unknown_space)
         validate_config(cfg)
+        prepare_out_dir(out, RUN_FILES)   # before anything moves: a bad --out is refused, not found out afterwards
 
-        def log(msg: str) -> None:
+        def log(msg: str) -> None:   # messages quote server errors and LLM text: printable only
             if not quiet or msg.startswith("warning"):
-                typer.echo(msg, err=True)
+                typer.echo(printable(msg, 2000), err=True)
 
         record, ep = run_scene(scn, g, cfg, scenario=scenario.upper() if scenario else None, log=log)
         paths = write_run_outputs(out, scn, record, ep.state.report)
@@ -78,7 +80,7 @@ def register(app: typer.Typer) -> None:
                        f"-> {paths['result']}")
             raise typer.Exit(0)
         f = record.get("failure") or {}
-        typer.echo(f"refused/failed: {f.get('kind')}: {f.get('message')}{mem_note} -> {paths['result']}",
+        typer.echo(printable(f"refused/failed: {f.get('kind')}: {f.get('message')}{mem_note} -> {paths['result']}", 4000),
                    err=False)
         sys.stdout.flush()
         raise typer.Exit(1)

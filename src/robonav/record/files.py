@@ -8,6 +8,9 @@ from robonav.jsonio import write_json
 from robonav.record import write_record
 from robonav.record.figure import plot_motion
 
+#: The files a run writes into its output directory.
+RUN_FILES = ("result.json", "motion.png", "scene_report.json")
+
 
 def write_run_outputs(out_dir: Path, scene, record: dict, report: dict | None) -> dict[str, Path]:
     """DIR/result.json, DIR/motion.png (the executed motion), DIR/scene_report.json (``report``,

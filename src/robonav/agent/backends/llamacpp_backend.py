@@ -9,15 +9,18 @@ Every reply is sampled under a GBNF grammar (:mod:`robonav.agent.backends.gramma
 the step: only the actions valid now, only registered planners, numbers in range. Generation
 is bounded by ``max_tokens`` (the step's timeout is checked after the call; an in-process
 generation cannot be interrupted). Temperature 0 and the run's seed: same input, same reply.
-A loaded model is cached per (path, n_ctx) in the process.
+A loaded model is kept per (path, n_ctx, n_threads) in the process and freed explicitly by
+:func:`close_models`, registered with ``atexit``: left to ``Llama.__del__`` at interpreter exit,
+llama.cpp's bindings are already torn down and every run ended with "Exception ignored in
+Llama.__del__ ... TypeError" on stderr.
 """
 
 from __future__ import annotations
 
+import atexit
 import os
 import threading
 import time
-from functools import lru_cache
 
 from robonav.agent.backends.base import Completion, DecisionSpace, LLMBackend
 from robonav.agent.backends.grammar import decision_grammar
@@ -41,15 +44,32 @@ def default_model_path() -> str:
 
 
 _load_lock = threading.Lock()
+_MODELS: dict[tuple, object] = {}
 
 
-@lru_cache(maxsize=2)
 def load_model(path: str, n_ctx: int = N_CTX, n_threads: int | None = None):
-    import llama_cpp
-
+    """The ``llama_cpp.Llama`` for ``path`` (loaded once per process and these options)."""
+    key = (path, int(n_ctx), n_threads)
     with _load_lock:
-        return llama_cpp.Llama(model_path=path, n_ctx=n_ctx, n_threads=n_threads or default_threads(),
-                               verbose=False, seed=0)
+        model = _MODELS.get(key)
+        if model is None:
+            import llama_cpp
+
+            model = llama_cpp.Llama(model_path=path, n_ctx=n_ctx, n_threads=n_threads or default_threads(),
+                                    verbose=False, seed=0)
+            _MODELS[key] = model
+        return model
+
+
+def close_models() -> None:
+    """Free every loaded model now (run at exit; a backend loads its model again when asked)."""
+    with _load_lock:
+        while _MODELS:
+            _, model = _MODELS.popitem()
+            model.close()
+
+
+atexit.register(close_models)
 
 
 def default_threads() -> int:
@@ -119,3 +139,8 @@ class LlamaCppBackend(LLMBackend):
             return Completion(text, latency, f"reply took {latency:.1f} s, over the {timeout_s:g} s timeout",
                               transport=True)
         return Completion(text, latency)
+
+    def close(self) -> None:
+        """Let go of the model (it stays loaded for the process; :func:`close_models` frees it at exit)."""
+        self._llm = None
+        self._grammars.clear()

@@ -30,6 +30,7 @@ import openai
 from robonav.agent.backends.base import Completion, DecisionSpace, LLMBackend
 from robonav.agent.backends.grammar import decision_schema
 from robonav.errors import InputError
+from robonav.text import redact
 
 DEFAULT_BASE_URL = "https://api.openai.com/v1"
 DEFAULT_TIMEOUT_S = 30.0
@@ -97,12 +98,13 @@ class OpenAIBackend(LLMBackend):
         except self._openai.APITimeoutError:
             return Completion(None, time.perf_counter() - t0, f"timeout after {timeout_s:g} s", transport=True)
         except self._openai.APIStatusError as e:
-            return Completion(None, time.perf_counter() - t0, f"HTTP {e.status_code}: {str(e.message)[:200]}",
+            return Completion(None, time.perf_counter() - t0, f"HTTP {e.status_code}: {self._error_text(e.message)}",
                               transport=True)
         except self._openai.APIConnectionError as e:
-            return Completion(None, time.perf_counter() - t0, f"connection error: {str(e)[:200]}", transport=True)
+            return Completion(None, time.perf_counter() - t0, f"connection error: {self._error_text(e)}", transport=True)
         except Exception as e:  # malformed body and the like: the server answered something unusable
-            return Completion(None, time.perf_counter() - t0, f"{type(e).__name__}: {str(e)[:200]}", transport=True)
+            return Completion(None, time.perf_counter() - t0, f"{type(e).__name__}: {self._error_text(e)}",
+                              transport=True)
         latency = time.perf_counter() - t0
         try:
             text = resp.choices[0].message.content
@@ -111,6 +113,10 @@ class OpenAIBackend(LLMBackend):
         if text is None:
             return Completion(None, latency, "reply content is empty")
         return Completion(str(text), latency)
+
+    def _error_text(self, e, max_chars: int = 200) -> str:
+        """An error's text with the key (and any piece of it) redacted, then cut."""
+        return redact(str(e), [self.secret])[:max_chars]
 
     def close(self) -> None:
         try:
