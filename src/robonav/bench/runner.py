@@ -6,15 +6,28 @@ trial ``i`` of scenario ``S`` uses goal ``i % 30`` of ``generate_scenario(S, see
 A *configuration* is an agent backend (``rules``, ``openai``, ``llamacpp``) or ``baseline``
 (the MoveIt-default-like pipeline of :mod:`robonav.bench.baseline`). Each finished trial is one
 run record (``robonav-result/1``) appended as a line of ``results.jsonl`` with the extra fields
-``scenario``, ``configuration``, ``trial``, ``scene_seed`` and ``goal_index``; a re-run with the
-same options skips the trials already there.
+``scenario``, ``configuration``, ``trial``, ``scene_seed``, ``goal_index`` and ``bench_options``
+(what else the result depends on: :func:`options_fingerprint`). A re-run with the same options
+skips the trials already there; a re-run into the same directory with other options (another
+``--seed``, ``--detector``, memory or model) is refused before anything runs, so a summary never
+mixes runs. An interrupted write leaves a torn last line: it is cut off before more records are
+appended (its trial runs again); unreadable lines are skipped.
+
+Workers are spawned processes that die with the main process (``PR_SET_PDEATHSIG`` on Linux, a
+watchdog on the parent's pid elsewhere): a killed ``robonav bench`` leaves nothing running.
 """
 
 from __future__ import annotations
 
+import ctypes
+import hashlib
 import json
 import multiprocessing
 import os
+import signal
+import sys
+import threading
+import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
@@ -74,19 +87,67 @@ def plan_trials(scenarios: Iterable[str], trials: int, configurations: Iterable[
 
 
 def load_results(path: Path) -> list[dict]:
-    """Records already in ``results.jsonl`` (a torn last line from an interrupted run is dropped)."""
+    """Records already in ``results.jsonl`` (unreadable lines, such as a torn last line from an
+    interrupted run, are dropped)."""
     if not path.exists():
         return []
     records = []
-    for line in path.read_text().splitlines():
+    for line in path.read_text(errors="replace").splitlines():
         line = line.strip()
         if not line:
             continue
         try:
-            records.append(json.loads(line))
+            rec = json.loads(line)
         except json.JSONDecodeError:
             continue
+        if isinstance(rec, dict):
+            records.append(rec)
     return records
+
+
+def repair_results(path: Path) -> int:
+    """Make ``results.jsonl`` end with a complete line before records are appended to it: a torn
+    last line (an interrupted write) is cut off; a complete record that lacks only its newline
+    gets it. Returns the number of bytes cut."""
+    if not path.exists():
+        return 0
+    with path.open("rb+") as f:
+        data = f.read()
+        if not data or data.endswith(b"\n"):
+            return 0
+        start = data.rfind(b"\n") + 1
+        try:
+            json.loads(data[start:])
+            f.write(b"\n")
+            return 0
+        except ValueError:
+            f.truncate(start)
+            return len(data) - start
+
+
+def options_fingerprint(options: "BenchOptions") -> dict:
+    """The options a trial's result depends on besides its key, as stored in each record
+    (the LLM endpoint as a hash: a URL may carry credentials)."""
+    d = asdict(options)
+    url = d.pop("llm_base_url")
+    d["llm_endpoint_sha256"] = hashlib.sha256(url.encode()).hexdigest()[:16] if url else None
+    return d
+
+
+def check_resume(records: list[dict], options: "BenchOptions", path: Path) -> None:
+    """Refuse to add trials to ``path`` when its records were run with other options."""
+    want = options_fingerprint(options)
+    for r in records:
+        got = r.get("bench_options")
+        if got == want:
+            continue
+        if not isinstance(got, dict):
+            why = "were written without their options (an earlier version)"
+        else:
+            diff = [f"{k} {got.get(k)!r} (now {v!r})" for k, v in want.items() if got.get(k) != v]
+            why = "were run with " + ", ".join(diff)
+        raise InputError(f"--out {path.parent}: the trials already in {path.name} {why}; use another --out "
+                         f"directory, or the same options to resume")
 
 
 def record_key(r: dict) -> tuple[str, str, int]:
@@ -120,14 +181,49 @@ def run_trial(trial: Trial, options: BenchOptions) -> dict:
             _BACKENDS[trial.configuration] = make_agent_backend(cfg)
         record, _ = run_scene(scene, goal, cfg, scenario=trial.scenario, backend=_BACKENDS[trial.configuration])
     record.update(scenario=trial.scenario, configuration=trial.configuration, trial=trial.trial,
-                  scene_seed=trial.scene_seed, goal_index=trial.goal_index)
+                  scene_seed=trial.scene_seed, goal_index=trial.goal_index,
+                  bench_options=options_fingerprint(options))
     return record
 
 
-def _worker_init() -> None:
+#: prctl(2) option: the signal a process gets when the thread that created it ends.
+_PR_SET_PDEATHSIG = 1
+#: Seconds between the watchdog's looks at the parent (where prctl is unavailable).
+_WATCHDOG_PERIOD_S = 1.0
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """End this worker when the main process ends, however it ends (SIGKILL included)."""
+    armed = False
+    if sys.platform.startswith("linux"):
+        try:
+            armed = ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+        except (OSError, AttributeError):
+            armed = False
+    if os.getppid() != parent_pid:   # the parent died before the signal was armed
+        os._exit(1)
+    if not armed:
+        def watch() -> None:
+            while os.getppid() == parent_pid:
+                time.sleep(_WATCHDOG_PERIOD_S)
+            os._exit(1)
+
+        threading.Thread(target=watch, name="robonav-parent-watchdog", daemon=True).start()
+
+
+def _worker_init(parent_pid: int) -> None:
+    _die_with_parent(parent_pid)
     # one BLAS / OpenMP thread per worker process: the pool is the parallelism
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
+
+
+def worker_pool(workers: int) -> ProcessPoolExecutor:
+    """The benchmark's pool: ``workers`` spawned processes (not forked: a fork of a process with
+    threads -- renderers, ChromaDB, llama.cpp -- can inherit a held lock and hang), each of which
+    dies with this process."""
+    return ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(os.getpid(),),
+                               mp_context=multiprocessing.get_context("spawn"))
 
 
 # ---------------------------------------------------------------------------- driver
@@ -136,7 +232,10 @@ def run_bench(trials: list[Trial], options: BenchOptions, out: Path, workers: in
     """Run the trials not yet in ``out/results.jsonl``; return all records of these trials."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / RESULTS_FILE
-    done = {record_key(r): r for r in load_results(path)}
+    repair_results(path)
+    existing = load_results(path)
+    check_resume(existing, options, path)
+    done = {record_key(r): r for r in existing}
     todo = [t for t in trials if t.key not in done]
     with path.open("a") as f:
         def keep(t: Trial, rec: dict) -> None:
@@ -150,10 +249,7 @@ def run_bench(trials: list[Trial], options: BenchOptions, out: Path, workers: in
             for t in todo:
                 keep(t, run_trial(t, options))
         else:
-            # spawned, not forked: a fork of a process with threads (renderers, ChromaDB, llama.cpp)
-            # can inherit a held lock and hang
-            ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, mp_context=ctx) as pool:
+            with worker_pool(workers) as pool:
                 futures = {pool.submit(run_trial, t, options): t for t in todo}
                 for fut in as_completed(futures):
                     keep(futures[fut], fut.result())

@@ -58,8 +58,19 @@ def register(app: typer.Typer) -> None:
         from robonav.agent.backends import BACKEND_NAMES
         from robonav.agent.runner import check_memory_spec
         from robonav.bench.report import write_report
+        from robonav.bench.runner import (
+            BASELINE,
+            RESULTS_FILE,
+            BenchOptions,
+            bench_meta,
+            check_resume,
+            load_results,
+            parse_scenarios,
+            plan_trials,
+            run_bench,
+        )
         from robonav.commands.common import prepare_out_dir
-        from robonav.bench.runner import BASELINE, BenchOptions, bench_meta, parse_scenarios, plan_trials, run_bench
+        from robonav.perception import DETECTORS
 
         scen = parse_scenarios(scenarios)
         agents = [a.strip().lower() for a in (agent or ["rules"])]
@@ -71,12 +82,17 @@ def register(app: typer.Typer) -> None:
         check_memory_spec(memory)
         if workers is not None and workers < 1:
             raise InputError(f"--workers must be >= 1, got {workers}")
+        if detector not in DETECTORS:
+            raise InputError(f"--detector {detector!r}: unknown detector (valid: {', '.join(DETECTORS)})")
+        if not llm_timeout > 0:
+            raise InputError(f"--llm-timeout must be > 0 s, got {llm_timeout}")
         workers = workers or os.cpu_count() or 1
         prepare_out_dir(out, ("results.jsonl", "summary.json", "summary.md"))
         configs = list(dict.fromkeys(agents + ([BASELINE] if baseline else [])))
         plan = plan_trials(scen, trials, configs, seed)
         options = BenchOptions(seed=seed, memory=memory, detector=detector, llm_base_url=llm_base_url,
                                llm_model=llm_model, llm_timeout_s=llm_timeout)
+        check_resume(load_results(out / RESULTS_FILE), options, out / RESULTS_FILE)   # before anything runs
         console = Console(stderr=True)
         with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                       TimeRemainingColumn(), TextColumn("{task.fields[last]}"), console=console) as progress:

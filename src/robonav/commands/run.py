@@ -47,12 +47,14 @@ def register(app: typer.Typer) -> None:
         from robonav.commands.common import goal_from_options, prepare_out_dir, scene_from_options
         from robonav.errors import InputError
         from robonav.record.files import RUN_FILES, write_run_outputs
+        from robonav.robot.model import load_robot
         from robonav.text import printable
 
         if seed < 0:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
         scn = scene_from_options(scene_file, scenario, seed if scenario_seed is None else scenario_seed)
         g = goal_from_options(scn, goal_index, list(goal) if goal is not None else None)
+        scn.start_q(load_robot())   # a start beyond the joint limits is bad input, refused now
         cfg = RunConfig(agent=agent.strip().lower(), seed=seed, detector=detector, noise=not no_noise, memory=memory,
                         memory_write=not memory_readonly, kappa_threshold=kappa_threshold, llm_base_url=llm_base_url,
                         llm_api_key=llm_api_key, llm_model=llm_model, llm_timeout_s=llm_timeout, llm_json_mode=llm_json_mode,

@@ -30,7 +30,7 @@ from robonav.limits import DEFAULT_LIMITS, Limits
 from robonav.planning.escape import Escape, find_escape
 from robonav.planning.goals import GoalSelection, select_goal_configs
 from robonav.planning.planners import PlanResult, plan
-from robonav.planning.scene import PlanningScene
+from robonav.planning.scene import FLOOR_ID, SELF_ID, PlanningScene
 from robonav.planning.timing import TimedTrajectory, TimeParameterizationError, hold_trajectory, time_parameterize
 from robonav.planning.validation import ObstaclePrediction, check_samples
 from robonav.robot.kinematics import Kinematics
@@ -59,12 +59,37 @@ def start_state(scene: PlanningScene, q0: np.ndarray, seed: int, *, was_stopped:
         return None
     escape = find_escape(scene, q0, seed) if allow_escape else None
     if escape is None:
-        viol = scene.violations(q0)
-        what = ", ".join(f"{k} ({-s * 1000:.1f} mm inside)" for k, s in viol) or "uncertified"
+        what = describe_violations(scene, q0)
         kind = FailureKind.STOPPED_UNSAFE if was_stopped else FailureKind.START_IN_COLLISION
         tail = " and no safe escape motion exists" if allow_escape else ""
         raise Refused(kind, f"the start configuration violates {what}{tail}")
     return escape
+
+
+def _depth(slack_m: float) -> str:
+    """How far a requirement is violated, in mm below 1 m and in m beyond."""
+    d = -float(slack_m)
+    return f"{d * 1000:.1f} mm" if d < 1.0 else f"{d:.3g} m"
+
+
+def describe_violations(scene: PlanningScene, q: np.ndarray) -> str:
+    """What ``q`` violates, in the units of each requirement: joints beyond their limits [rad],
+    the inflation zones of obstacles, the floor and self clearances [mm, or m beyond 1 m]."""
+    q = np.asarray(q, dtype=float)
+    parts = []
+    for k, slack in scene.violations(q):
+        if k == "limits":
+            lo, hi = scene.q_lower, scene.q_upper
+            joints = [f"q{j + 1} = {q[j]:.4g} rad outside [{lo[j]:.4f}, {hi[j]:.4f}]" for j in range(len(q))
+                      if not lo[j] <= q[j] <= hi[j]]
+            parts.append("the joint limits (" + ("; ".join(joints) or f"{-slack:.4g} rad beyond") + ")")
+        elif k == FLOOR_ID:
+            parts.append(f"the floor clearance ({_depth(slack)} too close)")
+        elif k == SELF_ID:
+            parts.append(f"the self clearance between links ({_depth(slack)} too close)")
+        else:
+            parts.append(f"{k} ({_depth(slack)} inside its inflation zone)")
+    return ", ".join(parts) or "uncertified"
 
 
 def goal_configs(kin: Kinematics, scene: PlanningScene, position, quat_wxyz, q_from: np.ndarray, seed: int, *,

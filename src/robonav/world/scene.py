@@ -205,10 +205,17 @@ class Scene(_Strict):
         return g if isinstance(g, GoalPose) else GoalPose(position=g)
 
     def start_q(self, robot) -> np.ndarray:
-        """The start joint configuration (7,) [rad] for ``robot`` (a RobotModel)."""
+        """The start joint configuration (7,) [rad] for ``robot`` (a RobotModel); a start outside
+        the robot's joint limits is bad input (:class:`SceneError` naming the joints)."""
         if isinstance(self.start, str):
             return robot.keyframe(self.start)
-        return np.array(self.start, dtype=float)
+        q = np.array(self.start, dtype=float)
+        if not robot.within_limits(q):
+            lo, hi = robot.q_lower, robot.q_upper
+            bad = [f"q{j + 1} = {q[j]:.4g} rad not in [{lo[j]:.4f}, {hi[j]:.4f}]" for j in range(len(q))
+                   if not lo[j] <= q[j] <= hi[j]]
+            raise SceneError(f"scene '{self.name}': start: outside the robot's joint limits: " + "; ".join(bad))
+        return q
 
     @property
     def moving_objects(self) -> list:
