@@ -28,8 +28,8 @@ _ALLOWED_PUNCT = set(" -_.,()/+&#")
 _ESCAPES = re.compile(r"(?:\x1b\[|\x9b)[0-?]*[ -/]*[@-~]?|(?:\x1b\]|\x9d)[^\x07\x1b\x9c]*(?:\x07|\x1b\\|\x9c)?"
                       r"|\x1b[ -/]*[0-~]?")
 #: An object id: it becomes a MuJoCo name and appears in prompts, records and file names.
-SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]{0,63}")
-SAFE_NAME_RULE = "1-64 characters: letters, digits, '_', '-', '.', not starting with '-' or '.'"
+SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.@\-]{0,63}")
+SAFE_NAME_RULE = "1-64 characters: ASCII letters, digits, '_', '-', '.', '@', starting with a letter, digit or '_'"
 #: The shortest piece of a secret that :func:`redact` removes when it starts or ends the secret.
 MIN_SECRET_FRAGMENT = 6
 REDACTED = "***"

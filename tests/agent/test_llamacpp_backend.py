@@ -43,3 +43,24 @@ def test_decider_with_the_small_model_yields_a_checked_decision(backend):
     assert obj["action"] in allowed_actions(ctx_for(st))
     if obj["action"] == "plan":
         assert obj["planner"] in PLANNERS and 0.05 <= float(obj["velocity"]) <= 1.0
+
+
+TEARDOWN = r"""
+import robonav.agent.runner  # the modules a run loads
+from robonav.agent.backends import make_backend
+b = make_backend("llamacpp")
+c = b.complete([{"role": "user", "content": "Reply with {}"}], space=None, timeout_s=300, grammar_text='root ::= "{}"')
+print(repr(c.text))
+b.close()
+"""
+
+
+def test_a_process_that_used_the_model_exits_quietly():
+    """Every ``--agent llamacpp`` run used to end with "Exception ignored in Llama.__del__ ... TypeError"
+    (the model left to its destructor at interpreter exit); the models are freed explicitly now."""
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-c", TEARDOWN], capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0 and "'{}'" in p.stdout, p.stderr
+    assert "Exception ignored" not in p.stderr and "Traceback" not in p.stderr, p.stderr
