@@ -62,7 +62,6 @@ HOSTILE_SCENES: dict[str, tuple[bytes, tuple[str, ...]]] = {
     # 1. text that crashed MuJoCo's XML parser or passed validation
     "NUL in an object id": (scene_bytes(_set(["objects", 0, "id"], "o\x001")), ("objects[0].id", "safe id")),
     "NUL in the name": (scene_bytes(_set(["name"], "h\x00x")), ("name", "U+0000")),
-    "escape in a label": (scene_bytes(_set(["objects", 1, "label"], "cup\x1b[2J\x07")), ("objects[1].label", "U+001B")),
     "newline in an id": (scene_bytes(_set(["objects", 0, "id"], "o1\n")), ("objects[0].id",)),
     "XML in an id": (scene_bytes(_set(["objects", 0, "id"], '"/><geom name="x')), ("objects[0].id",)),
     "escape in a key": (scene_bytes(_set(["objects", 0, "col\x1b[2Jor"], 1)), ("objects[0]", "Extra inputs")),
@@ -103,6 +102,7 @@ HOSTILE_SCENES: dict[str, tuple[bytes, tuple[str, ...]]] = {
 SAFE_SCENES: dict[str, bytes] = {
     "yaw 1e308": scene_bytes(_set(["objects", 0, "yaw"], 1e308)),
     "byte-order mark": b"\xef\xbb\xbf" + scene_bytes(),
+    "escapes in a label": scene_bytes(_set(["objects", 1, "label"], "cup\x1b[2J\x07\n")),
     "unnormalised quaternion": scene_bytes(_set(["goals"], [{"position": [0.36, 0.64, 0.10],
                                                               "quat_wxyz": [0.0, 1e200, 0.0, 1.763e199]}])),
 }

@@ -81,6 +81,7 @@ def test_careless_but_usable_inputs_are_normalised():
     yaw = s.objects[0].yaw
     assert -math.pi <= yaw <= math.pi and yaw == pytest.approx(math.remainder(1e308, 2 * math.pi))
     assert parse_scene(s.to_json()) == s                       # normalising is idempotent
+    assert parse_scene(SAFE_SCENES["escapes in a label"].decode()).objects[1].label == "cup"
     q = parse_scene(SAFE_SCENES["unnormalised quaternion"].decode()).goals[0].quat_wxyz
     assert np.linalg.norm(q) == pytest.approx(1.0) and q[1] == pytest.approx(math.cos(math.radians(10)), abs=1e-4)
 

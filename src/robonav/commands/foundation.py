@@ -51,8 +51,11 @@ def register(app: typer.Typer) -> None:
         """Inverse kinematics: print the joint solutions (nearest to home first) as JSON."""
         if not all(math.isfinite(v) for v in goal):
             raise InputError(f"--goal: expected 3 finite numbers X Y Z [m], got {list(goal)}")
-        if quat is not None and (not all(math.isfinite(v) for v in quat) or not 1e-9 < np.linalg.norm(quat) < 1e150):
-            raise InputError(f"--quat: expected 4 finite numbers W X Y Z with a nonzero norm, got {list(quat)}")
+        if quat is not None:
+            norm = math.hypot(*quat)   # no overflow for huge components
+            if not (all(math.isfinite(v) for v in quat) and 1e-9 < norm < math.inf):
+                raise InputError(f"--quat: expected 4 finite numbers W X Y Z with a nonzero norm, got {list(quat)}")
+            quat = tuple(v / norm for v in quat)
         from robonav.robot.kinematics import Kinematics
 
         res = Kinematics().ik(np.array(goal), quat_wxyz=quat, n_seeds=seeds, rng=np.random.default_rng(seed))

@@ -85,19 +85,19 @@ def register(app: typer.Typer) -> None:
         sc = scene_from_options(scene_file, scenario, seed)
         g = goal_from_options(sc, goal_index, list(goal) if goal is not None else None)
         q = sc.start_q(load_robot())
-        if source == "truth":
-            from robonav.world.primitives import primitives_from_scene
-
-            obstacles = primitives_from_scene(sc)
-        else:
-            from robonav.perception import perceive_world
-            from robonav.world.simulator import SimWorld
-
-            world = SimWorld(sc)
-            world.reset(q)
-            obstacles = list(perceive_world(world, q, g.position, seed=seed).primitives)
-        store = _open(memory, read_only=True)
+        store = _open(memory, read_only=True)   # a missing or broken store is reported before perceiving
         try:
+            if source == "truth":
+                from robonav.world.primitives import primitives_from_scene
+
+                obstacles = primitives_from_scene(sc)
+            else:
+                from robonav.perception import perceive_world
+                from robonav.world.simulator import SimWorld
+
+                world = SimWorld(sc)
+                world.reset(q)
+                obstacles = list(perceive_world(world, q, g.position, seed=seed).primitives)
             hits = store.query(obstacles, q, g.position, k=k, threshold=threshold)
         except MemoryUnavailable as e:
             typer.echo(f"error: {e}", err=True)

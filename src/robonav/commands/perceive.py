@@ -24,18 +24,29 @@ def register(app: typer.Typer) -> None:
         goal: Annotated[tuple[float, float, float] | None, typer.Option("--goal", help="goal X Y Z [m] instead of --goal-index")] = None,
     ) -> None:
         """Perceive a scene from the fixed RGB-D camera; write scene_report.json, rgb/depth/masks/overlay.png."""
-        from robonav.commands.common import goal_from_options, prepare_out_dir, scene_from_options
+        from robonav.commands.common import (
+            check_goal_options,
+            check_out_dir,
+            check_scene_options,
+            goal_from_options,
+            prepare_out_dir,
+            scene_from_options,
+        )
         from robonav.perception import DETECTORS
 
         if seed < 0:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
         if detector not in DETECTORS:
             raise InputError(f"--detector: unknown detector {detector!r} (valid: {', '.join(DETECTORS)})")
+        files = ("scene_report.json", "rgb.png", "depth.png", "masks.png", "overlay.png")
+        check_scene_options(scene, scenario)
+        check_goal_options(goal_index, list(goal) if goal is not None else None)
+        check_out_dir(out, files)
         sc = scene_from_options(scene, scenario, seed)
         g = None
         if sc.goals or goal is not None or goal_index is not None:
             g = goal_from_options(sc, goal_index, list(goal) if goal is not None else None)
-        prepare_out_dir(out, ("scene_report.json", "rgb.png", "depth.png", "masks.png", "overlay.png"))
+        prepare_out_dir(out, files)
 
         from robonav.perception import perceive_world
         from robonav.perception.pictures import write_pictures

@@ -44,7 +44,14 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Plan and execute one goal of a scene with the decision agent; write DIR/result.json."""
         from robonav.agent.runner import RunConfig, run_scene, validate_config
-        from robonav.commands.common import goal_from_options, prepare_out_dir, scene_from_options
+        from robonav.commands.common import (
+            check_goal_options,
+            check_out_dir,
+            check_scene_options,
+            goal_from_options,
+            prepare_out_dir,
+            scene_from_options,
+        )
         from robonav.errors import InputError
         from robonav.record.files import RUN_FILES, write_run_outputs
         from robonav.robot.model import load_robot
@@ -52,16 +59,19 @@ def register(app: typer.Typer) -> None:
 
         if seed < 0:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
-        scn = scene_from_options(scene_file, scenario, seed if scenario_seed is None else scenario_seed)
-        g = goal_from_options(scn, goal_index, list(goal) if goal is not None else None)
-        scn.start_q(load_robot())   # a start beyond the joint limits is bad input, refused now
         cfg = RunConfig(agent=agent.strip().lower(), seed=seed, detector=detector, noise=not no_noise, memory=memory,
                         memory_write=not memory_readonly, kappa_threshold=kappa_threshold, llm_base_url=llm_base_url,
                         llm_api_key=llm_api_key, llm_model=llm_model, llm_timeout_s=llm_timeout, llm_json_mode=llm_json_mode,
                         on_llm_failure=on_llm_failure, scene_analysis=scene_analysis, max_steps=max_steps,
                         max_plans=max_plans, velocity_scale_override=velocity,
                         unknown_space=unknown_space)
-        validate_config(cfg)
+        validate_config(cfg)   # the options first: a generated scenario takes seconds
+        check_scene_options(scene_file, scenario)
+        check_goal_options(goal_index, list(goal) if goal is not None else None)
+        check_out_dir(out, RUN_FILES)
+        scn = scene_from_options(scene_file, scenario, seed if scenario_seed is None else scenario_seed)
+        g = goal_from_options(scn, goal_index, list(goal) if goal is not None else None)
+        scn.start_q(load_robot())   # a start beyond the joint limits is bad input, refused now
         prepare_out_dir(out, RUN_FILES)   # before anything moves: a bad --out is refused, not found out afterwards
 
         def log(msg: str) -> None:   # messages quote server errors and LLM text: printable only

@@ -8,8 +8,8 @@ names the offending field (``objects[2].radius: ...``).
 Untrusted input: a file is read up to :class:`robonav.limits.SceneLimits` ``max_file_bytes`` and
 must be UTF-8 (a byte-order mark is allowed); its JSON may not nest deeper than ``max_nesting``,
 repeat a key, or hold a non-finite or out-of-range number; object and goal counts are checked
-before the objects are validated. The scene's ``name`` and object ``label`` must be printable;
-object ids are safe names (they become MuJoCo names: :data:`robonav.text.SAFE_NAME_RULE`).
+before the objects are validated. The scene's ``name`` must be printable (it names the MuJoCo
+model); an object ``label`` is made printable (control sequences dropped); object ids are safe names (they become MuJoCo names: :data:`robonav.text.SAFE_NAME_RULE`).
 Positions, goals, sizes, speeds and motion times are bounded (``SceneLimits``); no object may lie
 entirely below the floor z = 0, at the start or where its motion ends. A box's ``yaw`` is
 normalised to [-pi, pi]; a goal's ``quat_wxyz`` to unit length.
@@ -28,7 +28,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationErr
 
 from robonav.errors import InputError
 from robonav.limits import DEFAULT_SCENE_LIMITS, SceneLimits
-from robonav.text import SAFE_NAME_RULE, first_unprintable, is_safe_name
+from robonav.text import SAFE_NAME_RULE, first_unprintable, is_safe_name, printable
 
 SCENE_FORMAT = "robonav-scene/1"
 
@@ -93,7 +93,7 @@ class _Object(_Strict):
     @field_validator("label")
     @classmethod
     def _printable_label(cls, v: str) -> str:
-        return _printable_text("a label", v)
+        return printable(v, 200)   # free text: made printable (control sequences dropped), never refused
 
     @property
     def moving(self) -> bool:
