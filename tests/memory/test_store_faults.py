@@ -135,3 +135,22 @@ def test_a_read_only_store_is_read_without_writing_to_it(store_dir, tmp_path):
             store.close()
     after = {p.name: p.read_bytes() for p in src.rglob("*") if p.is_file()}
     assert after == before
+
+
+def test_run_memory_readonly_reads_a_store_on_a_read_only_mount(store_dir, tmp_path):
+    """``--memory-readonly`` used to refuse a read-only store it could read: now the run queries it
+    and stores nothing."""
+    src = tmp_path / "src"
+    shutil.copytree(store_dir, src)
+    before = {p.name: p.read_bytes() for p in src.rglob("*") if p.is_file()}
+    scene = tmp_path / "s4.json"
+    scene.write_text(generate_scenario("S4", 1, n_goals=1).to_json())   # execution-critical: the rules consult memory
+    with read_only_view(src, tmp_path / "ro") as ro:
+        code, out, err = cli("run", "--scene", scene, "--memory", ro, "--memory-readonly", "--out", tmp_path / "run",
+                             "--quiet")
+    assert code in (0, 1) and "Traceback" not in err, err
+    rec = json.loads((tmp_path / "run" / "result.json").read_text())
+    assert rec["memory"]["available"] is True and rec["memory"]["queries"] >= 1, rec["memory"]
+    assert rec["memory"]["stored"] is None and rec["collided"] is False
+    assert all("error" not in d["output"] for d in rec["decisions"] if d["tool"] == "mem")
+    assert {p.name: p.read_bytes() for p in src.rglob("*") if p.is_file()} == before
