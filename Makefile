@@ -39,7 +39,7 @@ system-deps:
 $(STAMP): pyproject.toml | system-deps
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e ".[gui,llm,test]"
+	$(PY) -m pip install -q -e ".[gui,llm,ray,test]"
 	touch $(STAMP)
 
 clean:

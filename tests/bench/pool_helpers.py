@@ -13,3 +13,13 @@ def mark_and_sleep(marker: str, seconds: float) -> int:
     Path(marker).write_text(str(os.getpid()))
     time.sleep(seconds)
     return os.getpid()
+
+
+def crash_first_time(item: str, marker_dir: str) -> str:
+    """Kill this worker process (as a native crash would) the first time ``item`` is seen; return
+    ``item`` the next time. ``item`` ``always`` crashes every time."""
+    marker = Path(marker_dir) / f"seen-{item}"
+    if item == "always" or not marker.exists():
+        marker.write_text(str(os.getpid()))
+        os._exit(3)
+    return item

@@ -84,7 +84,7 @@ POOL = r"""
 import sys, time
 from pathlib import Path
 from pool_helpers import mark_and_sleep
-from robonav.bench.runner import worker_pool
+from robonav.bench.executors import worker_pool
 d = Path(sys.argv[1])
 pool = worker_pool(2)
 futs = [pool.submit(mark_and_sleep, str(d / f"w{i}"), 300) for i in range(2)]

@@ -13,28 +13,22 @@ skips the trials already there; a re-run into the same directory with other opti
 mixes runs. An interrupted write leaves a torn last line: it is cut off before more records are
 appended (its trial runs again); unreadable lines are skipped.
 
-Workers are spawned processes that die with the main process (``PR_SET_PDEATHSIG`` on Linux, a
-watchdog on the parent's pid elsewhere): a killed ``robonav bench`` leaves nothing running.
+Trials run on an executor (:mod:`robonav.bench.executors`): spawned worker processes that die
+with the main process (the default), or Ray tasks on a local Ray or a cluster.
 """
 
 from __future__ import annotations
 
-import ctypes
 import hashlib
 import json
-import multiprocessing
 import os
-import signal
-import sys
-import threading
-import time
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from robonav.agent.runner import RunConfig, make_agent_backend, run_scene
 from robonav.bench.baseline import run_baseline
+from robonav.bench.executors import Executor, make_executor
 from robonav.errors import InputError
 from robonav.world.scenarios import N_GOALS, generate_scenario, scenario_names
 
@@ -186,50 +180,19 @@ def run_trial(trial: Trial, options: BenchOptions) -> dict:
     return record
 
 
-#: prctl(2) option: the signal a process gets when the thread that created it ends.
-_PR_SET_PDEATHSIG = 1
-#: Seconds between the watchdog's looks at the parent (where prctl is unavailable).
-_WATCHDOG_PERIOD_S = 1.0
-
-
-def _die_with_parent(parent_pid: int) -> None:
-    """End this worker when the main process ends, however it ends (SIGKILL included)."""
-    armed = False
-    if sys.platform.startswith("linux"):
-        try:
-            armed = ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
-        except (OSError, AttributeError):
-            armed = False
-    if os.getppid() != parent_pid:   # the parent died before the signal was armed
-        os._exit(1)
-    if not armed:
-        def watch() -> None:
-            while os.getppid() == parent_pid:
-                time.sleep(_WATCHDOG_PERIOD_S)
-            os._exit(1)
-
-        threading.Thread(target=watch, name="robonav-parent-watchdog", daemon=True).start()
-
-
-def _worker_init(parent_pid: int) -> None:
-    _die_with_parent(parent_pid)
-    # one BLAS / OpenMP thread per worker process: the pool is the parallelism
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
-
-
-def worker_pool(workers: int) -> ProcessPoolExecutor:
-    """The benchmark's pool: ``workers`` spawned processes (not forked: a fork of a process with
-    threads -- renderers, ChromaDB, llama.cpp -- can inherit a held lock and hang), each of which
-    dies with this process."""
-    return ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(os.getpid(),),
-                               mp_context=multiprocessing.get_context("spawn"))
-
-
 # ---------------------------------------------------------------------------- driver
-def run_bench(trials: list[Trial], options: BenchOptions, out: Path, workers: int,
-              on_result: Callable[[Trial, dict], None] = lambda t, r: None) -> list[dict]:
-    """Run the trials not yet in ``out/results.jsonl``; return all records of these trials."""
+FAILURES_FILE = "failures.jsonl"
+
+
+def run_bench(trials: list[Trial], options: BenchOptions, out: Path, workers: int | None = None,
+              on_result: Callable[[Trial, dict], None] = lambda t, r: None,
+              executor: Executor | None = None,
+              trial_fn: Callable[[Trial, BenchOptions], dict] = run_trial) -> list[dict]:
+    """Run the trials not yet in ``out/results.jsonl`` on ``executor`` (default: ``workers``
+    spawned processes, inline for 1) with ``trial_fn`` (a module-level function: workers import it)
+    and return all records of these trials. Each record is
+    appended as it arrives (``bench_attempts`` when a retry was needed); a trial that failed every
+    attempt is appended to ``out/failures.jsonl`` instead (with its error) and runs again on resume."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / RESULTS_FILE
     repair_results(path)
@@ -237,28 +200,38 @@ def run_bench(trials: list[Trial], options: BenchOptions, out: Path, workers: in
     check_resume(existing, options, path)
     done = {record_key(r): r for r in existing}
     todo = [t for t in trials if t.key not in done]
-    with path.open("a") as f:
-        def keep(t: Trial, rec: dict) -> None:
-            f.write(json.dumps(rec) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-            done[t.key] = rec
-            on_result(t, rec)
-
-        if workers <= 1:
-            for t in todo:
-                keep(t, run_trial(t, options))
-        else:
-            with worker_pool(workers) as pool:
-                futures = {pool.submit(run_trial, t, options): t for t in todo}
-                for fut in as_completed(futures):
-                    keep(futures[fut], fut.result())
+    own = executor is None
+    executor = executor or make_executor("process", workers)
+    index = {t.key: i for i, t in enumerate(todo)}
+    try:
+        with path.open("a") as f, (out / FAILURES_FILE).open("a") as ff:
+            for t, rec, error in executor.map(trial_fn, todo, (options,)):
+                attempts = executor.attempts.get(index[t.key], 1)
+                if error is not None:
+                    ff.write(json.dumps({**asdict(t), "error": error, "attempts": attempts,
+                                         "executor": executor.name}) + "\n")
+                    ff.flush()
+                    on_result(t, {"success": False, "failure": {"kind": "bench_error", "detail": error}})
+                    continue
+                if attempts > 1:
+                    rec["bench_attempts"] = attempts
+                f.write(json.dumps(rec) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+                done[t.key] = rec
+                on_result(t, rec)
+    finally:
+        if own:
+            executor.close()
+    if not (out / FAILURES_FILE).stat().st_size:
+        (out / FAILURES_FILE).unlink()
     return [done[t.key] for t in trials if t.key in done]
 
 
-def bench_meta(options: BenchOptions, scenarios, trials: int, configurations, workers: int) -> dict:
+def bench_meta(options: BenchOptions, scenarios, trials: int, configurations, workers: int,
+               executor: str = "process") -> dict:
     import platform
 
     return {"scenarios": list(scenarios), "trials_per_scenario": trials, "configurations": list(configurations),
-            "workers": workers, "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+            "workers": workers, "executor": executor, "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
             **{k: v for k, v in asdict(options).items() if k != "llm_base_url"}}

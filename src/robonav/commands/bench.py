@@ -10,7 +10,7 @@ portfolio on S1-S4, see docs/planner-benchmark.md).
 from __future__ import annotations
 
 import json
-import os
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated
 
@@ -34,7 +34,9 @@ def register(app: typer.Typer) -> None:
         baseline: Annotated[bool, typer.Option("--baseline", help="add the MoveIt-default-like baseline")] = False,
         memory: Annotated[str | None, typer.Option("--memory", help="experience memory shared by the agent trials (directory or http://HOST:PORT)")] = None,
         seed: Annotated[int, typer.Option("--seed", help="base seed (scenario seeds seed, seed+1, ... every 30 trials)")] = 0,
-        workers: Annotated[int | None, typer.Option("--workers", help="worker processes (default: the core count)")] = None,
+        workers: Annotated[int | None, typer.Option("--workers", help="worker processes (default: the core count; ray: the local Ray's CPUs)")] = None,
+        executor: Annotated[str, typer.Option("--executor", help="where trials run: process (spawned workers here) | ray (a local Ray, or --ray-address)")] = "process",
+        ray_address: Annotated[str | None, typer.Option("--ray-address", help="an existing Ray cluster (auto, HOST:6379, ray://HOST:10001)")] = None,
         detector: Annotated[str, typer.Option("--detector", help="perception detector: geometric | oracle")] = "geometric",
         llm_base_url: Annotated[str | None, typer.Option("--llm-base-url", help="OpenAI-compatible endpoint (default $OPENAI_BASE_URL)")] = None,
         llm_model: Annotated[str | None, typer.Option("--llm-model", help="model name or GGUF path")] = None,
@@ -46,14 +48,6 @@ def register(app: typer.Typer) -> None:
         if out is None:
             raise InputError("--out DIR is required")
         from rich.console import Console
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            TextColumn,
-            TimeElapsedColumn,
-            TimeRemainingColumn,
-        )
 
         from robonav.agent.backends import BACKEND_NAMES
         from robonav.agent.runner import check_memory_spec
@@ -86,30 +80,74 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--detector {detector!r}: unknown detector (valid: {', '.join(DETECTORS)})")
         if not llm_timeout > 0:
             raise InputError(f"--llm-timeout must be > 0 s, got {llm_timeout}")
-        workers = workers or os.cpu_count() or 1
+        from robonav.bench.executors import EXECUTORS, make_executor
+
+        if executor not in EXECUTORS:
+            raise InputError(f"--executor {executor!r}: unknown executor (valid: {', '.join(EXECUTORS)})")
+        if ray_address and executor != "ray":
+            raise InputError("--ray-address needs --executor ray")
         prepare_out_dir(out, ("results.jsonl", "summary.json", "summary.md"))
         configs = list(dict.fromkeys(agents + ([BASELINE] if baseline else [])))
         plan = plan_trials(scen, trials, configs, seed)
         options = BenchOptions(seed=seed, memory=memory, detector=detector, llm_base_url=llm_base_url,
                                llm_model=llm_model, llm_timeout_s=llm_timeout)
         check_resume(load_results(out / RESULTS_FILE), options, out / RESULTS_FILE)   # before anything runs
+        runner = make_executor(executor, workers, ray_address)
+        workers = runner.workers
         console = Console(stderr=True)
-        with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      TimeRemainingColumn(), TextColumn("{task.fields[last]}"), console=console) as progress:
-            task = progress.add_task("trials", total=len(plan), last="")
-
-            def on_result(t, rec):
-                ok = "ok" if rec.get("success") and not rec.get("collided") else (rec.get("failure") or {}).get("kind", "fail")
-                progress.update(task, advance=1, last=f"{t.scenario}/{t.configuration}#{t.trial}: {ok}")
-
-            records = run_bench(plan, options, out, workers, on_result=lambda t, r: on_result(t, r))
-            progress.update(task, completed=len(records))
-        summary = write_report(records, bench_meta(options, scen, trials, configs, workers), out)
+        with _trial_progress(console, len(plan)) as on_result:
+            try:
+                records = run_bench(plan, options, out, on_result=on_result, executor=runner)
+            finally:
+                runner.close()
+        summary = write_report(records, bench_meta(options, scen, trials, configs, workers, runner.name), out)
         from robonav.bench.figures import representative_trajectories
 
         representative_trajectories(records, out)
         _print_summary(console, summary)
         console.print(f"wrote {out / 'results.jsonl'}, {out / 'summary.json'}, {out / 'summary.md'} and figures")
+
+    @bench_app.command("campaign")
+    def bench_campaign(
+        out: Annotated[Path, typer.Option("--out", help="output directory")],
+        scenarios: Annotated[str | None, typer.Option("--scenarios", help="comma-separated scenario names (default: every family)")] = None,
+        seeds: Annotated[int, typer.Option("--seeds", help="scene seeds per scenario")] = 3,
+        goals: Annotated[int, typer.Option("--goals", help="goals per scene (1..30)")] = 10,
+        detectors: Annotated[str, typer.Option("--detectors", help="comma-separated: geometric,oracle")] = "geometric,oracle",
+        baseline: Annotated[bool, typer.Option("--baseline/--no-baseline", help="the MoveIt-default-like baseline beside the agent")] = True,
+        seed: Annotated[int, typer.Option("--seed", help="base seed")] = 0,
+        executor: Annotated[str, typer.Option("--executor", help="process | ray")] = "ray",
+        ray_address: Annotated[str | None, typer.Option("--ray-address", help="an existing Ray cluster (default: a local Ray)")] = None,
+        workers: Annotated[int | None, typer.Option("--workers", help="worker processes / local Ray CPUs (default: the core count)")] = None,
+    ) -> None:
+        """A safety campaign: every family x seeds x detectors, agent and baseline, depth noise on, every
+        executed motion replayed against the true objects; worst cases with the command reproducing each."""
+        from rich.console import Console
+
+        from robonav.bench.campaign import CampaignPlan, run_campaign
+        from robonav.bench.executors import make_executor
+        from robonav.bench.runner import BASELINE, parse_scenarios
+        from robonav.commands.common import prepare_out_dir
+        from robonav.world.scenarios import scenario_names
+
+        if seed < 0:
+            raise InputError(f"--seed must be a non-negative integer, got {seed}")
+        plan = CampaignPlan(scenarios=tuple(parse_scenarios(scenarios) if scenarios else scenario_names()),
+                            seeds=seeds, goals=goals, seed=seed,
+                            detectors=tuple(d.strip() for d in detectors.split(",") if d.strip()),
+                            configurations=("rules", BASELINE) if baseline else ("rules",))
+        prepare_out_dir(out, ("campaign.json", "campaign.md"))
+        runner = make_executor(executor, workers, ray_address)
+        console = Console(stderr=True)
+        with _trial_progress(console, plan.size) as on_result:
+            try:
+                summary = run_campaign(plan, out, runner, on_result=on_result)
+            finally:
+                runner.close()
+        console.print(f"{summary['trials']} trials, {summary['contacts']} contacts, "
+                      f"{summary['collision_free_success']} collision-free successes, {summary['wall_time_s']} s "
+                      f"({summary['trials_per_s']} trials/s, {runner.name}, {runner.workers} workers)", highlight=False)
+        console.print(f"wrote {out / 'campaign.json'}, {out / 'campaign.md'}")
 
     @bench_app.command("memory")
     def bench_memory(
@@ -193,6 +231,22 @@ def register(app: typer.Typer) -> None:
         summary = benchmark_planners(scen, goals, names, time_budget, seed, out, on_row=on_row, isolate=isolate)
         print_table(console, summary)
         console.print(f"wrote {out / ROWS_FILE}, {out / SUMMARY_FILE}, {out / MARKDOWN_FILE}")
+
+
+@contextmanager
+def _trial_progress(console, total: int):
+    """A progress bar over ``total`` trials; yields the ``on_result(trial, record)`` that advances it."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  TimeRemainingColumn(), TextColumn("{task.fields[last]}"), console=console) as progress:
+        task = progress.add_task("trials", total=total, last="")
+
+        def on_result(t, rec):
+            ok = "ok" if rec.get("success") and not rec.get("collided") else (rec.get("failure") or {}).get("kind", "fail")
+            progress.update(task, advance=1, last=f"{t.scenario}/{t.configuration}#{t.trial}: {ok}")
+
+        yield on_result
 
 
 def _print_summary(console, summary: dict) -> None:
