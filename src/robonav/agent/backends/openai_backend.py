@@ -29,7 +29,9 @@ import openai
 
 from robonav.agent.backends.base import Completion, DecisionSpace, LLMBackend
 from robonav.agent.backends.grammar import decision_schema
+from robonav.agent.prompts import resolve_prompt_style
 from robonav.errors import InputError
+from robonav.text import redact
 
 DEFAULT_BASE_URL = "https://api.openai.com/v1"
 DEFAULT_TIMEOUT_S = 30.0
@@ -39,10 +41,11 @@ JSON_MODES = ("object", "schema", "off")
 
 class OpenAIBackend(LLMBackend):
     name = "openai"
-    OPTIONS = ("base_url", "api_key", "model", "timeout_s", "json_mode", "temperature")
+    OPTIONS = ("base_url", "api_key", "model", "timeout_s", "json_mode", "temperature", "prompt_style")
 
     def __init__(self, base_url: str | None = None, api_key: str | None = None, model: str | None = None,
-                 timeout_s: float | None = None, json_mode: str | None = None, temperature: float = 0.0):
+                 timeout_s: float | None = None, json_mode: str | None = None, temperature: float = 0.0,
+                 prompt_style: str | None = None):
         json_mode = (json_mode or os.environ.get("ROBONAV_LLM_JSON_MODE") or "object").strip().lower()
         if json_mode not in JSON_MODES:
             raise InputError(f"--llm-json-mode {json_mode!r}: expected one of {', '.join(JSON_MODES)}")
@@ -53,6 +56,7 @@ class OpenAIBackend(LLMBackend):
         self.timeout_s = float(timeout_s or DEFAULT_TIMEOUT_S)
         self.json_mode = json_mode
         self.temperature = float(temperature)
+        self.prompt_style = resolve_prompt_style(prompt_style, "full")   # hosted models: the paper's prompt
         self._client = openai.OpenAI(base_url=self.base_url, api_key=self._api_key, timeout=self.timeout_s,
                                      max_retries=0)
         self._openai = openai
@@ -97,12 +101,13 @@ class OpenAIBackend(LLMBackend):
         except self._openai.APITimeoutError:
             return Completion(None, time.perf_counter() - t0, f"timeout after {timeout_s:g} s", transport=True)
         except self._openai.APIStatusError as e:
-            return Completion(None, time.perf_counter() - t0, f"HTTP {e.status_code}: {str(e.message)[:200]}",
+            return Completion(None, time.perf_counter() - t0, f"HTTP {e.status_code}: {self._error_text(e.message)}",
                               transport=True)
         except self._openai.APIConnectionError as e:
-            return Completion(None, time.perf_counter() - t0, f"connection error: {str(e)[:200]}", transport=True)
+            return Completion(None, time.perf_counter() - t0, f"connection error: {self._error_text(e)}", transport=True)
         except Exception as e:  # malformed body and the like: the server answered something unusable
-            return Completion(None, time.perf_counter() - t0, f"{type(e).__name__}: {str(e)[:200]}", transport=True)
+            return Completion(None, time.perf_counter() - t0, f"{type(e).__name__}: {self._error_text(e)}",
+                              transport=True)
         latency = time.perf_counter() - t0
         try:
             text = resp.choices[0].message.content
@@ -111,6 +116,10 @@ class OpenAIBackend(LLMBackend):
         if text is None:
             return Completion(None, latency, "reply content is empty")
         return Completion(str(text), latency)
+
+    def _error_text(self, e, max_chars: int = 200) -> str:
+        """An error's text with the key (and any piece of it) redacted, then cut."""
+        return redact(str(e), [self.secret])[:max_chars]
 
     def close(self) -> None:
         try:
