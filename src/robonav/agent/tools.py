@@ -40,11 +40,12 @@ def compact_objects(report: dict) -> list[dict]:
 class EnvTool:
     """a_env: perceive the world with the arm at ``q``.
 
-    Views are fused in a ``robonav.perception.scene_map.SceneMap``: the obstacles handed to
-    planning are the detected objects plus the space no view has seen yet (the arm's shadow) as
-    box obstacles, so unseen space is never planned through; objects seen earlier and hidden now
-    by the arm, or that the arm now stands next to, are kept.
-    ``unknown_space=False`` plans on the detections alone (an ablation).
+    Views are fused in a ``robonav.perception.scene_map.SceneMap`` (one volumetric map per
+    episode): the obstacles handed to planning are the detected objects plus the measured
+    occupied space no object explains and the space no view has seen yet, as box obstacles, so
+    unseen space is never planned through; objects seen earlier and hidden now by the arm, or that
+    the arm now stands next to, are kept. ``unknown_space=False`` plans on the detections alone
+    (an ablation).
     """
 
     def __init__(self, world, detector: str = "geometric", noise: bool = True, seed: int = 0,
@@ -62,7 +63,8 @@ class EnvTool:
     def __call__(self, q, goal_xyz):
         t0 = time.perf_counter()
         p = perceive_world(self.world, np.asarray(q, dtype=float), np.asarray(goal_xyz, dtype=float), detector=self.detector,
-                     seed=self.seed * 1000 + self.calls, noise=self.noise)
+                           seed=self.seed * 1000 + self.calls, noise=self.noise,
+                           occupancy=None if self.scene_map is None else self.scene_map.occupancy)
         self.calls += 1
         obstacles = self.obstacles(p, q)
         # the one-time start of a fresh simulator's offscreen renderer (a real camera is already

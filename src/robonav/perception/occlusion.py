@@ -18,6 +18,10 @@ stops at the first step where it is *seen free* or *seen occupied*:
   within ``SHADOW_SCAN_PX``, is clearly nearer than the sample; the D435's second imager sits to the
   right) it is hidden; otherwise (random dropouts, an object's own shadow) there is no evidence.
 
+* **blocked** (optional ``blocked`` test, from the occupancy map): the edge sample, at the box's
+  top or half height, lies in a cell a ray has seen free or inside the robot's own volume: the box
+  cannot extend there (counted as contradicting, whatever the image says).
+
 A step is accepted when at least ``MIN_HIDDEN_FRACTION`` of the samples with evidence are hidden
 and none of them is seen free or occupied beyond ``MAX_CONTRA_FRACTION``. Growth is capped at
 ``MAX_GROWTH_M`` per side and ``MAX_EXTENT_M`` overall (the largest objects of the catalogue are
@@ -45,8 +49,10 @@ SHADOW_SCAN_PX = 32
 SHADOW_TOL_M = 0.03
 
 
-def _edge_status(samples_base: np.ndarray, depth: np.ndarray, intr, T_base_cam, sigma_fn) -> tuple[int, int, int]:
-    """(hidden, contradicting, with-evidence) counts of edge samples; -1 hidden when off-image."""
+def _edge_status(samples_base: np.ndarray, depth: np.ndarray, intr, T_base_cam, sigma_fn,
+                 blocked: np.ndarray | None = None) -> tuple[int, int, int]:
+    """(hidden, contradicting, with-evidence) counts of edge samples; -1 hidden when off-image.
+    ``blocked`` (N,) bool: samples known not to be the box (seen free, or the robot)."""
     u, v, z = project(samples_base, intr, T_base_cam)
     ui, vi = np.round(u).astype(int), np.round(v).astype(int)
     inimg = (z > 0) & (ui >= 0) & (ui < intr.width) & (vi >= 0) & (vi < intr.height)
@@ -66,11 +72,18 @@ def _edge_status(samples_base: np.ndarray, depth: np.ndarray, intr, T_base_cam, 
             shadowed[k] = True
     hidden |= shadowed
     known = valid | shadowed
+    if blocked is not None:
+        hidden &= ~blocked
+        contra |= blocked
+        known |= blocked
     return int(hidden.sum()), int(contra.sum()), int(known.sum())
 
 
-def complete_box(fit: ShapeFit, floor, depth: np.ndarray, intr, T_base_cam, sigma_fn) -> tuple[ShapeFit, float]:
-    """The box ``fit`` grown into the hidden space around it; returns (fit, total growth [m])."""
+def complete_box(fit: ShapeFit, floor, depth: np.ndarray, intr, T_base_cam, sigma_fn,
+                 blocked=None) -> tuple[ShapeFit, float]:
+    """The box ``fit`` grown into the hidden space around it; returns (fit, total growth [m]).
+    ``blocked(points (N, 3)) -> (N,) bool``: base-frame points the box cannot extend into (seen
+    free or the robot's volume), or None."""
     if fit.shape != "box":
         return fit, 0.0
     sx, sy, sz = fit.dims
@@ -91,8 +104,13 @@ def complete_box(fit: ShapeFit, floor, depth: np.ndarray, intr, T_base_cam, sigm
         local[:, axis] = edge
         local[:, other] = np.linspace(lo[other] + 0.005, hi[other] - 0.005, n)
         xy = fit.center_xy + local @ ax
-        samples = np.column_stack([xy, floor.z_at(xy[:, 0], xy[:, 1]) + top_h])
-        hid, contra, known = _edge_status(samples, depth, intr, T_base_cam, sigma_fn)
+        zf = floor.z_at(xy[:, 0], xy[:, 1])
+        samples = np.column_stack([xy, zf + top_h])
+        block = None
+        if blocked is not None:
+            mid = np.column_stack([xy, zf + fit.bottom_h + 0.5 * sz])
+            block = blocked(samples) | blocked(mid)
+        hid, contra, known = _edge_status(samples, depth, intr, T_base_cam, sigma_fn, block)
         return known > 0 and hid >= MIN_HIDDEN_FRACTION * known and contra <= MAX_CONTRA_FRACTION * known
 
     # a rectangle's side is straight: a side seen to end (free or occupied beyond it) is final;

@@ -32,9 +32,12 @@ from robonav.perception.detectors import DEFAULT_DETECTOR, make_detector
 from robonav.perception.detectors.base import DetectorInput
 from robonav.perception.fitting import ObjectGeometry, fit_object, silhouette_fill
 from robonav.perception.floor import NOMINAL_FLOOR, Plane, fit_floor
+from robonav.perception.bounding import bound_primitive
 from robonav.perception.handoff import report_to_primitives
 from robonav.perception.occlusion import complete_box
-from robonav.perception.report import FloorEstimate, ObstacleAnalysis, ReportObject, SceneReport
+from robonav.perception.occupancy import FREE, OccupancyGrid, OccupancyMap
+from robonav.perception.report import FloorEstimate, ObstacleAnalysis, OccupancySummary, ReportObject, SceneReport
+from robonav.perception.robot_volume import RobotVolume
 from robonav.perception.robot_distance import robot_obstacle_distances
 from robonav.perception.selffilter import SelfMask, self_filter
 from robonav.perception.uncertainty import object_uncertainty
@@ -62,6 +65,9 @@ SUPPORT_ESTIMATORS = ("footprint", "paper")
 #: decimation filter). 2 saves about a fifth of the CPU time but lost precision (0.91 against
 #: 0.98) and coverage on the S3/S4 benchmark, so the default is the full 640 x 480.
 DECIMATION = 1
+#: Above-floor points count as obstacle hits in the occupancy map only this many floor bands up
+#: (correlated noise on the floor reaches just above the band).
+HIT_BAND_FACTOR = 1.5
 #: Random usable pixels the floor is fitted to (seeded).
 FLOOR_FIT_PIXELS = 20000
 
@@ -75,7 +81,9 @@ class Perception:
     resolution: index into ``report.objects`` per pixel, -1 elsewhere; ``robot_mask`` (H, W) the
     self filter's robot pixels at that resolution; ``self_mask``: the self filter's output at the
     processing resolution (``processing_depth_m``, ``processing_intrinsics``); ``geometries``:
-    per-object fits (same order as ``report.objects``); ``timings`` [s].
+    per-object fits (same order as ``report.objects``); ``occupancy``: the volumetric map this
+    frame was fused into (:mod:`robonav.perception.occupancy`), ``grid`` its labels after this
+    frame; ``timings`` [s].
     """
 
     report: SceneReport
@@ -88,6 +96,8 @@ class Perception:
     robot_mask: np.ndarray
     processing_depth_m: np.ndarray
     processing_intrinsics: CameraIntrinsics
+    occupancy: OccupancyMap | None = None
+    grid: OccupancyGrid | None = None
     timings: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -181,7 +191,7 @@ def _occluded(vv: np.ndarray, uu: np.ndarray, depth: np.ndarray, removed: np.nda
 
 
 def perceive_world(world, q=None, goal=None, *, detector: str = DEFAULT_DETECTOR, seed: int = 0, noise: bool = True,
-                   support_estimator: str = "footprint") -> Perception:
+                   support_estimator: str = "footprint", occupancy: OccupancyMap | None = None) -> Perception:
     """Capture a frame of ``world`` (a SimWorld, in its current state; ``q`` the joint state to
     report, default the world's) with its simulated camera and perceive it. ``seed`` drives the
     sensor noise and then every random choice of perception (one generator): same world state, ``q``
@@ -197,19 +207,22 @@ def perceive_world(world, q=None, goal=None, *, detector: str = DEFAULT_DETECTOR
     t = time.perf_counter()
     frame = camera.capture(rng, noise=noise, segmentation=det.needs_segmentation, q=qa)
     capture_s = time.perf_counter() - t
-    p = perceive(frame, goal, detector=det, rng=rng, seed=seed, support_estimator=support_estimator)
+    p = perceive(frame, goal, detector=det, rng=rng, seed=seed, support_estimator=support_estimator,
+                 occupancy=occupancy)
     p.timings["capture"] = capture_s
     p.timings["setup"] = p.timings.get("setup", 0.0) + setup_s
     return p
 
 
 def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 0, rng: np.random.Generator | None = None,
-             support_estimator: str = "footprint") -> Perception:
+             support_estimator: str = "footprint", occupancy: OccupancyMap | None = None) -> Perception:
     """Perceive the measured ``frame`` (the arm at ``frame.q``) for ``goal`` (3,) [m] (or a GoalPose,
     or None). ``detector``: a registered name or a detector; ``rng`` (default: seeded from
     ``seed``) drives every random choice: the same frame and seed give the same report. Bad input
-    raises ``InputError`` naming it. The self filter's renderer is created once per process and
-    resolution and reused (not thread-safe: call from one thread)."""
+    raises ``InputError`` naming it. ``occupancy``: the volumetric map to fuse this frame into
+    (earlier views of the same episode; default: a new map of this frame alone); fitted objects
+    are bounded by it (:mod:`robonav.perception.bounding`). The self filter's renderer is created
+    once per process and resolution and reused (not thread-safe: call from one thread)."""
     if not isinstance(frame, Frame):
         raise InputError(f"perceive: expected a robonav.sensing.frame.Frame, got {type(frame).__name__}")
     qa = _check_q(frame.q)
@@ -235,7 +248,7 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
     depth = decimate_depth(frame.depth_m, DECIMATION)
     timings["decimate"] = time.perf_counter() - t
     t = time.perf_counter()
-    sm = self_filter(intr_p).mask(qa, depth, frame.T_base_cam)
+    sm = self_filter(intr_p).mask(qa, depth, frame.T_base_cam, sensor=noise_model)
     timings["self_filter"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -263,6 +276,20 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
         above = usable & (height > floor_thr)
     timings["floor"] = time.perf_counter() - t
 
+    # the volumetric belief: this frame's rays fused into the map
+    t = time.perf_counter()
+    occ = occupancy if occupancy is not None else OccupancyMap()
+    with np.errstate(invalid="ignore"):
+        solid = above & (height > np.float32(HIT_BAND_FACTOR) * floor_thr)
+    grid = occ.insert(pts, obstacle=solid, floor=usable & ~above, robot=sm.removed, T_base_cam=frame.T_base_cam, q=qa,
+                      focal_px=intr_p.fx)
+    robot_volume = RobotVolume(occ.robot, qa)
+    timings["fusion"] = time.perf_counter() - t
+
+    def blocked(points: np.ndarray) -> np.ndarray:
+        """Points a fitted object cannot extend into: seen free, or inside the robot."""
+        return (grid.label_at(points) == FREE) | (robot_volume.sdf(points) <= 0.0)
+
     t = time.perf_counter()
     dinp = DetectorInput(rgb=decimate_nearest(frame.rgb, DECIMATION), depth_m=depth, points_base=pts, usable=usable,
                          height_m=height, above_floor=above, floor_threshold_m=floor_thr, self_removed=sm.removed,
@@ -287,7 +314,7 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
                          silhouette=silhouette_fill(mv, mu))
         occl = _occluded(mv, mu, depth, sm.removed)
         if geo.fit.shape == "box":
-            fit2, grown = complete_box(geo.fit, plane, depth, intr_p, T_cam, sigma_fn)
+            fit2, grown = complete_box(geo.fit, plane, depth, intr_p, T_cam, sigma_fn, blocked=blocked)
             if grown > 0:
                 z0 = geo.support_footprint[2]
                 geo = replace(geo, fit=fit2, support_footprint=np.array([fit2.center_xy[0], fit2.center_xy[1], z0]),
@@ -300,13 +327,19 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
     tcp = sm.tcp_position
     # deterministic order: by distance of the support point from the base axis
     fitted.sort(key=lambda x: (float(np.hypot(*x[2].support[:2])), float(x[2].support[1])))
-    prims = []
+    prims, extended = [], []
+    t_bound = time.perf_counter()
     for dtn, m, geo, occl in fitted:
         f = geo.fit
         pos = geo.support_footprint if support_estimator == "footprint" else geo.support_paper.copy()
         if support_estimator == "paper":
             pos = np.array([pos[0], pos[1], geo.support_footprint[2]])
-        prims.append((f.shape, pos, f.dims, f.yaw))
+        # completion bounded by what was seen (free space, the robot's volume); extended into unknown
+        b = bound_primitive(f.shape, pos, f.dims, f.yaw, grid, robot_volume,
+                            pts.reshape(-1, 3)[m].astype(np.float64))
+        prims.append((b.shape, b.position, b.dims, b.yaw))
+        extended.append(b.extended_m)
+    timings["bound"] = time.perf_counter() - t_bound
     d_robot = robot_obstacle_distances(qa, prims)
     objects, analysis, instance = [], [], np.full(depth.shape, -1, np.int32)
     geometries = []
@@ -316,7 +349,7 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
         dr = float(d_robot[i])
         risk = risk_level(zr.zone, dr)
         label = sanitize_label(dtn.label, fallback=shape) if dtn.label else shape
-        u = object_uncertainty(geo.sigma_m, geo.fit.residual_m, geo.points * DECIMATION ** 2, occl)
+        u = object_uncertainty(geo.sigma_m, geo.fit.residual_m, geo.points * DECIMATION ** 2, occl, extended[i])
         oid = f"p{i}"
         extra = dict(size=tuple(dims)) if shape == "box" else (
             dict(radius=dims[0], height=dims[1]) if shape == "cylinder" else dict(radius=dims[0]))
@@ -364,12 +397,14 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
         goal=tuple(rounded_list(g, 4)) if g is not None else None, tcp_position=tuple(rounded_list(tcp, 4)), q=[float(v) for v in qa],
         workspace_visible_fraction=round(min(max(vis, 0.0), 1.0), 4), view_blocked=view_blocked, floor=fl,
         detector=det.name, noise=bool(noise), seed=int(seed), support_estimator=support_estimator,
+        occupancy=OccupancySummary(resolution_m=occ.res, views=grid.views, free_cells=grid.count(FREE),
+                                   occupied_cells=grid.count(1), unknown_cells=grid.count(-1)),
         image_size=(frame.intrinsics.width, frame.intrinsics.height), processing_size=(intr_p.width, intr_p.height))
     full = frame.depth_m.shape
     return Perception(report=report, primitives=report_to_primitives(report), frame=frame,
                       instance_mask=upsample_nearest(instance, DECIMATION, full), self_mask=sm, geometries=geometries,
                       floor=plane, robot_mask=upsample_nearest(sm.robot, DECIMATION, full), processing_depth_m=depth,
-                      processing_intrinsics=intr_p, timings=timings)
+                      processing_intrinsics=intr_p, occupancy=occ, grid=grid, timings=timings)
 
 
 def _reason(shape: str, zr, d_robot: float, occluded: bool) -> str:

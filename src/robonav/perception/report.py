@@ -115,6 +115,17 @@ class FloorEstimate(_Model):
     fitted: bool
 
 
+class OccupancySummary(_Model):
+    """The volumetric map after this frame (:mod:`robonav.perception.occupancy`): cell size, views
+    fused, and the cells above the floor by label."""
+
+    resolution_m: Positive
+    views: Annotated[int, Field(ge=0)]
+    free_cells: Annotated[int, Field(ge=0)]
+    occupied_cells: Annotated[int, Field(ge=0)]
+    unknown_cells: Annotated[int, Field(ge=0)]
+
+
 class SceneReport(_Model):
     """What OSUM returns: ``robonav-report/1``."""
 
@@ -142,6 +153,7 @@ class SceneReport(_Model):
     support_estimator: Literal["footprint", "paper"] = "footprint"
     image_size: tuple[int, int] = (640, 480)
     processing_size: tuple[int, int] = (640, 480)
+    occupancy: OccupancySummary | None = None
 
     @model_validator(mode="after")
     def _consistent(self) -> "SceneReport":

@@ -1,36 +1,36 @@
-"""What the robot knows after one or more views: fused detections plus the space still unseen.
+"""What the robot knows after one or more views: fused detections plus the volumetric belief.
 
-Each new view (a :class:`robonav.perception.pipeline.Perception` taken with the arm at ``q``):
+The views of an episode are fused into one :class:`robonav.perception.occupancy.OccupancyMap`
+(perceive each frame with ``occupancy=scene_map.occupancy``; :meth:`SceneMap.perceive_world` does
+it). After each view (:meth:`update`, a :class:`robonav.perception.pipeline.Perception` taken with
+the arm at ``q``):
 
 * an object detected again (support centres within ``SAME_OBJECT_M``, or one's centre inside the
-  other's footprint) keeps the estimate from the view that saw more of its points: the arm may cover part of it now;
+  other's footprint) keeps the estimate from the view that saw more of its points: the arm may
+  cover part of it now;
 * objects detected now replace what was known of their surroundings;
-* an object detected in an earlier view and hidden now (its support column is unknown in the
-  current view) or within ``ARM_NEAR_M`` of the robot is kept: the arm moved in front of it or
-  next to it, it did not vanish;
-* the unknown space is what no view has seen: the intersection of every view's hidden columns
-  (see :mod:`robonav.perception.visibility`), minus the columns that the known objects explain.
+* an object detected in an earlier view and not now is kept while the map has not seen its
+  centre free (the arm moved in front of it, it did not vanish), or when it lies within
+  ``ARM_NEAR_M`` of the robot;
+* the rest of the belief (:func:`robonav.perception.belief.belief_obstacles`): occupied cells no
+  object explains, and the unknown space of the fused map within the union of the views' fields
+  of view -- the arm's shadow (which a view from elsewhere reveals: ``observe``), the shadows
+  objects cast from the fixed camera (which no view of that camera reveals), the inside of what
+  was not seen.
 
-Which occluders count (``object_shadows``): by default only the robot's own pixels (the arm's
-shadow, dilated by ``ROBOT_SHADOW_DILATION_PX``). That shadow moves with the arm, so a view from
-elsewhere reveals it, and it is where objects go missing (an object under the arm at the start is
-invisible to every detector). The shadows that objects cast from the fixed camera never change:
-treated as occupied up to ``MAX_OBJECT_HEIGHT_M`` they would wall off every goal behind an object
-for good, so by default they are not; an object entirely hidden behind another one is then not
-planned around (a documented limit of a single fixed camera). ``object_shadows=True`` counts them
-(the strictly conservative reading).
-
-``obstacles`` = known objects + unknown-space boxes: what planning must avoid.
+``obstacles`` = known objects + occupied boxes + unknown boxes: what planning must avoid.
 """
 
 from __future__ import annotations
 
-import numpy as np
-from scipy.ndimage import binary_dilation
+from dataclasses import replace
 
-from robonav.perception.visibility import (ROBOT_EXCLUSION_M, ROBOT_VOLUME_M, HiddenColumns, _robot_distance,
-                                           drop_explained, hidden_columns, unknown_primitives)
-from robonav.robot.model import load_robot
+import numpy as np
+
+from robonav.perception.belief import belief_obstacles, in_view
+from robonav.perception.occupancy import FREE, UNKNOWN, OccupancyMap
+from robonav.perception.pipeline import perceive_world
+from robonav.perception.robot_volume import RobotVolume
 from robonav.world.primitives import Primitive
 
 #: Two detections in different views are the same object when their support centres are this close [m].
@@ -40,43 +40,49 @@ SAME_OBJECT_M = 0.06
 #: back as a smaller, misplaced fit), and what the arm stands next to has not moved away (static
 #: objects; moving ones are tracked by TPEM).
 ARM_NEAR_M = 0.10
-#: The robot mask is grown by this many pixels before it counts as the occluder (edge pixels).
-ROBOT_SHADOW_DILATION_PX = 4
 
 
 class SceneMap:
-    def __init__(self, robot=None, object_shadows: bool = False):
+    """``robot``: the robot model (default: the project's); ``unknown_space=False`` plans around
+    objects and measured occupied space only (an ablation)."""
+
+    def __init__(self, robot=None, unknown_space: bool = True):
         self.robot = robot
-        self.object_shadows = bool(object_shadows)
-        self.columns: HiddenColumns | None = None
+        self.unknown_space = bool(unknown_space)
+        self.occupancy = OccupancyMap(robot)
+        self.view_mask: np.ndarray | None = None
         self.objects: list[Primitive] = []
+        self.occupied: list[Primitive] = []
         self.unknown: list[Primitive] = []
         self.views = 0
 
-    @staticmethod
-    def _column_height(columns: HiddenColumns, xy) -> float:
-        i = int((xy[0] - columns.origin_xy[0]) // columns.cell_m)
-        j = int((xy[1] - columns.origin_xy[1]) // columns.cell_m)
-        nx, ny = columns.height_m.shape
-        return float(columns.height_m[i, j]) if 0 <= i < nx and 0 <= j < ny else 0.0
+    def perceive_world(self, world, q, goal, **kw):
+        """``robonav.perception.perceive_world`` fused into this map, then :meth:`update`; returns
+        the perception."""
+        p = perceive_world(world, q, goal, occupancy=self.occupancy, **kw)
+        self.update(p, q)
+        return p
 
-    def _near_robot(self, o: Primitive, q) -> bool:
+    def _near_robot(self, o: Primitive, vol: RobotVolume) -> bool:
         """Any of 27 points of ``o``'s bounding cylinder (centre, edges; bottom, middle, top) lies
-        within ``ARM_NEAR_M`` of the robot at ``q``."""
+        within ``ARM_NEAR_M`` of the robot."""
         r = max(o.dims[0], o.dims[1]) / 2 if o.shape == "box" else o.dims[0]
         c = np.asarray(o.position, dtype=float)
         pts = np.array([c + (dx, dy, dz) for dx in (-r, 0.0, r) for dy in (-r, 0.0, r) for dz in (0.0, 0.5 * o.height, o.height)])
-        return float(np.min(_robot_distance(self.robot or load_robot(), np.asarray(q, float), pts))) < ARM_NEAR_M
+        return float(np.min(vol.sdf(pts))) < ARM_NEAR_M
 
     def update(self, perception, q) -> list[Primitive]:
-        """Fuse one view; returns the obstacles for planning."""
+        """Fuse one view (perceived into this map, or the first view of a fresh map); returns the
+        obstacles for planning."""
+        if perception.occupancy is not self.occupancy:
+            if self.views or perception.occupancy is None:
+                raise ValueError("SceneMap.update: perceive the frame with occupancy=scene_map.occupancy")
+            self.occupancy = perception.occupancy          # the first view's own map becomes ours
+        grid = perception.grid
         f = perception.frame
-        occluders = None
-        if not self.object_shadows:
-            occluders = binary_dilation(np.asarray(perception.robot_mask, bool), iterations=ROBOT_SHADOW_DILATION_PX)
-        now = hidden_columns(f.depth_m, f.intrinsics, f.T_base_cam, q=np.asarray(q, float), robot=self.robot,
-                             occluder_mask=occluders,
-                             robot_exclusion_m=ROBOT_EXCLUSION_M if self.views == 0 else ROBOT_VOLUME_M)
+        seen = in_view(grid, f.intrinsics, f.T_base_cam)
+        self.view_mask = seen if self.view_mask is None else (self.view_mask | seen)
+        vol = RobotVolume(self.robot, np.asarray(q, float))
         current = list(perception.primitives)
         kept = []
         for o in self.objects:
@@ -84,23 +90,31 @@ class SceneMap:
             if match is not None:
                 # seen again: keep the view that saw more of it (the arm may cover part of it now)
                 if o.points > current[match].points:
-                    current[match] = _renamed(o, current[match].id)
+                    current[match] = replace(o, id=current[match].id)
                 continue
-            if self._column_height(now, o.position) >= 0.5 * o.height or self._near_robot(o, q):
-                kept.append(o if o.id.startswith("k") else _renamed(o, f"k{self.views}_{o.id}"))
+            if grid.label_at(o.centroid[None])[0] != FREE or self._near_robot(o, vol):
+                kept.append(o if o.id.startswith("k") else replace(o, id=f"k{self.views}_{o.id}"))
         self.objects = current + kept
-        self.columns = now if self.columns is None else self.columns.intersect(now)
-        self.unknown = unknown_primitives(drop_explained(self.columns, self.objects))
+        self.occupied, self.unknown = belief_obstacles(grid, self.objects, self.view_mask, vol,
+                                                       unknown=self.unknown_space)
         self.views += 1
         return self.obstacles
 
     @property
     def obstacles(self) -> list[Primitive]:
-        return self.objects + self.unknown
+        return self.objects + self.occupied + self.unknown
 
     def summary(self) -> dict:
-        return {"views": self.views, "unknown_area_m2": round(self.columns.area_m2, 4) if self.columns is not None else None,
-                "unknown_boxes": len(self.unknown), "kept_from_earlier_views": sum(o.id.startswith("k") for o in self.objects)}
+        g = self.occupancy.grid
+        out = {"views": self.views, "resolution_m": g.resolution_m, "unknown_boxes": len(self.unknown),
+               "occupied_boxes": len(self.occupied),
+               "kept_from_earlier_views": sum(o.id.startswith("k") for o in self.objects)}
+        if self.view_mask is not None:
+            k0 = g.floor_layer
+            unk = (g.labels[:, :, k0:] == UNKNOWN) & self.view_mask[:, :, k0:]
+            out["unknown_volume_m3"] = round(float(unk.sum()) * g.resolution_m ** 3, 5)
+            out["unknown_area_m2"] = round(float(unk.any(axis=2).sum()) * g.resolution_m ** 2, 4)
+        return out
 
 
 def _inside_footprint(p: Primitive, xy) -> bool:
@@ -116,9 +130,3 @@ def _same_object(a: Primitive, b: Primitive) -> bool:
     if float(np.linalg.norm(np.asarray(a.position[:2]) - np.asarray(b.position[:2]))) < SAME_OBJECT_M:
         return True
     return _inside_footprint(a, b.position[:2]) or _inside_footprint(b, a.position[:2])
-
-
-def _renamed(p: Primitive, new_id: str) -> Primitive:
-    from dataclasses import replace
-
-    return replace(p, id=new_id)

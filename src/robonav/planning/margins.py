@@ -1,9 +1,15 @@
 """Safety inflation sigma_i of each obstacle (the paper's g_i' = g_i (+) B(sigma_i), sigma_i = f(g_i, lambda_i)).
 
-    sigma_i = max(d_safe, limits.margin_floor_m) + lambda_i
+    sigma_i = max(d_safe, limits.margin_floor_m) + lambda_i       (objects, measured occupied space)
+    sigma_i = limits.margin_floor_m + lambda_i                    (unknown space)
     lambda_i = min(uncertainty_gain * uncertainty_m_i, limits.max_uncertainty_term_m)   (perception)
              + zone_extra_m[zone_i]                          (critical zone: close to goal / tool path)
              + speed_i * moving_horizon_s                    (moving obstacle: ISO/TS 15066 separation)
+
+Unknown space (``Primitive.kind == "unknown"``: cells of the volumetric belief no ray has reached)
+is already a conservative region -- whatever may stand there lies inside it -- so it is kept at the
+margin floor, not at the agent's d_safe, which widens the berth around perceived objects (whose
+geometry is uncertain). It has no perception-uncertainty term of its own (``uncertainty_m`` 0).
 
 The moving-obstacle term follows the speed-and-separation idea of ISO/TS 15066
 (S_p = v_h (T_r + T_s) + ... ): an obstacle moving at ``speed_i`` [m/s] can travel
@@ -71,7 +77,8 @@ class SafetyMargins:
         unc = min(self.uncertainty_gain * max(float(prim.uncertainty_m), 0.0), self.limits.max_uncertainty_term_m)
         zone = float(self.zone_extra_m.get(prim.zone, 0.0))
         moving = float(prim.speed) * self.moving_horizon_s
-        terms = {"d_safe": self.base_m, "uncertainty": unc, "zone": zone, "moving": moving}
+        base = self.limits.margin_floor_m if prim.kind == "unknown" else self.base_m
+        terms = {"d_safe": base, "uncertainty": unc, "zone": zone, "moving": moving}
         terms["sigma"] = sum(terms.values())
         return terms
 

@@ -18,12 +18,17 @@ from robonav.world.scene import BoxObject, CylinderObject, Scene, SphereObject
 
 Shape = Literal["box", "cylinder", "sphere"]
 Zone = Literal["inside", "outside", "critical"]
+#: What an obstacle is: a perceived (or true) ``object``; ``occupied`` space measured by the depth
+#: rays that no object explains; ``unknown`` space no ray has reached (perception's volumetric
+#: belief, :mod:`robonav.perception.belief`).
+Kind = Literal["object", "occupied", "unknown"]
 
 
 @dataclass(frozen=True)
 class Primitive:
     """One obstacle. ``dims``: box (sx, sy, sz) full extents; cylinder (radius, height);
-    sphere (radius,). All metres; ``yaw`` rad about z (boxes); ``velocity`` m/s."""
+    sphere (radius,). All metres; ``yaw`` rad about z (boxes); ``velocity`` m/s; ``kind``
+    (:data:`Kind`) says whether it is an object or a piece of the volumetric belief."""
 
     id: str
     label: str
@@ -36,6 +41,7 @@ class Primitive:
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     points: int = 0
     fit_residual_m: float = 0.0
+    kind: Kind = "object"
 
     def __post_init__(self):
         expected = {"box": 3, "cylinder": 2, "sphere": 1}[self.shape]

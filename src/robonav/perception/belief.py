@@ -1,0 +1,214 @@
+"""What planning avoids: the perceived objects plus the cells of the volumetric map that no object
+explains -- measured surfaces no primitive covers, and space no ray has reached.
+
+``belief_obstacles(grid, objects, ...)`` returns, besides the object primitives themselves:
+
+* **occupied boxes** (ids ``v*``, label ``OCCUPIED_LABEL``): occupied cells above the floor that
+  lie outside every object grown by ``EXPLAINED_M`` (+ its ``uncertainty_m``): a surface the
+  detector missed (too few points, touching the robot, a thin board edge);
+* **unknown boxes** (ids ``u*``, label ``robonav.perception.visibility.UNKNOWN_LABEL``):
+  unknown cells above the floor, up to ``UNKNOWN_TOP_M``, inside the camera's field of view, not
+  inside an object (an object's inside is never seen), within ``REACH_M`` of the base axis.
+
+Cells become boxes by an exact greedy merge (``merge_cells``: runs along x, then rectangles along
+y, then boxes along z): every cell is covered and no box covers a cell outside the set. Unknown
+cells are first coarsened to blocks of ``UNKNOWN_BLOCK`` cells per axis (a block is unknown when
+any of its cells is: conservative, and far fewer boxes), except within ``FINE_NEAR_ROBOT_M`` of
+the robot: there each cell is split into ``NEAR_SPLIT``^3 sub-cells and the sub-cells that come
+within ``ROBOT_SHELL_M`` of the robot's collision geometry are dropped, so that no unknown box
+overlaps the arm standing next to the unknown space (the arm's own shadow always touches it).
+Where the arm stands next to unknown space (after a move, where no earlier view saw), it leaves
+its start by an escape motion that does not approach it (``robonav.planning.escape``). The boxes are ``Primitive`` boxes with
+``uncertainty_m`` 0 and ``kind`` "occupied" / "unknown": planning inflates occupied boxes like
+objects and unknown boxes by the margin floor (:mod:`robonav.planning.margins`).
+
+Space outside the camera's field of view is not judged (as before this map: the scenario
+generators keep objects in view). Unknown space above ``UNKNOWN_TOP_M`` (0.45 m: the tallest
+object that could stand hidden there) is not planned against: the camera looks down on it, and
+what is left unknown there is the sky beyond the floor's end or the arm's own shadow above the
+workspace.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from robonav.perception.cloud import project
+from robonav.perception.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
+from robonav.perception.robot_volume import RobotVolume
+from robonav.perception.visibility import UNKNOWN_LABEL
+from robonav.sensing.camera import CameraIntrinsics
+from robonav.world.primitives import Primitive
+
+EXPLAINED_M = 0.02
+UNKNOWN_TOP_M = 0.45
+REACH_M = 1.0
+UNKNOWN_BLOCK = 2
+#: Unknown cells this close to the robot are split into ``NEAR_SPLIT``^3 sub-cells [m] ...
+FINE_NEAR_ROBOT_M = 0.06
+NEAR_SPLIT = 2
+#: ... and a sub-cell is dropped when it comes closer than this to the robot's geometry [m]: the
+#: robot stands there without contact (its own volume and a thin shell around it are free).
+ROBOT_SHELL_M = 0.005
+OCCUPIED_LABEL = "occupied space (measured, no object fitted)"
+#: A cell is in the field of view when its centre projects this many pixels inside the image.
+VIEW_MARGIN_PX = 2.0
+
+
+def in_view(grid: OccupancyGrid, intrinsics: CameraIntrinsics, T_base_cam: np.ndarray) -> np.ndarray:
+    """Grid-shaped bool: cells whose centre projects into the image (in front of the camera)."""
+    u, v, z = project(grid.centres(), intrinsics, T_base_cam)
+    m = VIEW_MARGIN_PX
+    ok = (z > 0.05) & (u >= m) & (u <= intrinsics.width - 1 - m) & (v >= m) & (v <= intrinsics.height - 1 - m)
+    return ok.reshape(grid.shape)
+
+
+def merge_cells(mask: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Exact cover of the set cells of a 3-D bool array by boxes: ``(lo, hi)`` index corners
+    (inclusive lo, exclusive hi), greedy: runs along x, merged along y, then along z."""
+    if not mask.any():
+        return []
+    nx, ny, nz = mask.shape
+    # runs along x for every (y, z) column
+    m = np.zeros((nx + 2, ny, nz), np.int8)
+    m[1:-1] = mask
+    d = np.diff(m, axis=0)
+    sx, sy, sz = np.nonzero(d == 1)
+    ex, ey, ez = np.nonzero(d == -1)
+    o1 = np.lexsort((sx, sy, sz))
+    o2 = np.lexsort((ex, ey, ez))
+    runs = np.column_stack([sz[o1], sy[o1], sx[o1], ex[o2]])  # z, y, x0, x1 sorted by z, y, x
+    # rectangles: identical x-runs in consecutive y rows of the same z slab
+    rects = []                                    # (z, y0, y1, x0, x1)
+    open_r: dict = {}
+    cur_key = None
+    for z, y, x0, x1 in runs.tolist():
+        if cur_key != (z, y):
+            if cur_key is not None and cur_key[0] != z:
+                rects.extend((cur_key[0], *v, *k) for k, v in open_r.items())
+                open_r = {}
+            cur_key = (z, y)
+        k = (x0, x1)
+        r = open_r.get(k)
+        if r is not None and r[1] == y:
+            open_r[k] = (r[0], y + 1)
+        else:
+            if r is not None:
+                rects.append((z, r[0], r[1], x0, x1))
+            open_r[k] = (y, y + 1)
+    rects.extend((cur_key[0], *v, *k) for k, v in open_r.items())
+    # boxes: identical rectangles in consecutive z slabs
+    rects.sort(key=lambda r: (r[3], r[4], r[1], r[2], r[0]))
+    boxes = []
+    prev = None
+    for z, y0, y1, x0, x1 in rects:
+        if prev is not None and prev[1:5] == (x0, x1, y0, y1) and prev[5] == z:
+            prev = (prev[0], x0, x1, y0, y1, z + 1)
+            continue
+        if prev is not None:
+            boxes.append(prev)
+        prev = (z, x0, x1, y0, y1, z + 1)
+    boxes.append(prev)
+    return [(np.array([b[1], b[3], b[0]]), np.array([b[2], b[4], b[5]])) for b in boxes]
+
+
+def _explained(grid: OccupancyGrid, objects: list[Primitive], mask: np.ndarray) -> np.ndarray:
+    """Grid-shaped bool: cells of ``mask`` whose centre lies inside an object grown by
+    ``EXPLAINED_M`` plus its uncertainty."""
+    out = np.zeros(grid.shape, bool)
+    if not objects or not mask.any():
+        return out
+    idx = np.argwhere(mask)
+    centres = grid.lo + (idx + 0.5) * grid.resolution_m
+    hit = np.zeros(len(idx), bool)
+    for o in objects:
+        grow = EXPLAINED_M + float(o.uncertainty_m)
+        r = max(o.dims[0], o.dims[1]) if o.shape == "box" else o.dims[0]
+        near = np.all(np.abs(centres[:, :2] - np.asarray(o.position[:2])) <= r + grow, axis=1)
+        near &= (centres[:, 2] >= o.position[2] - grow) & (centres[:, 2] <= o.position[2] + o.height + grow)
+        k = np.flatnonzero(near & ~hit)
+        if len(k):
+            hit[k[o.signed_distance(centres[k]) <= grow]] = True
+    out[tuple(idx[hit].T)] = True
+    return out
+
+
+def _boxes(grid: OccupancyGrid, mask: np.ndarray, block: int, label: str, prefix: str, k0: int,
+           kind: str = "unknown") -> list[Primitive]:
+    """Primitive boxes covering ``mask`` (cells above layer ``k0``), coarsened to ``block`` cells."""
+    if block > 1:
+        pad = [(0, (-s) % block) for s in mask.shape]
+        m = np.pad(mask, pad)
+        sh = [s // block for s in m.shape]
+        m = m.reshape(sh[0], block, sh[1], block, sh[2], block).any(axis=(1, 3, 5))
+    else:
+        m = mask
+    out = []
+    res = grid.resolution_m * block
+    hi_limit = grid.hi
+    for lo, hi in merge_cells(m):
+        a = grid.lo + lo * res
+        b = np.minimum(grid.lo + hi * res, hi_limit)
+        a[2] = max(a[2], grid.lo[2] + k0 * grid.resolution_m)
+        if np.any(b - a <= 1e-9):
+            continue
+        c = (a + b) / 2
+        out.append(Primitive(id=f"{prefix}{len(out)}", label=label, shape="box",
+                             position=np.array([c[0], c[1], a[2]]), dims=tuple(float(v) for v in (b - a)),
+                             zone="inside", uncertainty_m=0.0, kind=kind))
+    return out
+
+
+def _near_robot_boxes(grid: OccupancyGrid, mask: np.ndarray, robot: RobotVolume, k0: int) -> list[Primitive]:
+    """Boxes of the sub-cells of ``mask`` that keep ``ROBOT_SHELL_M`` from the robot."""
+    n = NEAR_SPLIT
+    sub = np.zeros(tuple(s * n for s in grid.shape), bool)
+    idx = np.argwhere(mask)
+    off = np.argwhere(np.ones((n, n, n), bool))
+    sidx = (idx[:, None, :] * n + off[None, :, :]).reshape(-1, 3)
+    h = grid.resolution_m / n
+    centres = grid.lo + (sidx + 0.5) * h
+    keep = robot.sdf(centres) >= ROBOT_SHELL_M + h * np.sqrt(3) / 2
+    sub[tuple(sidx[keep].T)] = True
+    fine_grid = OccupancyGrid(grid.lo, h, np.zeros(sub.shape, np.int8), grid.views)
+    return _boxes(fine_grid, sub, 1, UNKNOWN_LABEL, "u", k0 * n)
+
+
+def belief_obstacles(grid: OccupancyGrid, objects: list[Primitive], view_mask: np.ndarray | None = None,
+                     robot: RobotVolume | None = None, unknown: bool = True) -> tuple[list[Primitive], list[Primitive]]:
+    """(occupied boxes, unknown boxes) the ``objects`` do not explain (see the module docstring).
+    ``view_mask``: grid-shaped bool of the cells any view has had in its field of view (None: all);
+    ``robot``: the robot posed now (unknown cells near it stay fine); ``unknown=False``: no
+    unknown boxes (the detections-and-measurements-only ablation)."""
+    k0 = grid.floor_layer
+    lab = grid.labels
+    above = np.zeros(grid.shape, bool)
+    above[:, :, k0:] = True
+    c = grid.centres().reshape(*grid.shape, 3)
+    region = above & (np.hypot(c[..., 0], c[..., 1]) <= REACH_M)
+    occ = (lab == OCCUPIED) & region
+    occ &= ~_explained(grid, objects, occ)
+    occupied = _boxes(grid, occ, 1, OCCUPIED_LABEL, "v", k0, kind="occupied")
+    if not unknown:
+        return occupied, []
+    unk = (lab == UNKNOWN) & region & (c[..., 2] <= UNKNOWN_TOP_M)
+    if view_mask is not None:
+        unk &= view_mask
+    unk &= ~_explained(grid, objects, unk)
+    fine = np.zeros(grid.shape, bool)
+    if robot is not None and unk.any():
+        idx = np.argwhere(unk)
+        near = robot.near(grid.lo + (idx + 0.5) * grid.resolution_m, FINE_NEAR_ROBOT_M)
+        # whole blocks: a coarse block must not reach into the fine zone
+        b = UNKNOWN_BLOCK
+        blocks = np.unique(idx[near] // b, axis=0)
+        for off in np.argwhere(np.ones((b, b, b), bool)):
+            c = blocks * b + off
+            ok = np.all(c < np.asarray(grid.shape), axis=1)
+            fine[tuple(c[ok].T)] = True
+    boxes = _boxes(grid, unk & ~fine, UNKNOWN_BLOCK, UNKNOWN_LABEL, "u", k0)
+    if fine.any():
+        boxes += _near_robot_boxes(grid, unk & fine, robot, k0)
+    return occupied, [replace(b, id=f"u{i}") for i, b in enumerate(boxes)]

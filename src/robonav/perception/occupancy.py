@@ -1,0 +1,333 @@
+"""The volumetric belief: free / occupied / unknown space from the depth rays, fused over views.
+
+An OctoMap octree (``octomap-python``: OctoMap 1.10, the map MoveIt's occupancy map monitor uses)
+does the ray casting and the probabilistic fusion; this module decides which rays go in and reads
+the result back as a dense grid over the map box.
+
+* **Map**: ``RESOLUTION_M`` = 2 cm cells over ``MAP_LO_M`` .. ``MAP_HI_M`` (base frame: the workspace,
+  the space around and behind the base, 4 cm below the floor); cell ``(i, j, k)`` spans
+  ``lo + (i, j, k) * res`` to ``lo + (i + 1, j + 1, k + 1) * res`` (the box corners are multiples
+  of the resolution, so cells are OctoMap's cells). OctoMap's sensor model: hit probability 0.7,
+  miss 0.4, clamping 0.12 / 0.97, occupied at >= 0.5 (MoveIt's defaults). Ray insertion uses the
+  bounding-box limit (the map box and the camera) so that no ray is traced beyond it.
+* **Rays per view** (``insert``), from the measured frame after the self filter:
+
+  - *obstacle* pixels (above the floor, not explained by the robot): every full-resolution
+    endpoint in the map is counted per cell; cells with at least ``MIN_HITS`` points (at
+    640 x 480) and ``HIT_FRACTION`` of what a cell facing the camera would hold are *hits* (stray
+    pixels and noise clumps are not obstacles); rays to them are cast at
+    ``RAY_STRIDE`` (``FIRST_RAY_STRIDE`` for a map's first view, with an offset that rotates over
+    the stride's pixel phases in later views, so the sparse rays of successive views interleave);
+    the other hit cells get their hit without a ray;
+  - *floor* pixels (within the floor's noise band): the ray is continued to ``FLOOR_PUSH_M`` / 2
+    below the floor plane z = 0, so the lowest cell layer above the floor is carved free where the
+    floor is seen (a cell boundary lies at z = 0; an obstacle lower than the floor band is not one
+    here, as in the detectors);
+  - *robot* pixels (explained by the robot model, :mod:`robonav.perception.selffilter`): the ray
+    is cast to ``ROBOT_RAY_STOP_M`` in front of the measured robot surface and its endpoint cell
+    is then given a miss instead of the hit (MoveIt's self filtering clears the ray and never
+    marks the robot occupied), unless an obstacle hit lies in that cell;
+  - rays that leave the map before their endpoint are cast as free space up to where they leave.
+* **The robot's own volume** at the view's joint state is free: cells whose centre lies within
+  ``ROBOT_FREE_M`` of the robot's collision geometry get OctoMap's strongest free value (nothing
+  else can be where the robot is), unless they hold obstacle hits. In a map's first view the cells
+  within ``START_FREE_M`` of the robot get one miss: the robot starts in free space (the arm's own
+  shadow lies against it from the camera, and some links -- the shoulder on the base axis -- can
+  never move out of it), *except* within ``EVIDENCE_M`` of an obstacle hit: an object the camera
+  sees touching or approaching the robot keeps the space around it unknown. An object hidden
+  entirely behind the arm and within ``START_FREE_M`` of it at the start is the one thing this
+  map cannot hold (no view of a fixed camera sees it); every later view only frees the robot's
+  own volume.
+* **Read back** (``grid``): the tree's leaves are decoded from its own serialisation
+  (:mod:`robonav.perception.octree_io`) into an ``OccupancyGrid`` of labels ``FREE`` (0),
+  ``OCCUPIED`` (1), ``UNKNOWN`` (-1) per cell.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import octomap
+from scipy.spatial import cKDTree
+
+from robonav.perception.octree_io import KEY_CENTER, TREE_DEPTH, read_leaves
+from robonav.perception.robot_volume import RobotVolume
+from robonav.robot.model import RobotModel
+
+RESOLUTION_M = 0.02
+MAP_LO_M = (-0.32, -0.96, -0.04)
+MAP_HI_M = (1.00, 0.96, 0.76)
+PROB_HIT = 0.7
+PROB_MISS = 0.4
+CLAMP_MIN = 0.12
+CLAMP_MAX = 0.97
+OCCUPANCY_THRESHOLD = 0.5
+FIRST_RAY_STRIDE = 4
+RAY_STRIDE = 6
+#: Full-resolution points a cell needs in one view to count as an obstacle hit: at least
+#: MIN_HITS (at 640 x 480) and HIT_FRACTION of the pixels a cell facing the camera covers at the
+#: points' range ((res f / range)^2): correlated depth noise makes clumps of a few pixels.
+MIN_HITS = 3
+HIT_FRACTION = 0.15
+FLOOR_PUSH_M = RESOLUTION_M
+ROBOT_RAY_STOP_M = 0.02
+ROBOT_FREE_M = 0.005
+START_FREE_M = 0.04
+EVIDENCE_M = 0.03
+
+FREE, OCCUPIED, UNKNOWN = 0, 1, -1
+#: ``OccupancyGrid.label_at`` for points outside the map box.
+OUTSIDE = -2
+
+
+@dataclass(frozen=True)
+class OccupancyGrid:
+    """Dense labels of the map box. ``lo`` (3,) [m]: corner of cell (0, 0, 0); ``labels``
+    (nx, ny, nz) int8: ``FREE`` / ``OCCUPIED`` / ``UNKNOWN``; ``views``: frames fused so far."""
+
+    lo: np.ndarray
+    resolution_m: float
+    labels: np.ndarray
+    views: int = 0
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return tuple(self.labels.shape)
+
+    @property
+    def hi(self) -> np.ndarray:
+        return self.lo + np.asarray(self.labels.shape) * self.resolution_m
+
+    def index(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cell indices (N, 3) of base-frame points (N, 3) [m] and whether each is inside the map."""
+        idx = np.floor((np.asarray(points, dtype=float).reshape(-1, 3) - self.lo) / self.resolution_m).astype(np.int64)
+        inside = np.all((idx >= 0) & (idx < np.asarray(self.labels.shape)), axis=1)
+        return idx, inside
+
+    def label_at(self, points: np.ndarray) -> np.ndarray:
+        """(N,) label of the cell holding each point; ``OUTSIDE`` beyond the map box."""
+        idx, inside = self.index(points)
+        out = np.full(len(idx), OUTSIDE, np.int8)
+        out[inside] = self.labels[tuple(idx[inside].T)]
+        return out
+
+    def centres(self, mask: np.ndarray | None = None) -> np.ndarray:
+        """Centres (M, 3) [m] of the cells where ``mask`` (grid-shaped bool) is set (all when None)."""
+        idx = np.argwhere(np.ones(self.labels.shape, bool) if mask is None else mask)
+        return self.lo + (idx + 0.5) * self.resolution_m
+
+    def count(self, label: int, above_floor: bool = True) -> int:
+        """Cells with ``label`` (above z = 0 only when ``above_floor``)."""
+        k0 = self.floor_layer if above_floor else 0
+        return int(np.count_nonzero(self.labels[:, :, k0:] == label))
+
+    @property
+    def floor_layer(self) -> int:
+        """Index of the first cell layer above z = 0."""
+        return int(round(-self.lo[2] / self.resolution_m))
+
+
+@dataclass
+class InsertStats:
+    """What one ``insert`` did: ray counts, hit cells and CPU times [s] of its parts."""
+
+    rays: int = 0
+    rays_leaving: int = 0
+    hit_cells: int = 0
+    robot_rays: int = 0
+    freed_robot_cells: int = 0
+    timings: dict = field(default_factory=dict)
+
+
+class OccupancyMap:
+    """One OctoMap octree fused over the views of an episode (see the module docstring).
+
+    Not thread-safe. ``robot``: the robot model whose volume is free (default: the project's)."""
+
+    def __init__(self, robot: RobotModel | None = None, resolution_m: float = RESOLUTION_M,
+                 lo=MAP_LO_M, hi=MAP_HI_M):
+        if not resolution_m > 0:
+            raise ValueError(f"resolution_m must be > 0, got {resolution_m}")
+        self.robot = robot
+        self.res = float(resolution_m)
+        self.lo = np.round(np.asarray(lo, dtype=float) / self.res) * self.res
+        self.hi = np.round(np.asarray(hi, dtype=float) / self.res) * self.res
+        self.shape = tuple(int(v) for v in np.round((self.hi - self.lo) / self.res))
+        self.tree = octomap.OcTree(self.res)
+        self.tree.setProbHit(PROB_HIT)
+        self.tree.setProbMiss(PROB_MISS)
+        self.tree.setClampingThresMin(CLAMP_MIN)
+        self.tree.setClampingThresMax(CLAMP_MAX)
+        self.tree.setOccupancyThres(OCCUPANCY_THRESHOLD)
+        self._hit_log = self.tree.getProbHitLog()
+        self._miss_log = self.tree.getProbMissLog()
+        self._occ_log = self.tree.getOccupancyThresLog()
+        self._strong_free = self.tree.getClampingThresMinLog() - self.tree.getClampingThresMaxLog()
+        self._key0 = np.floor(self.lo / self.res + 0.5).astype(np.int64) + KEY_CENTER
+        self.views = 0
+        self.grid = OccupancyGrid(self.lo.copy(), self.res, np.full(self.shape, UNKNOWN, np.int8), 0)
+        self.last = InsertStats()
+
+    # ------------------------------------------------------------------ helpers
+    def _cells(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flat cell index of each point (N,) and whether it lies in the map box."""
+        idx = np.floor((points - self.lo) / self.res).astype(np.int64)
+        inside = np.all((idx >= 0) & (idx < np.asarray(self.shape)), axis=1)
+        flat = np.ravel_multi_index(tuple(np.clip(idx, 0, np.asarray(self.shape) - 1).T), self.shape)
+        return flat, inside
+
+    def _flat_centres(self, flat: np.ndarray) -> np.ndarray:
+        return self.lo + (np.column_stack(np.unravel_index(flat, self.shape)) + 0.5) * self.res
+
+    def ray_phase(self, stride: int) -> tuple[int, int]:
+        """(row, column) offset of this view's sparse rays: cycles through the stride's pixel phases."""
+        if self.views == 0:
+            return 0, 0
+        k = (self.views * 7) % (stride * stride)      # 7 is coprime to 36 and 16: every phase in turn
+        return (k // stride + stride // 2) % stride, (k % stride + stride // 2) % stride
+
+    # ------------------------------------------------------------------ insertion
+    def insert(self, points_base: np.ndarray, obstacle: np.ndarray, floor: np.ndarray, robot: np.ndarray,
+               T_base_cam: np.ndarray, q: np.ndarray, focal_px: float = 385.0) -> OccupancyGrid:
+        """Fuse one view: ``points_base`` (H, W, 3) [m] (NaN = no depth) and the pixel classes
+        ``obstacle`` / ``floor`` / ``robot`` (H, W) bool from perception; ``T_base_cam`` (4, 4) the
+        camera pose, ``q`` (7,) [rad] the joint state at the capture, ``focal_px`` the focal length
+        of the image [px]. Returns the new grid."""
+        st = InsertStats()
+        c0 = time.process_time()
+        h, w = points_base.shape[:2]
+        scale = (w / 640.0) ** 2                        # pixel-area scale of the point counts
+        origin = np.asarray(T_base_cam, dtype=float)[:3, 3]
+        pts = points_base.reshape(-1, 3)
+        valid = np.isfinite(pts[:, 0])
+        obstacle, floor, robot = obstacle.ravel() & valid, floor.ravel() & valid, robot.ravel() & valid
+        floor &= ~obstacle
+        robot &= ~obstacle & ~floor
+
+        # obstacle hits: every full-resolution endpoint, counted per cell
+        o_idx = np.flatnonzero(obstacle)
+        op = pts[o_idx].astype(np.float64)
+        o_flat, o_in = self._cells(op)
+        cells, inv, counts = np.unique(o_flat[o_in], return_inverse=True, return_counts=True)
+        rng_sum = np.bincount(inv.ravel(), weights=np.linalg.norm(op[o_in] - origin, axis=1), minlength=len(cells))
+        facing = (self.res * focal_px * math.sqrt(scale) / np.maximum(rng_sum / np.maximum(counts, 1), 0.1)) ** 2
+        hit_cells = cells[counts >= np.maximum(MIN_HITS * scale, HIT_FRACTION * facing)]
+        st.hit_cells = len(hit_cells)
+
+        # sparse rays
+        stride = FIRST_RAY_STRIDE if self.views == 0 else RAY_STRIDE
+        dv, du = self.ray_phase(stride)
+        sub = np.zeros((h, w), bool)
+        sub[dv::stride, du::stride] = True
+        sub = sub.ravel() & valid
+        ends = []
+        # obstacle rays: only to cells that are hits (a lone stray point casts no ray)
+        so = o_idx[sub[o_idx] & o_in]
+        so = so[np.isin(o_flat[sub[o_idx] & o_in], hit_cells)]
+        out_o = o_idx[sub[o_idx] & ~o_in]            # obstacle points outside the map: rays that leave
+        ends.append(pts[so].astype(np.float64))
+        ray_hit_cells = self._cells(ends[0])[0] if len(so) else np.zeros(0, np.int64)
+        fl = np.flatnonzero(floor & sub)
+        fp = pts[fl].astype(np.float64)
+        d = fp - origin
+        below = -FLOOR_PUSH_M / 2 - fp[:, 2]          # continue the ray to under the floor plane z = 0
+        fp = fp + d * np.clip(below / np.minimum(d[:, 2], -1e-6), 0.0, None)[:, None]
+        ends.append(fp)
+        rb = np.flatnonzero(robot & sub)
+        rp = pts[rb].astype(np.float64)
+        d = rp - origin
+        rp = rp - ROBOT_RAY_STOP_M * d / np.linalg.norm(d, axis=1, keepdims=True)
+        ends.append(rp)
+        other = np.flatnonzero(sub & ~obstacle & ~floor & ~robot)
+        ends.append(pts[np.concatenate([other, out_o])].astype(np.float64))
+        end = np.concatenate(ends)
+        kind = np.concatenate([np.full(len(e), k, np.int8) for k, e in enumerate(ends)])
+        flat, inside = self._cells(end)
+        keep = (kind != 3) | ~inside               # unclassified pixels: only as rays that leave the map
+        end, kind, flat, inside = end[keep], kind[keep], flat[keep], inside[keep]
+        # endpoints outside the map box: free space only, up to where the ray leaves the box
+        leaving = ~inside
+        dist = np.linalg.norm(end - origin, axis=1)
+        maxrange = float(dist.max()) if len(dist) else -1.0
+        end[leaving] = origin + (end[leaving] - origin) * (2.0 * maxrange / np.maximum(dist[leaving, None], 1e-6))
+        st.rays, st.rays_leaving, st.robot_rays = len(end), int(leaving.sum()), len(rb)
+        st.timings["prepare"] = time.process_time() - c0
+
+        c = time.process_time()
+        t = self.tree
+        bb_lo, bb_hi = np.minimum(self.lo, origin - self.res), np.maximum(self.hi, origin + self.res)
+        t.setBBXMin(bb_lo)
+        t.setBBXMax(bb_hi)
+        t.useBBXLimit(True)
+        if len(end):
+            t.insertPointCloud(np.ascontiguousarray(end), origin, maxrange=maxrange, lazy_eval=True)
+        st.timings["rays"] = time.process_time() - c
+
+        c = time.process_time()
+        rest = np.setdiff1d(hit_cells, ray_hit_cells)
+        if len(rest):
+            t.updateNodes(np.ascontiguousarray(self._flat_centres(rest)), True, True)
+        # robot rays: their endpoint cell gets a miss instead of the hit the insertion gave it
+        robot_end = np.setdiff1d(flat[(kind == 2) & inside], hit_cells)
+        if len(robot_end):
+            t.updateNodes(np.ascontiguousarray(self._flat_centres(robot_end)), float(self._miss_log - self._hit_log), True)
+        st.freed_robot_cells = self._free_robot_volume(q, hit_cells)
+        t.updateInnerOccupancy()
+        st.timings["updates"] = time.process_time() - c
+
+        c = time.process_time()
+        self.views += 1
+        self.grid = self._read_grid()
+        st.timings["read"] = time.process_time() - c
+        st.timings["total"] = time.process_time() - c0
+        self.last = st
+        return self.grid
+
+    def _free_robot_volume(self, q: np.ndarray, hit_cells: np.ndarray) -> int:
+        """Free the cells the robot's volume fills at ``q`` and, in the first view, the shell
+        around it (see the module docstring); returns the number of cells updated."""
+        vol = RobotVolume(self.robot, q)
+        pad = START_FREE_M if self.views == 0 else ROBOT_FREE_M
+        lo, hi = vol.aabb(pad + self.res)
+        i0 = np.clip(np.floor((lo - self.lo) / self.res).astype(int), 0, np.asarray(self.shape))
+        i1 = np.clip(np.ceil((hi - self.lo) / self.res).astype(int), 0, np.asarray(self.shape))
+        if np.any(i1 <= i0):
+            return 0
+        ii = np.stack(np.meshgrid(*[np.arange(a, b) for a, b in zip(i0, i1)], indexing="ij"), -1).reshape(-1, 3)
+        centres = self.lo + (ii + 0.5) * self.res
+        sdf = vol.sdf(centres)
+        keep_out = np.isin(np.ravel_multi_index(tuple(ii.T), self.shape), hit_cells)
+        own = (sdf <= ROBOT_FREE_M) & ~keep_out
+        if own.any():
+            self.tree.updateNodes(np.ascontiguousarray(centres[own]), float(self._strong_free), True)
+        n = int(own.sum())
+        if self.views == 0:
+            shell = (sdf > ROBOT_FREE_M) & (sdf <= START_FREE_M) & ~keep_out
+            if len(hit_cells) and shell.any():
+                idx = np.flatnonzero(shell)
+                near = cKDTree(self._flat_centres(hit_cells)).query(centres[idx], distance_upper_bound=EVIDENCE_M + 1e-9)[0]
+                shell[idx[near <= EVIDENCE_M]] = False
+            if shell.any():
+                self.tree.updateNodes(np.ascontiguousarray(centres[shell]), float(self._miss_log), True)
+                n += int(shell.sum())
+        return n
+
+    # ------------------------------------------------------------------ read back
+    def _read_grid(self) -> OccupancyGrid:
+        leaves = read_leaves(self.tree.write())
+        labels = np.full(self.shape, UNKNOWN, np.int8)
+        lab = np.where(leaves.log_odds >= self._occ_log, OCCUPIED, FREE).astype(np.int8)
+        fine = leaves.depth == TREE_DEPTH
+        idx = leaves.keys[fine] - self._key0
+        ok = np.all((idx >= 0) & (idx < np.asarray(self.shape)), axis=1)
+        labels[tuple(idx[ok].T)] = lab[fine][ok]
+        for k, dep, v in zip(leaves.keys[~fine], leaves.depth[~fine], lab[~fine]):   # pruned leaves (rare)
+            half = 1 << (TREE_DEPTH - 1 - int(dep))
+            a = np.clip(k - half - self._key0, 0, np.asarray(self.shape))
+            b = np.clip(k + half - self._key0, 0, np.asarray(self.shape))
+            if np.all(b > a):
+                labels[a[0]:b[0], a[1]:b[1], a[2]:b[2]] = v
+        return OccupancyGrid(self.lo.copy(), self.res, labels, self.views)
