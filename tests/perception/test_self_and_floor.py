@@ -36,7 +36,9 @@ def test_empty_scene_arm_and_floor_never_reported(robot):
 
 
 def test_self_mask_covers_the_robot_only_segmentation(robot):
-    """The self filter's robot pixels are the robot-only world's segmentation of the robot."""
+    """The self filter's robot pixels are the robot-only world's segmentation of the robot; a
+    pixel is removed only where the measured depth is the robot's (a surface 5 cm behind it is
+    not the robot)."""
     from robonav.perception.selffilter import self_filter
     from robonav.world.simulator import SimWorld
 
@@ -45,12 +47,15 @@ def test_self_mask_covers_the_robot_only_segmentation(robot):
     robot_geoms = {g for g in range(world.model.ngeom) if world.model.geom_bodyid[g] in world.robot_body_ids}
     for q in _poses(robot)[:3]:
         world.reset(q)
-        seg = r.render(world.data, rgb=False, depth=False).segmentation
-        truth = np.isin(seg, list(robot_geoms))
-        sm = self_filter().mask(q, np.zeros_like(seg, dtype=np.float32))
+        view = r.render(world.data, rgb=False, depth=True)
+        truth = np.isin(view.segmentation, list(robot_geoms))
+        sm = self_filter().mask(q, view.depth_m)
         agree = (sm.robot == truth).mean()
         assert agree > 0.995
-        assert np.all(sm.removed[truth])      # the padded mask removes every robot pixel
+        assert np.all(sm.removed[truth])      # measured at the robot's depth: explained by the model
+        behind = np.where(truth, view.depth_m + 0.05, view.depth_m).astype(np.float32)
+        assert self_filter().mask(q, behind).removed[truth].mean() < 0.02
+        assert not self_filter().mask(q, np.zeros_like(view.depth_m)).removed.any()   # no depth: nothing to explain
 
 
 def test_object_in_front_of_the_arm_is_kept(robot):

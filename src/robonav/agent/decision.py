@@ -21,7 +21,8 @@ each documented where it is enforced:
   consulted since the latest ``env``; nothing but ``abort`` when perception could not observe
   the workspace (view blocked, no floor); ``done`` only when the simulator confirmed the goal
   reached (and then only ``done``); ``abort`` only after a failed plan, or when perception
-  reports the scene unsafe; ``observe`` (move the arm out of the camera's way to a viewpoint the
+  reports the scene unsafe -- but not while a ``start_in_collision`` refusal awaits its retry
+  (one re-perception and one plan at the margin floor; the rules policy's recovery), ``observe`` (move the arm out of the camera's way to a viewpoint the
   framework picks, a full TPEM plan + execution, then re-perceive; :mod:`robonav.agent.observe`)
   only on a scene perceived after the last plan, when the latest plan was refused
   ``goal_in_collision`` / ``no_plan`` with unknown (unseen) space near the goal or the way to it, no
@@ -144,6 +145,7 @@ class GuardContext:
     plans_left: int = 1
     observe_left: int = 0              # observe moves left in this episode's budget
     observe_useful: bool = False       # latest plan refused with unknown space near, no observe tried since
+    recovery_pending: bool = False     # latest plan refused start_in_collision, not yet retried after a new view
 
     @property
     def margin_floor_m(self) -> float:
@@ -164,7 +166,7 @@ def allowed_actions(ctx: GuardContext) -> tuple[str, ...]:
         out.append("plan")
     if ctx.has_scene and ctx.scene_fresh and ctx.observe_useful and ctx.observe_left > 0:
         out.append("observe")
-    if ctx.failed_plans > 0 or ctx.scene_unsafe or ctx.plans_left <= 0:
+    if (ctx.failed_plans > 0 or ctx.scene_unsafe or ctx.plans_left <= 0) and not (ctx.recovery_pending and ctx.plans_left > 0):
         out.append("abort")
     return tuple(out)
 
@@ -200,6 +202,10 @@ def _why_not(action: str, ctx: GuardContext) -> str:
         return ("observe is refused: only after a plan refused goal_in_collision / no_plan with unknown space "
                 "near the goal or the path, once per refusal")
     if action == "abort":
+        if ctx.recovery_pending:
+            return ("abort is refused: the start was refused start_in_collision once; re-perceive (env) and "
+                    "plan again at the margin floor first (a perceived object overlapping the arm is a "
+                    "perception error a new view may correct)")
         return "abort is refused: no plan has failed and the scene is safe, keep trying"
     return f"{action} is not allowed now"
 

@@ -333,7 +333,8 @@ class DecisionAgent:
             scene_unobservable=bool(st.situation is not None and not st.situation.observable),
             failed_params={(a.planner, round(a.velocity_scale, 4), round(a.safety_margin_m, 4)) for a in st.failures},
             plans_left=self.max_plans - len(st.attempts),
-            observe_left=self.max_observes - st.observes, observe_useful=bool(self._observe_near(st)))
+            observe_left=self.max_observes - st.observes, observe_useful=bool(self._observe_near(st)),
+            recovery_pending=st.start_recovery_pending(self.limits.margin_floor_m))
 
     def _observe_near(self, st: AgentState) -> list:
         """Unknown-space boxes near the goal / the TCP path when the latest plan was refused in a

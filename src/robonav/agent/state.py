@@ -153,6 +153,19 @@ class AgentState:
         """The arm moved to a viewpoint (and the scene was seen anew) after the latest plan."""
         return self.observed_at is not None and self.observed_at >= len(self.attempts)
 
+    def start_retried(self, floor_m: float) -> bool:
+        """The latest two plans were refused ``start_in_collision``, the latest at the margin
+        floor ``floor_m``: the re-perception in between did not free the start."""
+        last2 = self.attempts[-2:]
+        return (len(last2) == 2 and all(a.kind == "start_in_collision" for a in last2)
+                and last2[-1].safety_margin_m <= floor_m + 1e-9)
+
+    def start_recovery_pending(self, floor_m: float) -> bool:
+        """The latest plan was refused ``start_in_collision`` and its recovery (a new view, one
+        more plan at the floor) has not been tried yet: the agent may not abort now."""
+        last = self.attempts[-1] if self.attempts else None
+        return last is not None and last.kind == "start_in_collision" and not self.start_retried(floor_m)
+
     @property
     def failures(self) -> list[Attempt]:
         return [a for a in self.attempts if a.status != "reached"]

@@ -10,19 +10,26 @@ explains -- measured surfaces no primitive covers, and space no ray has reached.
   unknown cells above the floor, up to ``UNKNOWN_TOP_M``, inside the camera's field of view, not
   inside an object (an object's inside is never seen), within ``REACH_M`` of the base axis.
 
-Cells become boxes by an exact greedy merge (``merge_cells``: runs along x, then rectangles along
-y, then boxes along z): every cell is covered and no box covers a cell outside the set. Unknown
-cells are first coarsened to blocks of ``UNKNOWN_BLOCK`` cells per axis (a block is unknown when
-any of its cells is: conservative, and far fewer boxes), except within ``FINE_NEAR_ROBOT_M`` of
-the robot: there each cell is split into ``NEAR_SPLIT``^3 sub-cells and the sub-cells that come
-within ``ROBOT_SHELL_M`` of the robot's collision geometry are dropped, so that no unknown box
-overlaps the arm standing next to the unknown space (the arm's own shadow always touches it).
+Occupied cells become boxes by an exact greedy merge (``merge_cells``: runs along x, then
+rectangles along y, then boxes along z): every cell is covered and no box covers a cell outside
+the set. Unknown space is boxed as floor-standing columns of ``UNKNOWN_BLOCK`` x
+``UNKNOWN_BLOCK`` cells, from the floor up to the column's highest unknown cell, heights rounded
+up to ``HEIGHT_QUANTUM_M`` and neighbouring columns merged when their heights differ by at most
+that (the hidden space on a table is shadows reaching down to it; the column reading is
+conservative and gives tens of boxes instead of hundreds: the planner checks every box at every
+state). Within ``FINE_NEAR_ROBOT_M`` of the robot (blocks that reach there) unknown cells are boxed
+exactly instead, each split into ``NEAR_SPLIT``^3 sub-cells of which those closer than
+``ROBOT_SHELL_M`` to the robot's collision geometry are dropped, so that no unknown box overlaps
+the arm standing next to unknown space; a column never grows into that zone.
 Where the arm stands next to unknown space (after a move, where no earlier view saw), it leaves
 its start by an escape motion that does not approach it (``robonav.planning.escape``). The boxes are ``Primitive`` boxes with
 ``uncertainty_m`` 0 and ``kind`` "occupied" / "unknown": planning inflates occupied boxes like
 objects and unknown boxes by the margin floor (:mod:`robonav.planning.margins`).
 
-Space outside the camera's field of view is not judged (as before this map: the scenario
+Unknown space within ``KEEP_CLEAR_RADIUS_M`` of the base axis is free unless measured evidence
+lies within ``EVIDENCE_M`` (the keep-clear zone around the base, hidden by the base itself in every
+view; an object seen there keeps its surroundings unknown). Space outside the camera's field of
+view is not judged (as before this map: the scenario
 generators keep objects in view). Unknown space above ``UNKNOWN_TOP_M`` (0.45 m: the tallest
 object that could stand hidden there) is not planned against: the camera looks down on it, and
 what is left unknown there is the sky beyond the floor's end or the arm's own shadow above the
@@ -34,6 +41,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from robonav.perception.cloud import project
 from robonav.perception.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
@@ -41,11 +49,20 @@ from robonav.perception.robot_volume import RobotVolume
 from robonav.perception.visibility import UNKNOWN_LABEL
 from robonav.sensing.camera import CameraIntrinsics
 from robonav.world.primitives import Primitive
+from robonav.world.workspace import R_MIN_M
 
 EXPLAINED_M = 0.02
+#: Unknown cells closer than this to the base axis are free unless measured evidence (an
+#: occupied cell or an object) lies within ``EVIDENCE_M``: the workspace's inner radius, the
+#: base's keep-clear zone where no object may stand, which the base and shoulder hide a wedge of
+#: from the camera behind the robot in every view [m].
+KEEP_CLEAR_RADIUS_M = R_MIN_M
+EVIDENCE_M = 0.03
 UNKNOWN_TOP_M = 0.45
 REACH_M = 1.0
 UNKNOWN_BLOCK = 2
+#: Heights of unknown columns are rounded up to multiples of this [m] (fewer, larger boxes).
+HEIGHT_QUANTUM_M = 0.06
 #: Unknown cells this close to the robot are split into ``NEAR_SPLIT``^3 sub-cells [m] ...
 FINE_NEAR_ROBOT_M = 0.06
 NEAR_SPLIT = 2
@@ -135,6 +152,21 @@ def _explained(grid: OccupancyGrid, objects: list[Primitive], mask: np.ndarray) 
     return out
 
 
+def _near_evidence(grid: OccupancyGrid, objects: list[Primitive], mask: np.ndarray, occupied: np.ndarray) -> np.ndarray:
+    """Grid-shaped bool: cells of ``mask`` within ``EVIDENCE_M`` of an occupied cell or an object."""
+    idx = np.argwhere(mask)
+    centres = grid.lo + (idx + 0.5) * grid.resolution_m
+    near = np.zeros(len(idx), bool)
+    occ = grid.centres(occupied)
+    if len(occ):
+        near |= cKDTree(occ).query(centres, distance_upper_bound=EVIDENCE_M + 1e-9)[0] <= EVIDENCE_M
+    for o in objects:
+        near |= o.signed_distance(centres) <= EVIDENCE_M
+    out = np.zeros(grid.shape, bool)
+    out[tuple(idx[near].T)] = True
+    return out
+
+
 def _boxes(grid: OccupancyGrid, mask: np.ndarray, block: int, label: str, prefix: str, k0: int,
            kind: str = "unknown") -> list[Primitive]:
     """Primitive boxes covering ``mask`` (cells above layer ``k0``), coarsened to ``block`` cells."""
@@ -161,6 +193,84 @@ def _boxes(grid: OccupancyGrid, mask: np.ndarray, block: int, label: str, prefix
     return out
 
 
+def _robot_zone(grid: OccupancyGrid, robot: RobotVolume) -> np.ndarray:
+    """Grid-shaped bool: the cells whose centre lies within ``FINE_NEAR_ROBOT_M`` of the robot."""
+    lo, hi = robot.aabb(FINE_NEAR_ROBOT_M + grid.resolution_m)
+    i0 = np.clip(np.floor((lo - grid.lo) / grid.resolution_m).astype(int), 0, np.asarray(grid.shape))
+    i1 = np.clip(np.ceil((hi - grid.lo) / grid.resolution_m).astype(int), 0, np.asarray(grid.shape))
+    zone = np.zeros(grid.shape, bool)
+    if np.any(i1 <= i0):
+        return zone
+    ii = np.stack(np.meshgrid(*[np.arange(a, e) for a, e in zip(i0, i1)], indexing="ij"), -1).reshape(-1, 3)
+    near = robot.near(grid.lo + (ii + 0.5) * grid.resolution_m, FINE_NEAR_ROBOT_M)
+    zone[tuple(ii[near].T)] = True
+    return zone
+
+
+def _merge_columns(height: np.ndarray, quantum: float, cap: np.ndarray) -> list[tuple[int, int, int, int, float]]:
+    """Rectangles ``(i0, i1, j0, j1, h)`` (exclusive ends) covering every column with
+    ``height > 0``; neighbouring columns merge when their heights differ by at most ``quantum``
+    and the tallest stays within every member's ``cap``, the rectangle taking the tallest (so it
+    only ever over-covers, by less than that)."""
+    nx, ny = height.shape
+    used = np.zeros(height.shape, bool)
+    out = []
+
+    def fits(i0: int, i1: int, j0: int, j1: int) -> bool:
+        block = height[i0:i1, j0:j1]
+        return bool(np.all(block > 0) and block.max() - block.min() <= quantum + 1e-9
+                    and block.max() <= cap[i0:i1, j0:j1].min() + 1e-9)
+
+    for i in range(nx):
+        for j in range(ny):
+            if height[i, j] <= 0 or used[i, j]:
+                continue
+            j2 = j
+            while j2 + 1 < ny and not used[i, j2 + 1] and fits(i, i + 1, j, j2 + 2):
+                j2 += 1
+            i2 = i
+            while i2 + 1 < nx and not used[i2 + 1, j:j2 + 1].any() and fits(i, i2 + 2, j, j2 + 1):
+                i2 += 1
+            used[i:i2 + 1, j:j2 + 1] = True
+            out.append((i, i2 + 1, j, j2 + 1, float(height[i:i2 + 1, j:j2 + 1].max())))
+    return out
+
+
+def _column_boxes(grid: OccupancyGrid, mask: np.ndarray, zone: np.ndarray, k0: int) -> list[Primitive]:
+    """Boxes covering ``mask`` (unknown cells away from the robot) as floor-standing columns of
+    ``UNKNOWN_BLOCK`` x ``UNKNOWN_BLOCK`` cells: a column is unknown from the floor up to its
+    highest unknown cell, heights rounded up to ``HEIGHT_QUANTUM_M``, but never into ``zone`` (the
+    robot's vicinity): unknown cells above it are boxed exactly."""
+    b = UNKNOWN_BLOCK
+    pad = [(0, (-mask.shape[0]) % b), (0, (-mask.shape[1]) % b), (0, 0)]
+    m, f = np.pad(mask, pad), np.pad(zone, pad)
+    sh = (m.shape[0] // b, m.shape[1] // b, m.shape[2])
+    mc = m.reshape(sh[0], b, sh[1], b, sh[2]).any(axis=(1, 3))[:, :, k0:]
+    fc = f.reshape(sh[0], b, sh[1], b, sh[2]).any(axis=(1, 3))[:, :, k0:]
+    nz = mc.shape[2]
+    cap = np.where(fc.any(axis=2), np.argmax(fc, axis=2), nz)            # first layer of the robot's vicinity
+    below = mc & (np.arange(nz)[None, None, :] < cap[:, :, None])
+    top = np.where(below.any(axis=2), nz - np.argmax(below[:, :, ::-1], axis=2), 0)   # layers from the floor
+    res = grid.resolution_m
+    height = np.minimum(np.ceil(top * res / HEIGHT_QUANTUM_M - 1e-9) * HEIGHT_QUANTUM_M,
+                        np.minimum(cap, np.ceil(UNKNOWN_TOP_M / res - 1e-9)) * res)
+    out = []
+    x0, y0, z0 = grid.lo[0], grid.lo[1], grid.lo[2] + k0 * res
+    for i0, i1, j0, j1, h in _merge_columns(height, HEIGHT_QUANTUM_M, cap * res):
+        a = np.array([x0 + i0 * b * res, y0 + j0 * b * res])
+        e = np.array([x0 + i1 * b * res, y0 + j1 * b * res])
+        e = np.minimum(e, grid.hi[:2])
+        c = (a + e) / 2
+        out.append(Primitive(id="u", label=UNKNOWN_LABEL, shape="box", position=np.array([c[0], c[1], z0]),
+                             dims=(float(e[0] - a[0]), float(e[1] - a[1]), float(h)), zone="inside", kind="unknown"))
+    over = mc & ~below                                                    # unknown above the robot's vicinity
+    if over.any():
+        full = np.zeros(mask.shape, bool)
+        full[:, :, k0:] = np.repeat(np.repeat(over, b, axis=0), b, axis=1)[:mask.shape[0], :mask.shape[1]]
+        out += _boxes(grid, full & mask, 1, UNKNOWN_LABEL, "u", k0)
+    return out
+
+
 def _near_robot_boxes(grid: OccupancyGrid, mask: np.ndarray, robot: RobotVolume, k0: int) -> list[Primitive]:
     """Boxes of the sub-cells of ``mask`` that keep ``ROBOT_SHELL_M`` from the robot."""
     n = NEAR_SPLIT
@@ -176,12 +286,30 @@ def _near_robot_boxes(grid: OccupancyGrid, mask: np.ndarray, robot: RobotVolume,
     return _boxes(fine_grid, sub, 1, UNKNOWN_LABEL, "u", k0 * n)
 
 
+def robot_shadow(grid: OccupancyGrid, intrinsics: CameraIntrinsics, T_base_cam: np.ndarray, robot_mask: np.ndarray,
+                 robot_depth_m: np.ndarray, dilate_px: int = 3) -> np.ndarray:
+    """Grid-shaped bool: cells behind the robot in this view (their centre projects onto a robot
+    pixel, the mask grown by ``dilate_px``, farther than the robot's nearest depth there)."""
+    from scipy import ndimage
+
+    u, v, z = project(grid.centres(), intrinsics, T_base_cam)
+    ui, vi = np.round(u).astype(int), np.round(v).astype(int)
+    ok = (z > 0.05) & (ui >= 0) & (ui < robot_mask.shape[1]) & (vi >= 0) & (vi < robot_mask.shape[0])
+    mask = ndimage.binary_dilation(robot_mask, iterations=dilate_px)
+    near = ndimage.minimum_filter(np.where(robot_mask, robot_depth_m, np.inf), size=2 * dilate_px + 1)
+    out = np.zeros(len(z), bool)
+    out[ok] = mask[vi[ok], ui[ok]] & (z[ok] > near[vi[ok], ui[ok]])
+    return out.reshape(grid.shape)
+
+
 def belief_obstacles(grid: OccupancyGrid, objects: list[Primitive], view_mask: np.ndarray | None = None,
-                     robot: RobotVolume | None = None, unknown: bool = True) -> tuple[list[Primitive], list[Primitive]]:
+                     robot: RobotVolume | None = None, unknown: bool = True,
+                     shadow_mask: np.ndarray | None = None) -> tuple[list[Primitive], list[Primitive]]:
     """(occupied boxes, unknown boxes) the ``objects`` do not explain (see the module docstring).
     ``view_mask``: grid-shaped bool of the cells any view has had in its field of view (None: all);
     ``robot``: the robot posed now (unknown cells near it stay fine); ``unknown=False``: no
-    unknown boxes (the detections-and-measurements-only ablation)."""
+    unknown boxes (the detections-and-measurements-only ablation); ``shadow_mask``: when given,
+    only unknown cells in it count (e.g. those some view had behind the robot)."""
     k0 = grid.floor_layer
     lab = grid.labels
     above = np.zeros(grid.shape, bool)
@@ -196,19 +324,23 @@ def belief_obstacles(grid: OccupancyGrid, objects: list[Primitive], view_mask: n
     unk = (lab == UNKNOWN) & region & (c[..., 2] <= UNKNOWN_TOP_M)
     if view_mask is not None:
         unk &= view_mask
+    if shadow_mask is not None:
+        unk &= shadow_mask
     unk &= ~_explained(grid, objects, unk)
-    fine = np.zeros(grid.shape, bool)
-    if robot is not None and unk.any():
-        idx = np.argwhere(unk)
-        near = robot.near(grid.lo + (idx + 0.5) * grid.resolution_m, FINE_NEAR_ROBOT_M)
-        # whole blocks: a coarse block must not reach into the fine zone
-        b = UNKNOWN_BLOCK
-        blocks = np.unique(idx[near] // b, axis=0)
-        for off in np.argwhere(np.ones((b, b, b), bool)):
-            c = blocks * b + off
-            ok = np.all(c < np.asarray(grid.shape), axis=1)
-            fine[tuple(c[ok].T)] = True
-    boxes = _boxes(grid, unk & ~fine, UNKNOWN_BLOCK, UNKNOWN_LABEL, "u", k0)
+    keep_clear = unk & (np.hypot(c[..., 0], c[..., 1]) < KEEP_CLEAR_RADIUS_M)
+    if keep_clear.any():
+        evidence = _near_evidence(grid, objects, keep_clear, lab == OCCUPIED)
+        unk &= ~(keep_clear & ~evidence)
+    zone = _robot_zone(grid, robot) if robot is not None else np.zeros(grid.shape, bool)
+    fine = unk & zone
+    boxes = _column_boxes(grid, unk & ~fine, zone, k0)
     if fine.any():
-        boxes += _near_robot_boxes(grid, unk & fine, robot, k0)
+        # cells whose box may come within ROBOT_SHELL_M of the robot: sub-cells; the others exactly
+        idx = np.argwhere(fine)
+        close = robot.sdf(grid.lo + (idx + 0.5) * grid.resolution_m) < ROBOT_SHELL_M + grid.resolution_m * np.sqrt(3) / 2
+        near = np.zeros(grid.shape, bool)
+        near[tuple(idx[close].T)] = True
+        boxes += _boxes(grid, fine & ~near, 1, UNKNOWN_LABEL, "u", k0)
+        if near.any():
+            boxes += _near_robot_boxes(grid, near, robot, k0)
     return occupied, [replace(b, id=f"u{i}") for i, b in enumerate(boxes)]

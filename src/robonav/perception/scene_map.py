@@ -27,7 +27,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from robonav.perception.belief import belief_obstacles, in_view
+from robonav.perception.belief import belief_obstacles, in_view, robot_shadow
 from robonav.perception.occupancy import FREE, UNKNOWN, OccupancyMap
 from robonav.perception.pipeline import perceive_world
 from robonav.perception.robot_volume import RobotVolume
@@ -40,15 +40,21 @@ SAME_OBJECT_M = 0.06
 #: back as a smaller, misplaced fit), and what the arm stands next to has not moved away (static
 #: objects; moving ones are tracked by TPEM).
 ARM_NEAR_M = 0.10
+#: Which unknown space planning avoids: ``all`` of it, or only what some view had behind the robot.
+SHADOW_POLICIES = ("all", "robot")
 
 
 class SceneMap:
     """``robot``: the robot model (default: the project's); ``unknown_space=False`` plans around
     objects and measured occupied space only (an ablation)."""
 
-    def __init__(self, robot=None, unknown_space: bool = True):
+    def __init__(self, robot=None, unknown_space: bool = True, shadows: str = "all"):
+        if shadows not in SHADOW_POLICIES:
+            raise ValueError(f"shadows: {shadows!r} (valid: {', '.join(SHADOW_POLICIES)})")
         self.robot = robot
         self.unknown_space = bool(unknown_space)
+        self.shadows = shadows
+        self.robot_shadow: np.ndarray | None = None
         self.occupancy = OccupancyMap(robot)
         self.view_mask: np.ndarray | None = None
         self.objects: list[Primitive] = []
@@ -82,6 +88,8 @@ class SceneMap:
         f = perception.frame
         seen = in_view(grid, f.intrinsics, f.T_base_cam)
         self.view_mask = seen if self.view_mask is None else (self.view_mask | seen)
+        rs = robot_shadow(grid, f.intrinsics, f.T_base_cam, perception.self_mask.robot, perception.self_mask.robot_depth_m)
+        self.robot_shadow = rs if self.robot_shadow is None else (self.robot_shadow | rs)
         vol = RobotVolume(self.robot, np.asarray(q, float))
         current = list(perception.primitives)
         kept = []
@@ -96,7 +104,8 @@ class SceneMap:
                 kept.append(o if o.id.startswith("k") else replace(o, id=f"k{self.views}_{o.id}"))
         self.objects = current + kept
         self.occupied, self.unknown = belief_obstacles(grid, self.objects, self.view_mask, vol,
-                                                       unknown=self.unknown_space)
+                                                       unknown=self.unknown_space,
+                                                       shadow_mask=self.robot_shadow if self.shadows == "robot" else None)
         self.views += 1
         return self.obstacles
 

@@ -25,9 +25,14 @@ It follows the paper's Decision-Making Prompt with explicit rules over the same 
    * after a failure, adapted to its kind: ``no_plan`` -> the next planner of the ladder, margin
      1 cm smaller (never below the floor), twice the time budget; stopped (``stopped_unsafe`` or
      status ``stopped``) -> ``BiTRRT`` (or the next planner), velocity x 0.6 (>= 0.1), margin
-     1 cm larger (<= ``AgentLimits.stop_margin_max_m`` = 0.06 m); ``goal_in_collision`` / ``start_in_collision`` -> margin at the
-     floor, else abort (after an observe move, the floor again with the next planner: the scene
-     is new); ``unreachable_goal`` -> abort (no parameter changes reachability);
+     1 cm larger (<= ``AgentLimits.stop_margin_max_m`` = 0.06 m); ``goal_in_collision`` -> margin
+     at the floor, else abort (after an observe move, the floor again with the next planner: the
+     scene is new); ``start_in_collision`` -> margin at the floor, and once more at the floor
+     after the re-perception that follows it (a perceived object overlapping the arm is a
+     perception error a new view may correct: the map fuses it, the fit is bounded again), abort
+     only when that retry fails too -- also when the first try was at the floor because memory
+     said so (a remembered margin is a starting point, not a reason to skip recovery);
+     ``unreachable_goal`` -> abort (no parameter changes reachability);
    * never a (planner, velocity, margin) that already failed in this episode.
 
 Planner ladder: ``RRTConnect``, ``BiTRRT``, ``RRTstar``, ``PRM``, then the registry's others.
@@ -127,7 +132,9 @@ class RulesBackend:
             return True
         if (ctx.observe_useful and ctx.observe_left > 0) or getattr(state, "observed_since_failure", False):
             return False  # a new view may free the goal (observe next, or just made)
-        return last.kind in ("goal_in_collision", "start_in_collision") and last.safety_margin_m <= ctx.margin_floor_m + 1e-9
+        if last.kind == "start_in_collision":
+            return state.start_retried(ctx.margin_floor_m)
+        return last.kind == "goal_in_collision" and last.safety_margin_m <= ctx.margin_floor_m + 1e-9
 
     def _abort_reason(self, state) -> str:
         last = state.failures[-1] if state.failures else None
@@ -184,7 +191,8 @@ class RulesBackend:
                 return None
             if kind in ("goal_in_collision", "start_in_collision"):
                 observed = getattr(state, "observed_since_failure", False)
-                if last.safety_margin_m <= floor + 1e-9 and not observed:
+                retry = kind == "start_in_collision" and not state.start_retried(floor)
+                if last.safety_margin_m <= floor + 1e-9 and not observed and not retry:
                     return None
                 planner, velocity, margin = last.planner, last.velocity_scale, floor
                 reasons.append(f"{kind}: margin down to the floor {floor:g} m"

@@ -30,5 +30,8 @@ class Family:
     goal_clearance_m: float
 
 
-#: name -> Family (no family is registered yet: the built-in S1-S5 are in robonav.world.scenarios)
-FAMILIES: dict[str, Family] = {}
+# the family modules use Family, so they are imported once it is defined
+from robonav.world.families import behind, gaps, many, shelf  # noqa: E402
+
+#: name -> Family (the built-in S1-S5 are in robonav.world.scenarios)
+FAMILIES: dict[str, Family] = {f.name: f for f in (gaps.FAMILY, shelf.FAMILY, behind.FAMILY, many.FAMILY)}

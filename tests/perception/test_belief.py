@@ -1,0 +1,100 @@
+"""The volumetric belief fused over views: unknown space covers what the camera cannot see, the
+robot's own space is never an obstacle, views fuse, object shadows count by policy."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robonav.perception.occupancy import FREE, UNKNOWN
+from robonav.perception.robot_volume import RobotVolume
+from robonav.perception.scene_map import SceneMap
+from robonav.planning.scene import build_planning_scene
+from robonav.world.scenarios import generate_scenario
+from robonav.world.scene import parse_scene
+from robonav.world.simulator import SimWorld
+
+
+def _covered(prims, points, inflation_m: float = 0.0) -> np.ndarray:
+    """Points inside the obstacles, each grown by ``inflation_m`` plus its uncertainty."""
+    pts = np.asarray(points, dtype=float)
+    d = np.min(np.stack([p.signed_distance(pts) - p.uncertainty_m for p in prims]), axis=0)
+    return d <= inflation_m
+
+
+def test_object_hidden_by_the_arm_lies_in_unknown_space(robot):
+    """S3 seed 0: the cereal box right under the arm at home is invisible to the detector; the
+    belief (objects, occupied and unknown boxes, grown by the 2 cm margin floor) covers its whole
+    volume, and the start is valid against it."""
+    scene = generate_scenario("S3", 0)
+    world = SimWorld(scene)
+    world.reset(robot.home)
+    m = SceneMap(robot)
+    p = m.perceive_world(world, robot.home, scene.goals[0], seed=1)
+    hidden = next(o for o in scene.objects if o.id == "o4")
+    assert all(np.linalg.norm(np.asarray(d.position[:2]) - hidden.position[:2]) > 0.06 for d in p.primitives)
+    rng = np.random.default_rng(0)
+    from robonav.bench.perception_eval import sample_volume
+
+    pts = sample_volume(hidden, 400, rng)
+    assert _covered(m.obstacles, pts, 0.02).mean() >= 0.995
+    assert len(m.obstacles) == len(m.objects) + len(m.occupied) + len(m.unknown)
+    ps = build_planning_scene(m.obstacles)
+    assert ps.is_valid(robot.home), ps.violations(robot.home)
+
+
+def test_free_space_seen_and_the_robot_volume_free(robot):
+    empty = parse_scene('{"format": "robonav-scene/1", "name": "empty"}')
+    world = SimWorld(empty)
+    world.reset(robot.retract)
+    m = SceneMap(robot)
+    p = m.perceive_world(world, robot.retract, None, seed=2)
+    g = p.grid
+    # the open front of the workspace, far from the retracted arm: free above the floor
+    assert (g.label_at(np.array([[0.6, 0.4, z] for z in (0.03, 0.1, 0.3)])) == FREE).all()
+    # nothing is occupied in an empty scene; every cell inside the robot is free
+    assert g.count(1) == 0
+    vol = RobotVolume(robot, robot.retract)
+    inside = g.centres()[vol.sdf(g.centres()) <= 0.0]
+    assert len(inside) > 50 and (g.label_at(inside) == FREE).all()
+    for b in m.unknown:   # no unknown box reaches into the robot
+        assert vol.sdf(np.array([b.centroid]))[0] > 0.0
+        assert build_planning_scene([b]).distances(robot.retract)[b.id] > 0.0
+
+
+def test_second_view_reveals_and_fuses(robot):
+    scene = generate_scenario("S3", 0)
+    world = SimWorld(scene)
+    world.reset(robot.home)
+    m = SceneMap(robot)
+    m.perceive_world(world, robot.home, None, seed=1)
+    before = m.summary()["unknown_volume_m3"]
+    first = m.occupancy.grid.labels.copy()
+    hidden = next(o for o in scene.objects if o.id == "o4")
+    q2 = robot.home.copy()
+    q2[0] += 1.2                  # swing the arm aside and look again
+    world.reset(q2)
+    m.perceive_world(world, q2, None, seed=2)
+    assert m.summary()["views"] == 2 and m.occupancy.views == 2
+    assert m.summary()["unknown_volume_m3"] < before - 0.01
+    assert any(np.linalg.norm(np.asarray(d.position[:2]) - hidden.position[:2]) < 0.06 for d in m.objects)
+    # fusion: what the first view could not see and the second saw is known now; nothing the
+    # first view saw free became unknown
+    second = m.occupancy.grid.labels
+    assert np.count_nonzero((first == UNKNOWN) & (second == FREE)) > 2000
+    assert np.count_nonzero((first == FREE) & (second == UNKNOWN)) == 0
+
+
+def test_object_shadows_count_unless_the_policy_is_robot_only(robot):
+    """A tall box casts a shadow no view of the fixed camera reveals: unknown, planned around by
+    default; the ``robot`` policy keeps only what the arm hid."""
+    scene = parse_scene('{"format": "robonav-scene/1", "name": "tall box", "objects": [{"id": "b", "label": "box", '
+                        '"shape": "box", "position": [0.55, -0.35, 0.0], "size": [0.12, 0.12, 0.30], "yaw": 0.0}]}')
+    world = SimWorld(scene)
+    world.reset(robot.retract)
+    strict, robot_only = SceneMap(robot), SceneMap(robot, shadows="robot")
+    strict.perceive_world(world, robot.retract, None, seed=3)
+    robot_only.perceive_world(world, robot.retract, None, seed=3)
+    behind = np.array([[0.70, -0.40, 0.04], [0.68, -0.38, 0.08]])   # beyond the box as seen from the camera
+    assert (strict.occupancy.grid.label_at(behind) == UNKNOWN).all()
+    assert _covered(strict.unknown, behind).all()
+    assert not _covered(robot_only.unknown, behind).any()
