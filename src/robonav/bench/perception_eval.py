@@ -19,11 +19,23 @@ For each scenario and seed the scene is generated, the arm is put at the scene's
   ``DEFAULT_INFLATION_M`` = 2 cm (the planning floor of d_safe) of the union of the reported
   primitives; ``coverage_with_uncertainty`` adds each primitive's ``uncertainty_m`` (planning's
   lambda_i);
+* **belief coverage** (issue 11): fraction of each true object's volume inside the inflated
+  *belief* the planner avoids after the view -- the reported objects grown by 2 cm + their
+  ``uncertainty_m``, the occupied and unknown boxes of the volumetric map
+  (:mod:`robonav.perception.belief`) grown by 2 cm -- for every true object (hidden ones too);
+  ``belief_coverage_bare`` without the growth;
+* **robot intersections** (issue 11): perceived objects whose exact distance to the robot at
+  its joint state is negative (``distance_to_robot_m`` < 0), and occupied / unknown boxes that
+  overlap the robot's collision geometry;
 * **time per frame**: ``perceive`` wall time (steady state: each new world's renderer is warmed
   up by one render first); ``ms_perception`` excludes the simulated sensor (rendering and noise
   synthesis), i.e. what runs on a real camera's frame; ``ms_perception_cpu`` is that part's process
   CPU time (all threads: it includes the software renderer's worker threads of the self filter's
-  robot view, so it can exceed the wall time; other jobs on the machine disturb it less).
+  robot view, so it can exceed the wall time; other jobs on the machine disturb it less);
+  ``ms_fusion`` / ``ms_fusion_cpu``: the volumetric map's part (ray insertion and read-back)
+  and ``ms_belief``: the belief boxes (wall); ``ms_perception_fusion``: perception + map +
+  belief, after the simulated sensor; ``ms_perception_fusion_no_render``: the same without the
+  self filter's render of the robot model (a GPU's job on a real robot).
 
 Every row is kept (``rows.jsonl``); the summary has medians and 90th percentiles.
 
@@ -64,7 +76,8 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from robonav.jsonio import to_jsonable
-from robonav.perception.pipeline import perceive_world
+from robonav.perception.robot_volume import RobotVolume
+from robonav.perception.scene_map import SceneMap
 from robonav.perception.zones import classify_zone
 from robonav.robot.model import COLLISION_GROUP, load_robot
 from robonav.sensing.camera import CAMERA_NAME, CameraIntrinsics
@@ -81,6 +94,12 @@ COVERAGE_SAMPLES = 2000
 _HIDDEN_GROUP = 5
 
 #: Targets of issue 3 on S3/S4 with noise on (metric -> (comparison, value)).
+#: Targets of issue 11 on every scenario evaluated (metric -> (comparison, value)).
+BELIEF_TARGETS = {
+    "belief_coverage_min": (">=", 0.995),
+    "robot_intersections": ("<=", 0),
+    "ms_perception_fusion_no_render_median": ("<=", 150.0),
+}
 TARGETS = {
     "recall_visible30": (">=", 0.90),
     "precision": (">=", 0.95),
@@ -178,7 +197,8 @@ def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed:
     goal = np.array(scene.goal(0).position) if scene.goals else None
     # steady state: the first frame of a new renderer pays one-time GL uploads (not a frame's cost)
     sim_camera(world).renderer.render(world.data, rgb=True, depth=True, segmentation=False)
-    p = perceive_world(world, q, goal, detector=detector, seed=seed, noise=noise)
+    belief = SceneMap(robot)
+    p = belief.perceive_world(world, q, goal, detector=detector, seed=seed, noise=noise)
     vis_r = VisibilityRenderer(world)
     vis = vis_r.visible_fractions()
     vis_r.close()
@@ -202,6 +222,7 @@ def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed:
 
     rng = np.random.default_rng([seed, 17])
     rows = []
+    boxes = belief.occupied + belief.unknown
     for i, t in enumerate(truths):
         dims, yaw = true_dims(t)
         tz = classify_zone(t.shape, t.position, dims, yaw, goal, tcp).zone
@@ -212,8 +233,11 @@ def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed:
             d = primitive_sdf(samples, o.shape, o.position, o.dims, o.yaw)
             sd = np.minimum(sd, d)
             sdu = np.minimum(sdu, d - o.uncertainty_m)
+        sb = np.min(np.stack([b.signed_distance(samples) for b in boxes]), axis=0) if boxes else np.full(len(samples), np.inf)
         row = dict(kind="truth", scene=scene.name, id=t.id, shape=t.shape, label=t.label, visible=round(vis.get(t.id, 0.0), 4),
                    true_zone=tz, matched=i in pairs,
+                   belief_coverage=float(np.mean(np.minimum(sdu, sb) <= DEFAULT_INFLATION_M)),
+                   belief_coverage_bare=float(np.mean(np.minimum(sd, sb) <= 0.0)),
                    coverage=float(np.mean(sd <= DEFAULT_INFLATION_M)),
                    coverage_with_uncertainty=float(np.mean(sdu <= DEFAULT_INFLATION_M)),
                    coverage_bare=float(np.mean(sd <= 0.0)))
@@ -240,10 +264,29 @@ def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed:
                              position=list(o.position), zone=o.zone))
     ms_perception = 1000 * p.timings.get("total", 0.0)
     ms = ms_perception + 1000 * p.timings.get("capture", 0.0)   # + the simulated camera (render + noise)
+    vol = RobotVolume(robot, q)
+    box_overlaps = sum(1 for b in boxes if _box_overlaps_robot(b, vol))
+    ms_belief = 1000 * belief.timings.get("belief", 0.0)
+    ms_pf = ms_perception + ms_belief
     frame = dict(kind="frame", scene=scene.name, reported=len(objs), truths=len(truths), ms=ms, ms_perception=ms_perception,
                  ms_perception_cpu=1000 * rep.timing_s.get("cpu_perception", 0.0),
+                 ms_fusion=1000 * p.timings.get("fusion", 0.0), ms_fusion_cpu=1000 * p.occupancy.last.timings.get("total", 0.0),
+                 ms_belief=ms_belief, ms_perception_fusion=ms_pf,
+                 ms_perception_fusion_no_render=ms_pf - 1000 * p.self_mask.render_s,
+                 robot_intersections=sum(1 for o in objs if o.distance_to_robot_m is not None and o.distance_to_robot_m < 0)
+                 + box_overlaps, box_robot_overlaps=box_overlaps, occupied_boxes=len(belief.occupied),
+                 unknown_boxes=len(belief.unknown),
                  timing_s=rep.timing_s, safe_to_move=rep.safe_to_move, visible_fraction=rep.workspace_visible_fraction)
     return frame, rows
+
+
+def _box_overlaps_robot(b, vol: RobotVolume) -> bool:
+    """Does a belief box (axis-aligned, yaw 0) overlap the robot's collision geometry?"""
+    lo = np.asarray(b.position, dtype=float) - np.array([b.dims[0] / 2, b.dims[1] / 2, 0.0])
+    hi = lo + np.asarray(b.dims, dtype=float)
+    n = [max(2, int(np.ceil((hi[a] - lo[a]) / 0.005)) + 1) for a in range(3)]
+    g = np.stack(np.meshgrid(*[np.linspace(lo[a], hi[a], n[a]) for a in range(3)], indexing="ij"), -1).reshape(-1, 3)
+    return bool(np.any(vol.near(g, 0.0)))
 
 
 # ----------------------------------------------------------------------------- summary
@@ -280,6 +323,17 @@ def summarise(frames: list[dict], rows: list[dict]) -> dict:
         coverage_p10=_pct([r["coverage"] for r in vis30], 10),
         coverage_with_uncertainty_mean=float(np.mean([r["coverage_with_uncertainty"] for r in vis30])) if vis30 else None,
         coverage_bare_mean=float(np.mean([r["coverage_bare"] for r in vis30])) if vis30 else None,
+        belief_coverage_mean=float(np.mean([r["belief_coverage"] for r in truths])) if truths else None,
+        belief_coverage_min=float(np.min([r["belief_coverage"] for r in truths])) if truths else None,
+        belief_covered_share=float(np.mean([r["belief_coverage"] >= 0.995 for r in truths])) if truths else None,
+        belief_coverage_bare_mean=float(np.mean([r["belief_coverage_bare"] for r in truths])) if truths else None,
+        robot_intersections=int(sum(f["robot_intersections"] for f in frames)),
+        ms_fusion_median=_pct([f["ms_fusion"] for f in frames], 50),
+        ms_fusion_cpu_median=_pct([f["ms_fusion_cpu"] for f in frames], 50),
+        ms_belief_median=_pct([f["ms_belief"] for f in frames], 50),
+        ms_perception_fusion_median=_pct([f["ms_perception_fusion"] for f in frames], 50),
+        ms_perception_fusion_no_render_median=_pct([f["ms_perception_fusion_no_render"] for f in frames], 50),
+        unknown_boxes_median=_pct([f["unknown_boxes"] for f in frames], 50),
         uncertainty_median_m=_pct([r["uncertainty_m"] for r in matched], 50),
         ms_per_frame_median=_pct(ms, 50), ms_per_frame_p90=_pct(ms, 90),
         ms_perception_median=_pct(msp, 50), ms_perception_p90=_pct(msp, 90),
@@ -333,6 +387,8 @@ def run_benchmark(scenarios: list[str], n_scenes: int, detector: str = "geometri
                                      [r for r in res.rows if r["scenario"] in target_set])
         res.summary["targets"] = {"on": key, **{m: _judge(res.summary[key].get(m), *t) for m, t in TARGETS.items()}}
     res.summary["all"] = summarise(res.frames, res.rows)
+    res.summary["belief_targets"] = {"on": "all", **{m: _judge(res.summary["all"].get(m), *t)
+                                                    for m, t in BELIEF_TARGETS.items()}}
     return res
 
 
@@ -373,6 +429,16 @@ _ROWS = [
     ("ms/frame median (no sensor sim)", "ms_perception_median", "{:.0f}"),
     ("ms/frame p90 (no sensor sim)", "ms_perception_p90", "{:.0f}"),
     ("CPU ms/frame median (no sensor sim)", "ms_perception_cpu_median", "{:.0f}"),
+    ("belief coverage (+2 cm) mean", "belief_coverage_mean", "{:.4f}"),
+    ("belief coverage (+2 cm) min", "belief_coverage_min", "{:.4f}"),
+    ("objects >= 99.5 % covered", "belief_covered_share", "{:.3f}"),
+    ("perceived objects / boxes in the robot", "robot_intersections", "{:.0f}"),
+    ("ms fusion (map) median", "ms_fusion_median", "{:.0f}"),
+    ("CPU ms fusion (map) median", "ms_fusion_cpu_median", "{:.0f}"),
+    ("ms belief boxes median", "ms_belief_median", "{:.0f}"),
+    ("ms perception+fusion median", "ms_perception_fusion_median", "{:.0f}"),
+    ("ms perception+fusion, no render, median", "ms_perception_fusion_no_render_median", "{:.0f}"),
+    ("unknown boxes median", "unknown_boxes_median", "{:.0f}"),
     ("objects >=30 % visible / reported", None, None),
 ]
 
@@ -391,7 +457,7 @@ def print_summary(res: BenchmarkResult) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    cols = [k for k in res.summary if k not in ("targets",)]
+    cols = [k for k in res.summary if k not in ("targets", "belief_targets")]
     t = Table(title=f"perceive-eval: detector={res.config['detector']}, noise={'on' if res.config['noise'] else 'off'}, "
                     f"{res.config['scenes']} scenes per scenario")
     t.add_column("metric")
@@ -411,7 +477,11 @@ def print_summary(res: BenchmarkResult) -> None:
             tg = targets.get(key)
             extra = [("" if tg is None else f"{tg['target']} {'ok' if tg['met'] else 'MISS'}")]
         t.add_row(name, *vals, *extra)
+    bt = res.summary.get("belief_targets", {})
     c = Console()
+    for k, v in bt.items():
+        if k != "on":
+            t.caption = (t.caption or "") + f"{k}: {v['value']} ({v['target']}, {'ok' if v['met'] else 'MISS'});  "
     if c.width < 120:
         c = Console(width=160)
     c.print(t)

@@ -74,9 +74,25 @@ OCCUPIED_LABEL = "occupied space (measured, no object fitted)"
 VIEW_MARGIN_PX = 2.0
 
 
+_PROJECTIONS: dict = {}
+
+
+def _projected(grid: OccupancyGrid, intrinsics: CameraIntrinsics, T_base_cam: np.ndarray):
+    """(u, v, z) of every cell centre in the camera (cached per grid geometry and camera pose:
+    the camera is fixed)."""
+    key = (grid.shape, np.round(grid.lo, 9).tobytes(), grid.resolution_m, intrinsics,
+           np.round(np.asarray(T_base_cam, dtype=float), 9).tobytes())
+    hit = _PROJECTIONS.get(key)
+    if hit is None:
+        if len(_PROJECTIONS) > 4:
+            _PROJECTIONS.clear()
+        hit = _PROJECTIONS[key] = project(grid.centres(), intrinsics, T_base_cam)
+    return hit
+
+
 def in_view(grid: OccupancyGrid, intrinsics: CameraIntrinsics, T_base_cam: np.ndarray) -> np.ndarray:
     """Grid-shaped bool: cells whose centre projects into the image (in front of the camera)."""
-    u, v, z = project(grid.centres(), intrinsics, T_base_cam)
+    u, v, z = _projected(grid, intrinsics, T_base_cam)
     m = VIEW_MARGIN_PX
     ok = (z > 0.05) & (u >= m) & (u <= intrinsics.width - 1 - m) & (v >= m) & (v <= intrinsics.height - 1 - m)
     return ok.reshape(grid.shape)
@@ -292,7 +308,7 @@ def robot_shadow(grid: OccupancyGrid, intrinsics: CameraIntrinsics, T_base_cam: 
     pixel, the mask grown by ``dilate_px``, farther than the robot's nearest depth there)."""
     from scipy import ndimage
 
-    u, v, z = project(grid.centres(), intrinsics, T_base_cam)
+    u, v, z = _projected(grid, intrinsics, T_base_cam)
     ui, vi = np.round(u).astype(int), np.round(v).astype(int)
     ok = (z > 0.05) & (ui >= 0) & (ui < robot_mask.shape[1]) & (vi >= 0) & (vi < robot_mask.shape[0])
     mask = ndimage.binary_dilation(robot_mask, iterations=dilate_px)
@@ -312,22 +328,22 @@ def belief_obstacles(grid: OccupancyGrid, objects: list[Primitive], view_mask: n
     only unknown cells in it count (e.g. those some view had behind the robot)."""
     k0 = grid.floor_layer
     lab = grid.labels
-    above = np.zeros(grid.shape, bool)
-    above[:, :, k0:] = True
-    c = grid.centres().reshape(*grid.shape, 3)
-    region = above & (np.hypot(c[..., 0], c[..., 1]) <= REACH_M)
+    xs, ys, zs = grid.axes()
+    r_xy = np.hypot(xs[:, None], ys[None, :])[:, :, None]
+    z3 = zs[None, None, :]
+    region = (r_xy <= REACH_M) & (np.arange(grid.shape[2]) >= k0)[None, None, :]
     occ = (lab == OCCUPIED) & region
     occ &= ~_explained(grid, objects, occ)
     occupied = _boxes(grid, occ, 1, OCCUPIED_LABEL, "v", k0, kind="occupied")
     if not unknown:
         return occupied, []
-    unk = (lab == UNKNOWN) & region & (c[..., 2] <= UNKNOWN_TOP_M)
+    unk = (lab == UNKNOWN) & region & (z3 <= UNKNOWN_TOP_M)
     if view_mask is not None:
         unk &= view_mask
     if shadow_mask is not None:
         unk &= shadow_mask
     unk &= ~_explained(grid, objects, unk)
-    keep_clear = unk & (np.hypot(c[..., 0], c[..., 1]) < KEEP_CLEAR_RADIUS_M)
+    keep_clear = unk & (r_xy < KEEP_CLEAR_RADIUS_M)
     if keep_clear.any():
         evidence = _near_evidence(grid, objects, keep_clear, lab == OCCUPIED)
         unk &= ~(keep_clear & ~evidence)

@@ -71,7 +71,7 @@ class _Space:
 
     def classify(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         lab = self.grid.label_at(pts)
-        inside_robot = self.robot.sdf(pts) <= 0.0 if self.robot is not None else np.zeros(len(pts), bool)
+        inside_robot = self.robot.near(pts, 0.0) if self.robot is not None else np.zeros(len(pts), bool)
         return (lab == FREE) | inside_robot, lab == UNKNOWN, inside_robot
 
 

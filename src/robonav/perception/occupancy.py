@@ -114,10 +114,16 @@ class OccupancyGrid:
         out[inside] = self.labels[tuple(idx[inside].T)]
         return out
 
+    def axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Cell-centre coordinates [m] along x, y and z."""
+        return tuple(self.lo[a] + (np.arange(n) + 0.5) * self.resolution_m for a, n in enumerate(self.labels.shape))
+
     def centres(self, mask: np.ndarray | None = None) -> np.ndarray:
-        """Centres (M, 3) [m] of the cells where ``mask`` (grid-shaped bool) is set (all when None)."""
-        idx = np.argwhere(np.ones(self.labels.shape, bool) if mask is None else mask)
-        return self.lo + (idx + 0.5) * self.resolution_m
+        """Centres (M, 3) [m] of the cells where ``mask`` (grid-shaped bool) is set (all, in C
+        order, when None)."""
+        if mask is None:
+            return np.stack(np.meshgrid(*self.axes(), indexing="ij"), axis=-1).reshape(-1, 3)
+        return self.lo + (np.argwhere(mask) + 0.5) * self.resolution_m
 
     def count(self, label: int, above_floor: bool = True) -> int:
         """Cells with ``label`` (above z = 0 only when ``above_floor``)."""

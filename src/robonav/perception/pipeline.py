@@ -288,7 +288,7 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
 
     def blocked(points: np.ndarray) -> np.ndarray:
         """Points a fitted object cannot extend into: seen free, or inside the robot."""
-        return (grid.label_at(points) == FREE) | (robot_volume.sdf(points) <= 0.0)
+        return (grid.label_at(points) == FREE) | robot_volume.near(points, 0.0)
 
     t = time.perf_counter()
     dinp = DetectorInput(rgb=decimate_nearest(frame.rgb, DECIMATION), depth_m=depth, points_base=pts, usable=usable,

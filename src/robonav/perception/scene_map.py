@@ -23,6 +23,7 @@ the arm at ``q``):
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -61,6 +62,7 @@ class SceneMap:
         self.occupied: list[Primitive] = []
         self.unknown: list[Primitive] = []
         self.views = 0
+        self.timings: dict[str, float] = {}
 
     def perceive_world(self, world, q, goal, **kw):
         """``robonav.perception.perceive_world`` fused into this map, then :meth:`update`; returns
@@ -84,6 +86,7 @@ class SceneMap:
             if self.views or perception.occupancy is None:
                 raise ValueError("SceneMap.update: perceive the frame with occupancy=scene_map.occupancy")
             self.occupancy = perception.occupancy          # the first view's own map becomes ours
+        t0 = time.perf_counter()
         grid = perception.grid
         f = perception.frame
         seen = in_view(grid, f.intrinsics, f.T_base_cam)
@@ -107,6 +110,7 @@ class SceneMap:
                                                        unknown=self.unknown_space,
                                                        shadow_mask=self.robot_shadow if self.shadows == "robot" else None)
         self.views += 1
+        self.timings["belief"] = time.perf_counter() - t0
         return self.obstacles
 
     @property

@@ -25,6 +25,7 @@ report: the TCP position and the robot's collision geoms at ``q``.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import mujoco
@@ -54,12 +55,14 @@ RENDER_DECIMATION = 1
 class SelfMask:
     """``robot`` (H, W) bool: pixels where the rendered robot is (unpadded); ``removed`` (H, W)
     bool: the measured pixels the robot model explains (taken out of the measurement);
-    ``robot_depth_m`` the rendered robot depth (0 elsewhere); ``tcp_position`` (3,) [m] at ``q``."""
+    ``robot_depth_m`` the rendered robot depth (0 elsewhere); ``tcp_position`` (3,) [m] at ``q``;
+    ``render_s``: wall time of the robot model's render [s]."""
 
     robot: np.ndarray
     removed: np.ndarray
     robot_depth_m: np.ndarray
     tcp_position: np.ndarray
+    render_s: float = 0.0
 
 
 class SelfFilter:
@@ -97,7 +100,9 @@ class SelfFilter:
             self._pose = np.array(T_base_cam, dtype=float)
             self._background = None
         self.world.reset(np.asarray(q, dtype=float))
+        t0 = time.perf_counter()
         frame = self.renderer.render(self.world.data, rgb=False, depth=True, segmentation=False)
+        render_s = time.perf_counter() - t0
         zr = frame.depth_m.astype(np.float64)
         background = self._background_depth(frame)
         robot = (zr < np.minimum(background, DEPTH_MAX_M * 20) - 0.005) & (zr > 0)
@@ -120,7 +125,7 @@ class SelfFilter:
             tol = K_SIGMA * sigma + DEPTH_TOL_M
             removed[v0:v1, u0:u1] = (d > 0) & np.isfinite(z_near) & (d >= z_near - tol) & (d <= z_far + tol)
         return SelfMask(robot=robot, removed=removed, robot_depth_m=np.where(robot, zr, 0.0),
-                        tcp_position=self.world.data.site_xpos[self._tcp].copy())
+                        tcp_position=self.world.data.site_xpos[self._tcp].copy(), render_s=render_s)
 
 
 _FILTERS: dict[CameraIntrinsics, SelfFilter] = {}
