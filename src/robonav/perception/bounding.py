@@ -11,8 +11,15 @@ state (:class:`robonav.perception.robot_volume.RobotVolume`):
   inside the robot, the face moves in by ``STEP_M``. A face never moves past the object's own
   measured points (they are evidence of the object), so what is carved is only completion: the
   symmetric back of a footprint, the growth of :mod:`robonav.perception.occlusion`, a fit
-  error. A primitive that still overlaps the robot after that is reported as it is (the
-  robot is then touching what it measured: planning refuses or escapes).
+  error.
+* **Robot clip**: a primitive that still reaches into the robot's collision geometry after that
+  (its measured points lie within the sensor noise of the robot's surface, or the carving step
+  was too coarse) has the one face (box: a side or the top; cylinder: the radius or the top) moved
+  in that takes it out with the smallest move, at most ``ROBOT_CLIP_MAX_M`` (about the depth
+  noise at the workspace's far end: a measured point that deep inside the robot cannot be the
+  object's). The robot's volume is known; whatever touches it is outside it. A primitive that
+  would need more than that is reported as it is (the robot is then touching what it measured:
+  planning refuses or escapes).
 * **Extension down** (boxes, cylinders whose bottom is above the floor): an object seen only by
   its top -- its body hidden behind another -- stands on something. While the slab under its
   bottom is mostly unknown (at least ``EXTEND_UNKNOWN_FRACTION``) and hardly seen free (at most
@@ -41,6 +48,12 @@ FLOOR_SNAP_M = 0.015
 #: Samples per side of a slab at most (spacing about a centimetre below this).
 MAX_SAMPLES_PER_SIDE = 24
 MIN_EXTENT_M = 0.01
+#: The robot clip moves a face in by at most this [m] ...
+ROBOT_CLIP_MAX_M = 0.015
+#: ... checking the primitive's volume on a grid this fine [m] (coarser for large primitives,
+#: at most ``CLIP_SAMPLES_PER_SIDE`` samples per side).
+CLIP_SPACING_M = 0.004
+CLIP_SAMPLES_PER_SIDE = 40
 
 
 @dataclass(frozen=True)
@@ -126,6 +139,7 @@ def _bound_box(space: _Space, pos, dims, yaw, points) -> Bounded:
     if z0 + lo[2] <= FLOOR_SNAP_M and extended > 0:
         extended += z0 + lo[2]
         lo[2] = -z0
+    carved += _clip_box_from_robot(space, c, yaw, z0, lo, hi)
     mid = (lo[:2] + hi[:2]) / 2
     centre = c + np.array([cs * mid[0] - sn * mid[1], sn * mid[0] + cs * mid[1]])
     ext = hi - lo
@@ -176,7 +190,77 @@ def _bound_cylinder(space: _Space, pos, dims, points) -> Bounded:
     if z0 + bot <= FLOOR_SNAP_M and extended > 0:
         extended += z0 + bot
         bot = -z0
+    r, top, clip = _clip_cylinder_from_robot(space, c, z0, r, bot, top)
+    carved += clip
     return Bounded("cylinder", np.array([c[0], c[1], z0 + bot]), (r, top - bot), 0.0, carved, extended)
+
+
+def _axis_samples(a: float, b: float) -> np.ndarray:
+    n = int(min(CLIP_SAMPLES_PER_SIDE, max(2, math.ceil((b - a) / CLIP_SPACING_M) + 1)))
+    return np.linspace(a, b, n)
+
+
+def _clip_box_from_robot(space: _Space, c: np.ndarray, yaw: float, z0: float, lo: np.ndarray, hi: np.ndarray) -> float:
+    """Robot clip of a box (``lo`` / ``hi`` (3,) local bounds, changed in place); returns the
+    face move [m] (0 when the box is clear of the robot or would need more than the cap)."""
+    if space.robot is None:
+        return 0.0
+    moved = 0.0
+    for _ in range(3):
+        axes = [_axis_samples(lo[a], hi[a]) for a in range(3)]
+        local = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+        inside = space.robot.near(_box_to_base(c, yaw, local, z0), 0.0)
+        if not inside.any():
+            return moved
+        li = local[inside]
+        step = [float(np.max(np.diff(ax))) if len(ax) > 1 else 0.0 for ax in axes]
+        # the move of each face that takes every sample inside the robot out of the box
+        options = []
+        for a in (0, 1, 2):
+            options.append((hi[a] - li[:, a].min() + step[a], a, 1.0))
+            if a < 2:   # the bottom stays (it rests on its support)
+                options.append((li[:, a].max() - lo[a] + step[a], a, -1.0))
+        options = [o for o in options if o[0] <= ROBOT_CLIP_MAX_M - moved and hi[o[1]] - lo[o[1]] - o[0] >= MIN_EXTENT_M]
+        if not options:
+            return moved
+        dist, a, sign = min(options)
+        if sign > 0:
+            hi[a] -= dist
+        else:
+            lo[a] += dist
+        moved += dist
+    return moved
+
+
+def _clip_cylinder_from_robot(space: _Space, c: np.ndarray, z0: float, r: float, bot: float,
+                              top: float) -> tuple[float, float, float]:
+    """Robot clip of a cylinder (radius ``r``, local ``bot`` .. ``top``): (r, top, face move [m])."""
+    if space.robot is None:
+        return r, top, 0.0
+    moved = 0.0
+    for _ in range(3):
+        rr = _axis_samples(0.0, r)
+        ang = np.linspace(0, 2 * math.pi, 48, endpoint=False)
+        zz = _axis_samples(bot, top)
+        R, A, Z = (g.ravel() for g in np.meshgrid(rr, ang, zz, indexing="ij"))
+        pts = np.column_stack([c[0] + R * np.cos(A), c[1] + R * np.sin(A), z0 + Z])
+        inside = space.robot.near(pts, 0.0)
+        if not inside.any():
+            break
+        dr = float(np.max(np.diff(rr))) if len(rr) > 1 else 0.0
+        dz = float(np.max(np.diff(zz))) if len(zz) > 1 else 0.0
+        options = [(r - R[inside].min() + max(dr, r * 2 * math.pi / 48), "r"), (top - Z[inside].min() + dz, "top")]
+        options = [o for o in options if o[0] <= ROBOT_CLIP_MAX_M - moved
+                   and (r if o[1] == "r" else top - bot) - o[0] >= MIN_EXTENT_M]
+        if not options:
+            break
+        dist, which = min(options)
+        if which == "r":
+            r -= dist
+        else:
+            top -= dist
+        moved += dist
+    return r, top, moved
 
 
 def bound_primitive(shape: str, position, dims, yaw: float, grid: OccupancyGrid, robot: RobotVolume | None,
