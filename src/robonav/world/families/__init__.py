@@ -30,8 +30,10 @@ class Family:
     goal_clearance_m: float
 
 
-# the family modules use Family, so they are imported once it is defined
+# issue 11's families (each module: NAME, DESCRIPTION, generate, GOAL_CLEARANCE_M; they do not
+# import this package, so the registry has no import cycle)
 from robonav.world.families import behind, gaps, many, shelf  # noqa: E402
 
 #: name -> Family (the built-in S1-S5 are in robonav.world.scenarios)
-FAMILIES: dict[str, Family] = {f.name: f for f in (gaps.FAMILY, shelf.FAMILY, behind.FAMILY, many.FAMILY)}
+FAMILIES: dict[str, Family] = {
+    m.NAME: Family(m.NAME, m.DESCRIPTION, m.generate, m.GOAL_CLEARANCE_M) for m in (gaps, shelf, behind, many)}

@@ -13,7 +13,6 @@ import math
 import numpy as np
 
 from robonav.sensing.camera import T_base_optical
-from robonav.world.families import Family
 from robonav.world.families.placement import Layout, box_spec, cylinder_spec, footprint_radius, polar_xy
 
 NAME = "BEHIND"
@@ -56,4 +55,6 @@ def generate(seed: int, n_goals: int = 30):
     return lay.scene(rng, seed, n_goals)
 
 
-FAMILY = Family(NAME, "objects standing behind other objects (mostly hidden from the camera)", generate, 0.02)
+#: for the registry (robonav.world.families.FAMILIES)
+DESCRIPTION = "objects standing behind other objects (mostly hidden from the camera)"
+GOAL_CLEARANCE_M = 0.02

@@ -13,7 +13,6 @@ import math
 
 import numpy as np
 
-from robonav.world.families import Family
 from robonav.world.families.placement import Layout, box_spec, cylinder_spec, polar_xy
 
 NAME = "GAPS"
@@ -58,4 +57,6 @@ def generate(seed: int, n_goals: int = 30):
     return lay.scene(rng, seed, n_goals)
 
 
-FAMILY = Family(NAME, "tall boxes in pairs with narrow gaps, small objects behind them", generate, 0.02)
+#: for the registry (robonav.world.families.FAMILIES)
+DESCRIPTION = "tall boxes in pairs with narrow gaps, small objects behind them"
+GOAL_CLEARANCE_M = 0.02

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from robonav.world.families import Family
 from robonav.world.families.placement import Layout, box_spec, cylinder_spec, polar_xy, sphere_spec
 
 NAME = "MANY"
@@ -39,4 +38,6 @@ def generate(seed: int, n_goals: int = 30):
     return lay.scene(rng, seed, n_goals)
 
 
-FAMILY = Family(NAME, "30-40 small objects spread over the workspace", generate, 0.02)
+#: for the registry (robonav.world.families.FAMILIES)
+DESCRIPTION = "30-40 small objects spread over the workspace"
+GOAL_CLEARANCE_M = 0.02

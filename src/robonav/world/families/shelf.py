@@ -13,7 +13,6 @@ import math
 
 import numpy as np
 
-from robonav.world.families import Family
 from robonav.world.families.placement import Layout, box_spec, cylinder_spec, polar_xy, sphere_spec
 
 NAME = "SHELF"
@@ -82,4 +81,6 @@ def generate(seed: int, n_goals: int = 30):
     return lay.scene(rng, seed, n_goals)
 
 
-FAMILY = Family(NAME, "a board over the table on legs, a wall, objects under and on the board", generate, 0.02)
+#: for the registry (robonav.world.families.FAMILIES)
+DESCRIPTION = "a board over the table on legs, a wall, objects under and on the board"
+GOAL_CLEARANCE_M = 0.02
