@@ -33,6 +33,8 @@ from robonav.world import workspace as ws
 from robonav.world.families import FAMILIES
 from robonav.world.scene import Motion, Scene
 from robonav.world.scene_tools import ClearanceChecker, in_camera_view, make_object, sample_goals, swept_copies
+from robonav.world.scene_tools import spec_footprint_radius as _footprint_radius
+from robonav.world.scene_tools import spec_height as _height
 
 SCENARIOS = ("S1", "S2", "S3", "S4", "S5")
 N_GOALS = 30
@@ -90,16 +92,6 @@ def _sample_object(rng: np.random.Generator, oid: str, catalogue=CATALOGUE):
     if shape == "cylinder":
         return dict(id=oid, label=label, shape="cylinder", radius=dims[0], height=dims[1])
     return dict(id=oid, label=label, shape="sphere", radius=dims[0])
-
-
-def _footprint_radius(spec: dict) -> float:
-    if spec["shape"] == "box":
-        return 0.5 * math.hypot(spec["size"][0], spec["size"][1])
-    return spec["radius"]
-
-
-def _height(spec: dict) -> float:
-    return {"box": lambda s: s["size"][2], "cylinder": lambda s: s["height"], "sphere": lambda s: 2 * s["radius"]}[spec["shape"]](spec)
 
 
 def clutter_density(scene: Scene) -> tuple[float, float]:

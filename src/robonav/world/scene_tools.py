@@ -36,6 +36,18 @@ def in_camera_view(point, margin_px: float = 25.0) -> bool:
     return margin_px <= u <= intr.width - margin_px and margin_px <= v <= intr.height - margin_px
 
 
+def spec_footprint_radius(spec: dict) -> float:
+    """Radius [m] of the disc a spec dict's footprint fits in (box: half its diagonal)."""
+    if spec["shape"] == "box":
+        return 0.5 * math.hypot(spec["size"][0], spec["size"][1])
+    return spec["radius"]
+
+
+def spec_height(spec: dict) -> float:
+    """Height [m] of a spec dict's object."""
+    return {"box": lambda s: s["size"][2], "cylinder": lambda s: s["height"], "sphere": lambda s: 2 * s["radius"]}[spec["shape"]](spec)
+
+
 def make_object(spec: dict, xy, motion: Motion | None = None, z: float = 0.0):
     """A scene object from a spec dict (scene-file fields without ``position``) standing at ``xy`` (bottom at ``z``)."""
     pos = (round(float(xy[0]), 4), round(float(xy[1]), 4), float(z))

@@ -16,7 +16,8 @@ import numpy as np
 from robonav.robot.model import load_robot
 from robonav.world import workspace as ws
 from robonav.world.scene import Scene
-from robonav.world.scene_tools import ClearanceChecker, in_camera_view, make_object, sample_goals
+from robonav.world.scene_tools import ClearanceChecker, in_camera_view, make_object, sample_goals, spec_height
+from robonav.world.scene_tools import spec_footprint_radius as footprint_radius
 
 #: No object within this of the robot at home [m] (as S1-S5).
 START_CLEARANCE_M = 0.05
@@ -34,16 +35,6 @@ def cylinder_spec(oid: str, label: str, radius: float, height: float) -> dict:
 
 def sphere_spec(oid: str, label: str, radius: float) -> dict:
     return dict(id=oid, label=label, shape="sphere", radius=round(float(radius), 3))
-
-
-def footprint_radius(spec: dict) -> float:
-    if spec["shape"] == "box":
-        return 0.5 * math.hypot(spec["size"][0], spec["size"][1])
-    return spec["radius"]
-
-
-def spec_height(spec: dict) -> float:
-    return {"box": lambda s: s["size"][2], "cylinder": lambda s: s["height"], "sphere": lambda s: 2 * s["radius"]}[spec["shape"]](spec)
 
 
 def polar_xy(r: float, az: float) -> np.ndarray:
