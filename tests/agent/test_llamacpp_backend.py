@@ -117,3 +117,15 @@ def test_a_process_that_used_the_model_exits_quietly():
     p = subprocess.run([sys.executable, "-c", TEARDOWN], capture_output=True, text=True, timeout=600)
     assert p.returncode == 0 and "'{}'" in p.stdout, p.stderr
     assert "Exception ignored" not in p.stderr and "Traceback" not in p.stderr, p.stderr
+
+
+def test_margins_that_put_the_goal_in_collision_are_not_offered_again(backend):
+    from robonav.agent.backends import DecisionSpace
+    from robonav.agent.prompts import compact_decision_messages
+
+    st = state_with(make_report(5, 0.05))
+    st.mem_since_env = True
+    space = DecisionSpace(("plan",), tuple(PLANNERS), margin_below=FLOOR + 0.015)
+    for seed in range(3):
+        c = backend.complete(compact_decision_messages(st, ("plan",), True), space=space, timeout_s=60, seed=seed)
+        assert float(parse_json_object(c.text)["safety_margin_m"]) < FLOOR + 0.015

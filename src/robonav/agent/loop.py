@@ -86,6 +86,12 @@ SEED_GOAL_TOL_M = 0.01
 TAU_SPACING_RAD = 0.05
 
 
+def _decision_space(st: AgentState, ctx: GuardContext, allowed, planners, limits) -> DecisionSpace:
+    """What a reply may say at this step (see :class:`DecisionSpace`)."""
+    blocked = [a.safety_margin_m for a in st.failures if a.kind in ("goal_in_collision", "start_in_collision")]
+    return DecisionSpace(allowed, planners, limits, frozenset(ctx.failed_params), min(blocked, default=None))
+
+
 class Decider:
     """Backend + guardrails + one retry + rules fallback: one checked decision per step.
 
@@ -138,7 +144,7 @@ class Decider:
             return False
         spec = _Speculation(signature=decision_signature(st, allowed), step=step)
         msgs = self._messages(st, allowed, None)
-        space = DecisionSpace(allowed, self.planners, self.limits, frozenset(ctx.failed_params))
+        space = _decision_space(st, ctx, allowed, self.planners, self.limits)
 
         def ask():
             spec.completion = self.backend.complete(msgs, space=space, timeout_s=self.llm_timeout_s,
@@ -188,7 +194,7 @@ class Decider:
             rec.decided_by, rec.latency_s = "framework", time.perf_counter() - t0
             return Decision(action=allowed[0], reasoning=f"{allowed[0]} is the only valid action now "
                                                           f"({_FORCED_WHY[allowed[0]]})")
-        space = DecisionSpace(allowed, self.planners, self.limits, frozenset(ctx.failed_params))
+        space = _decision_space(st, ctx, allowed, self.planners, self.limits)
         reason = None
         any_reply = False
         if self._speculation is not None and self._speculation.step != rec.step:

@@ -44,6 +44,10 @@ class DecisionSpace:
     #: rounded to 4 decimals, as ``Decision.params``): the guardrails refuse them, so a backend that
     #: decodes field by field does not offer them
     failed: frozenset = frozenset()
+    #: the smallest margin [m] that left the goal or the start inside the inflated obstacles in this
+    #: episode (``goal_in_collision`` / ``start_in_collision``): a larger inflation cannot free it, so
+    #: a backend that decodes field by field offers only smaller margins (while any is left)
+    margin_below: float | None = None
 
 
 class LLMBackend(ABC):

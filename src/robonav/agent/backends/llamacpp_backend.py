@@ -127,11 +127,15 @@ REASONING_GRAMMAR = 'root ::= [^"\\\\\\x00-\\x1f]{0,%d} "\\""' % COMPACT_REASONI
 def _open_plans(space: DecisionSpace) -> set[tuple[str, str, str]]:
     """The (planner, velocity literal, margin literal) plans the reply grammar still offers: every
     combination of the allowed values but those that already failed (the guardrails would refuse
-    them and the step would cost a retry)."""
+    them and the step would cost a retry) and, while a smaller one is left, margins at or above one
+    that put the goal or the start in collision (a larger inflation cannot free them)."""
     def key(p, v, m):
         return (p, round(float(v), 4), round(float(m), 4))
+    margins = margin_literals(space.limits)
+    if space.margin_below is not None:
+        margins = [m for m in margins if float(m) < space.margin_below - 1e-9] or margins
     return {(p, v, m) for p in space.planners for v in velocity_literals(space.limits)
-            for m in margin_literals(space.limits) if key(p, v, m) not in space.failed}
+            for m in margins if key(p, v, m) not in space.failed}
 
 
 class LlamaCppBackend(LLMBackend):
