@@ -216,7 +216,8 @@ class DecisionAgent:
                  max_plans: int = DEFAULT_MAX_PLANS, on_llm_failure: str = "rules", scene_analysis: bool = False,
                  memory_k: int = 3, memory_write: bool = True, scene_name: str = "", log=None,
                  velocity_scale_override: float | None = None, unknown_space: bool = True,
-                 max_observes: int = DEFAULT_MAX_OBSERVES, limits: AgentLimits = DEFAULT_AGENT_LIMITS):
+                 max_observes: int = DEFAULT_MAX_OBSERVES, limits: AgentLimits = DEFAULT_AGENT_LIMITS,
+                 tracker: str = "perception"):
         if on_llm_failure not in ("rules", "abort"):
             raise ValueError(f"on_llm_failure must be 'rules' or 'abort', got {on_llm_failure!r}")
         self.world, self.backend = world, backend
@@ -241,7 +242,7 @@ class DecisionAgent:
         self.planners, self.limits = PLANNERS, limits
         self.env = EnvTool(world, detector=detector, noise=noise, seed=self.seed, unknown_space=unknown_space)
         self.mem = MemTool(memory, k=memory_k) if memory is not None else None
-        self.plan_tool = PlanTool(world, limits)
+        self.plan_tool = PlanTool(world, limits, tracker=tracker)
         self.decider = Decider(backend, self.planners, limits, timeout_s=self.llm_timeout_s,
                                on_llm_failure=on_llm_failure, seed=self.seed, memory_available=self._memory_available)
 

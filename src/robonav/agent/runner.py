@@ -16,6 +16,7 @@ from robonav.agent.backends import BACKEND_NAMES, make_backend
 from robonav.agent.loop import DecisionAgent, Episode
 from robonav.agent.observe import DEFAULT_MAX_OBSERVES
 from robonav.errors import InputError
+from robonav.execution.tracking import TRACKERS
 from robonav.limits import DEFAULT_AGENT_LIMITS
 from robonav.memory.descriptor import KAPPA_THRESHOLD
 from robonav.memory.store import MemoryUnavailable, open_memory
@@ -53,6 +54,8 @@ class RunConfig:
     unknown_space: bool = True
     #: observe moves per episode (robonav.agent.observe; 0 disables them: an ablation)
     max_observes: int = DEFAULT_MAX_OBSERVES
+    #: moving-obstacle tracker during execution: perception (the camera, default) | oracle (ablation)
+    tracker: str = TRACKERS[0]
     extra: dict = field(default_factory=dict)
 
 
@@ -96,6 +99,8 @@ def validate_config(cfg: RunConfig) -> None:
         raise InputError(f"--agent {cfg.agent!r}: unknown backend (valid: {', '.join(BACKEND_NAMES)})")
     if cfg.detector not in DETECTORS:
         raise InputError(f"--detector {cfg.detector!r}: unknown detector (valid: {', '.join(DETECTORS)})")
+    if cfg.tracker not in TRACKERS:
+        raise InputError(f"--tracker {cfg.tracker!r}: unknown tracker (valid: {', '.join(TRACKERS)})")
     if cfg.on_llm_failure not in ("rules", "abort"):
         raise InputError(f"--on-llm-failure {cfg.on_llm_failure!r}: expected rules or abort")
     if not (cfg.llm_timeout_s > 0):
@@ -137,10 +142,12 @@ def run_scene(scene, goal, cfg: RunConfig, *, scenario: str | None = None, backe
                               step_budget=cfg.max_steps, max_plans=cfg.max_plans, on_llm_failure=cfg.on_llm_failure,
                               scene_analysis=cfg.scene_analysis, memory_k=cfg.memory_k, memory_write=cfg.memory_write,
                               scene_name=scene.name, log=log, velocity_scale_override=cfg.velocity_scale_override,
-                              unknown_space=cfg.unknown_space, max_observes=cfg.max_observes)
+                              unknown_space=cfg.unknown_space, max_observes=cfg.max_observes,
+                              tracker=cfg.tracker)
         ep = agent.run()
         record = episode_record(ep, scene_name=scene.name, goal_xyz=np.asarray(goal.position, dtype=float),
                                 seed=cfg.seed, scenario=scenario, detector=cfg.detector, redact=agent.redact)
+        record["tracker"] = cfg.tracker
         return record, ep
     finally:
         if own_backend:

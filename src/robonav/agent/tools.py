@@ -109,8 +109,8 @@ class PlanCall:
 class PlanTool:
     """a_plan: TPEM on the (perceived) primitives with the decision's parameters."""
 
-    def __init__(self, world, limits: AgentLimits = DEFAULT_AGENT_LIMITS):
-        self.tpem = TPEM(world)
+    def __init__(self, world, limits: AgentLimits = DEFAULT_AGENT_LIMITS, tracker: str = "perception"):
+        self.tpem = TPEM(world, tracker=tracker)
         self.limits = limits
 
     def __call__(self, primitives, goal, decision: Decision, seed: int, seed_path=None) -> PlanCall:

@@ -52,6 +52,7 @@ class BenchOptions:
     llm_base_url: str | None = None
     llm_model: str | None = None
     llm_timeout_s: float = 30.0
+    tracker: str = "perception"
 
 
 def parse_scenarios(text: str) -> list[str]:
@@ -115,7 +116,8 @@ def run_trial(trial: Trial, options: BenchOptions) -> dict:
         record = run_baseline(scene, goal, seed=run_seed, detector=options.detector)
     else:
         cfg = RunConfig(agent=trial.configuration, seed=run_seed, detector=options.detector, memory=options.memory,
-                        llm_base_url=options.llm_base_url, llm_model=options.llm_model, llm_timeout_s=options.llm_timeout_s)
+                        llm_base_url=options.llm_base_url, llm_model=options.llm_model, llm_timeout_s=options.llm_timeout_s,
+                        tracker=options.tracker)
         if trial.configuration not in _BACKENDS:  # one backend (e.g. a loaded GGUF model) per worker
             _BACKENDS[trial.configuration] = make_agent_backend(cfg)
         record, _ = run_scene(scene, goal, cfg, scenario=trial.scenario, backend=_BACKENDS[trial.configuration])

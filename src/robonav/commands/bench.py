@@ -36,6 +36,7 @@ def register(app: typer.Typer) -> None:
         seed: Annotated[int, typer.Option("--seed", help="base seed (scenario seeds seed, seed+1, ... every 30 trials)")] = 0,
         workers: Annotated[int | None, typer.Option("--workers", help="worker processes (default: the core count)")] = None,
         detector: Annotated[str, typer.Option("--detector", help="perception detector: geometric | oracle")] = "geometric",
+        tracker: Annotated[str, typer.Option("--tracker", help="moving obstacles during execution: perception (default) | oracle (ablation)")] = "perception",
         llm_base_url: Annotated[str | None, typer.Option("--llm-base-url", help="OpenAI-compatible endpoint (default $OPENAI_BASE_URL)")] = None,
         llm_model: Annotated[str | None, typer.Option("--llm-model", help="model name or GGUF path")] = None,
         llm_timeout: Annotated[float, typer.Option("--llm-timeout", help="seconds per decision step")] = 30.0,
@@ -71,10 +72,14 @@ def register(app: typer.Typer) -> None:
         if workers is not None and workers < 1:
             raise InputError(f"--workers must be >= 1, got {workers}")
         workers = workers or os.cpu_count() or 1
+        from robonav.execution.tracking import TRACKERS
+        tracker = tracker.strip().lower()
+        if tracker not in TRACKERS:
+            raise InputError(f"--tracker {tracker!r}: unknown tracker (valid: {', '.join(TRACKERS)})")
         configs = list(dict.fromkeys(agents + ([BASELINE] if baseline else [])))
         plan = plan_trials(scen, trials, configs, seed)
         options = BenchOptions(seed=seed, memory=memory, detector=detector, llm_base_url=llm_base_url,
-                               llm_model=llm_model, llm_timeout_s=llm_timeout)
+                               llm_model=llm_model, llm_timeout_s=llm_timeout, tracker=tracker)
         console = Console(stderr=True)
         with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                       TimeRemainingColumn(), TextColumn("{task.fields[last]}"), console=console) as progress:

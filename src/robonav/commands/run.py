@@ -38,6 +38,7 @@ def register(app: typer.Typer) -> None:
         max_plans: Annotated[int, typer.Option("--max-plans", help="plan calls per episode")] = 5,
         kappa_threshold: Annotated[float | None, typer.Option("--kappa-threshold", help="memory retrieval threshold on kappa (default 0.5)")] = None,
         unknown_space: Annotated[bool, typer.Option("--unknown-space/--no-unknown-space", help="treat space hidden from the camera as occupied (default); --no-unknown-space plans on the detections alone (ablation)")] = True,
+        tracker: Annotated[str, typer.Option("--tracker", help="moving obstacles during execution: perception (the camera, default) | oracle (ablation: the simulator's truth)")] = "perception",
         velocity: Annotated[float | None, typer.Option("--velocity", help="force the velocity scale of every plan (0.05..1.0); default: the agent decides")] = None,
         memory_readonly: Annotated[bool, typer.Option("--memory-readonly", help="query memory but do not store this run")] = False,
         quiet: Annotated[bool, typer.Option("--quiet", "-q", help="only the summary line")] = False,
@@ -57,7 +58,7 @@ def register(app: typer.Typer) -> None:
                         llm_api_key=llm_api_key, llm_model=llm_model, llm_timeout_s=llm_timeout, llm_json_mode=llm_json_mode,
                         on_llm_failure=on_llm_failure, scene_analysis=scene_analysis, max_steps=max_steps,
                         max_plans=max_plans, velocity_scale_override=velocity,
-                        unknown_space=unknown_space)
+                        unknown_space=unknown_space, tracker=tracker.strip().lower())
         validate_config(cfg)
 
         def log(msg: str) -> None:

@@ -10,9 +10,12 @@ Monitoring, with the *believed* obstacles (the planning scene, moving ones updat
 * every ``monitor_period_steps`` (100 Hz default): phi = min_i d_i - sigma_i at the measured arm;
   stop when phi < ``stop_threshold_m`` (default ``Limits.stop_threshold_m`` = -5 mm: the robot entered the inflated zone by
   more than the tracking error allows);
-* every obstacle update (``tracker.rate_hz``, 10 Hz): the moving obstacles move to their new
-  estimates (sigma_i follows their speed) and the remaining trajectory is re-validated with the
-  obstacles predicted along their velocity; stop if it became invalid.
+* every obstacle update (``tracker.rate_hz``, 10 Hz of simulated time; the camera-based
+  :class:`robonav.execution.perception_tracker.PerceptionTracker` by default, the simulator's truth
+  with ``OracleObstacleTracker``): the moving obstacles move to their new estimates (sigma_i
+  follows their speed and uncertainty) and the remaining trajectory is re-validated with the
+  obstacles predicted along their velocity; stop if it became invalid. The tracker keeps running
+  while the arm brakes and settles (estimates only, no decision).
 
 A stop decelerates *along the planned path* (the same certified geometry) as hard as the full
 Gen3 acceleration limits allow, then holds. Truth is recorded separately: contacts with the real
@@ -25,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from robonav.execution.tracking import OracleObstacleTracker, TrueClearance
+from robonav.execution.tracking import TrueClearance
 from robonav.limits import DEFAULT_LIMITS
 from robonav.planning.scene import PlanningScene
 from robonav.planning.timing import TimedTrajectory
@@ -131,11 +134,12 @@ class _NoPhantomContacts:
         return False
 
 
-def execute(world, traj: TimedTrajectory, scene: PlanningScene, tracker: OracleObstacleTracker | None = None,
+def execute(world, traj: TimedTrajectory, scene: PlanningScene, tracker=None,
             stop_threshold_m: float = DEFAULT_LIMITS.stop_threshold_m, monitor_period_steps: int = 5,
             position_gain: float = POSITION_GAIN, a_stop: np.ndarray | None = None,
             settle_s: float = SETTLE_S) -> ExecutionResult:
-    """Execute ``traj`` (sampled at the world's timestep) in ``world``; see module doc."""
+    """Execute ``traj`` (sampled at the world's timestep) in ``world``; see module doc. ``tracker``: a
+    ``PerceptionTracker`` / ``OracleObstacleTracker`` (``robonav.execution.tracking.make_tracker``) or None."""
     with _NoPhantomContacts(world):
         return _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps, position_gain,
                         a_stop, settle_s)
@@ -167,12 +171,23 @@ def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps
             if len(res.contacts) < 10:
                 res.contacts.extend(str(c) for c in bad[: 10 - len(res.contacts)])
 
-    def step_to(q_ref, qd_ref):
+    steps = [0]
+
+    def obstacle_update():
+        moved = tracker.update()
+        res.n_obstacle_updates += 1
+        scene.update_obstacles(moved)
+        return moved
+
+    def step_to(q_ref, qd_ref, track: bool = False):
         q = world.q
         world.step(q_ref, qd_ref + position_gain * (q_ref - q))
         T.append(world.t_exec)
         Q.append(world.q)
         record_truth()
+        steps[0] += 1
+        if track and update_steps is not None and steps[0] % update_steps == 0:
+            obstacle_update()
 
     N = len(traj.t)
     k = 0
@@ -191,10 +206,8 @@ def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps
                 res.stop_detail = f"phi = {phi * 1000:.1f} mm < {stop_threshold_m * 1000:.1f} mm at t = {world.t_exec:.3f} s"
                 stop_at = k
                 break
-        if update_steps is not None and k % update_steps == 0:
-            moved = tracker.update()
-            res.n_obstacle_updates += 1
-            scene.update_obstacles(moved)
+        if update_steps is not None and steps[0] % update_steps == 0:
+            moved = obstacle_update()
             pred = ObstaclePrediction(
                 t0_s=world.t_exec,
                 positions0={idx_of[p.id]: np.asarray(p.position, dtype=float) for p in moved},
@@ -212,7 +225,7 @@ def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps
         t_b = world.t_exec
         hold = traj.q[stop_at]
         for q_ref, qd_ref in _braking_profile(traj, stop_at, a_stop, dt):
-            step_to(q_ref, qd_ref)
+            step_to(q_ref, qd_ref, track=True)
             hold = q_ref
             phi = scene.clearance(world.q)
             res.min_believed_clearance_m = min(res.min_believed_clearance_m, phi)
@@ -222,7 +235,7 @@ def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps
         res.completed = True
         hold = traj.q[-1]
     for _ in range(max(0, int(round(settle_s / dt)))):
-        step_to(hold, np.zeros(7))
+        step_to(hold, np.zeros(7), track=True)
     res.t = np.asarray(T)
     res.q = np.asarray(Q)
     return res

@@ -1,11 +1,15 @@
-"""Moving-obstacle updates during execution, and the true clearance measured in the simulator.
+"""Moving-obstacle trackers used during execution, and the true clearance measured in the simulator.
 
-:class:`OracleObstacleTracker` is the sensor for *moving* obstacles: at its rate (10 Hz by
-default) it reads the true pose and velocity of every moving object from the simulator (the
-oracle; full perception at 10 Hz would need a render + segmentation per update) and moves the
-perceived primitive it is associated with by the true displacement, keeping perception's shape
-and pose error. A moving object perception did not report is added from the oracle. Static
-obstacles stay as perceived.
+    make_tracker(kind, world, primitives, ...)   "perception" (default) or "oracle" (ablation)
+
+The default tracker is :class:`robonav.execution.perception_tracker.PerceptionTracker` (the fixed
+camera, a Kalman filter per moving object). :class:`OracleObstacleTracker` is the named ablation
+``--tracker oracle``: at its rate (10 Hz by default) it reads the true pose and velocity of every
+moving object from the simulator and moves the perceived primitive it is associated with by the
+true displacement, keeping perception's shape and pose error. A moving object perception did not
+report is added from the oracle. Static obstacles stay as perceived. Both report their moving
+primitives the same way (centre of the predicted sweep over the horizon, ``track_std_m``; the
+oracle's is 0), so the ablation changes the source of the estimates only.
 
 :class:`TrueClearance` measures the robot against the *real* objects, exactly: bounding-sphere
 pre-filter, then ``mj_geomDistance`` (GJK) on every robot/object geom pair in range. (The world's
@@ -20,7 +24,12 @@ from dataclasses import replace
 import mujoco
 import numpy as np
 
+from robonav.errors import InputError
+from robonav.execution.perception_tracker import PerceptionTracker, TrackerState
 from robonav.world.primitives import Primitive, primitive_from_object
+
+#: tracker kinds (``--tracker``): the first is the default
+TRACKERS = ("perception", "oracle")
 
 #: A perceived primitive within this distance [m] of a moving object (centroids) is that object.
 MATCH_RADIUS_M = 0.15
@@ -30,9 +39,13 @@ ORACLE_PREFIX = "track:"
 class OracleObstacleTracker:
     """Updates the moving obstacles of a primitive list from the simulator's ground truth."""
 
-    def __init__(self, world, primitives: list[Primitive], rate_hz: float = 10.0, match_radius_m: float = MATCH_RADIUS_M):
+    kind = "oracle"
+
+    def __init__(self, world, primitives: list[Primitive], rate_hz: float = 10.0, match_radius_m: float = MATCH_RADIUS_M,
+                 horizon_s: float = 1.0):
         self.world = world
         self.rate_hz = float(rate_hz)
+        self.horizon_s = float(horizon_s)
         self.links: dict[str, tuple[str, np.ndarray]] = {}   # primitive id -> (object id, offset [m])
         self.added: list[str] = []
         scene = world.scene
@@ -77,14 +90,34 @@ class OracleObstacleTracker:
                 continue
             oid, offset = link
             truth = primitive_from_object(objs[oid], t)
-            out.append(replace(p, position=truth.position + offset, velocity=np.asarray(truth.velocity, dtype=float)))
+            v = np.asarray(truth.velocity, dtype=float)
+            out.append(replace(p, position=truth.position + offset + 0.5 * self.horizon_s * v, velocity=v,
+                               track_std_m=0.0))
         return out
+
+    def tracked(self) -> list[Primitive]:
+        """The primitives the tracker moves, as of the last update."""
+        return [p for p in self.primitives if p.id in self.links]
 
     def update(self) -> list[Primitive]:
         """The linked primitives at the world's current execution time."""
         t = self.world.t_exec
         self.primitives = self._updated(self.primitives, t)
-        return [p for p in self.primitives if p.id in self.links]
+        return self.tracked()
+
+    def summary(self) -> dict:
+        return {"kind": self.kind, "tracks": len(self.links)}
+
+
+def make_tracker(kind: str, world, primitives: list[Primitive], *, rate_hz: float, horizon_s: float,
+                 state: TrackerState | None = None, seed: int = 0):
+    """The moving-obstacle tracker ``kind`` (one of ``TRACKERS``) for one TPEM call; ``state``: the
+    perception tracker's state from the previous call on this world."""
+    if kind == "perception":
+        return PerceptionTracker(world, list(primitives), rate_hz=rate_hz, horizon_s=horizon_s, state=state, seed=seed)
+    if kind == "oracle":
+        return OracleObstacleTracker(world, list(primitives), rate_hz=rate_hz, horizon_s=horizon_s)
+    raise InputError(f"--tracker {kind!r}: unknown tracker (valid: {', '.join(TRACKERS)})")
 
 
 class TrueClearance:

@@ -5,6 +5,15 @@
              + zone_extra_m[zone_i]                          (critical zone: close to goal / tool path)
              + speed_i * moving_horizon_s                    (moving obstacle: ISO/TS 15066 separation)
 
+For a *tracked* moving obstacle (``Primitive.track_std_m`` set, by
+:mod:`robonav.execution.perception_tracker` or the oracle ablation) the last term is instead the
+predicted swept volume plus the uncertainty: the tracker places the primitive at the centre of
+its predicted sweep over the horizon (estimate + v H / 2), so the sweep is covered by the ball
+
+             + speed_i * moving_horizon_s / 2 + track_sigma_k * track_std_m_i
+
+(``track_std_m``: the 1-sigma position uncertainty the track's filter predicts at the horizon).
+
 The moving-obstacle term follows the speed-and-separation idea of ISO/TS 15066
 (S_p = v_h (T_r + T_s) + ... ): an obstacle moving at ``speed_i`` [m/s] can travel
 ``speed_i * moving_horizon_s`` before the robot has reacted (obstacle update period + monitor
@@ -39,6 +48,8 @@ class SafetyMargins:
         uncertainty_gain: multiplier on a primitive's ``uncertainty_m`` (1.0: treat it as a bound).
         zone_extra_m: extra margin [m] per perception zone (``critical`` / ``inside`` / ``outside``).
         moving_horizon_s: reaction + braking horizon [s] multiplying a moving obstacle's speed.
+        track_sigma_k: how many standard deviations of a tracked obstacle's predicted position
+            uncertainty are added (2: about 95 % per axis).
         limits: the floor, the uncertainty cap and the fixed floor / self clearances.
     """
 
@@ -46,10 +57,11 @@ class SafetyMargins:
     uncertainty_gain: float = 1.0
     zone_extra_m: Mapping[str, float] = field(default_factory=lambda: _DEFAULT_ZONE_EXTRA)
     moving_horizon_s: float = 1.0
+    track_sigma_k: float = 2.0
     limits: Limits = DEFAULT_LIMITS
 
     def __post_init__(self):
-        for name in ("d_safe_m", "uncertainty_gain", "moving_horizon_s"):
+        for name in ("d_safe_m", "uncertainty_gain", "moving_horizon_s", "track_sigma_k"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ValueError(f"SafetyMargins.{name} must be a finite number >= 0, got {v!r}")
@@ -70,7 +82,10 @@ class SafetyMargins:
         """The terms of sigma_i [m] for one primitive (``sigma`` is their sum)."""
         unc = min(self.uncertainty_gain * max(float(prim.uncertainty_m), 0.0), self.limits.max_uncertainty_term_m)
         zone = float(self.zone_extra_m.get(prim.zone, 0.0))
-        moving = float(prim.speed) * self.moving_horizon_s
+        if prim.track_std_m is None:
+            moving = float(prim.speed) * self.moving_horizon_s
+        else:
+            moving = 0.5 * float(prim.speed) * self.moving_horizon_s + self.track_sigma_k * float(prim.track_std_m)
         terms = {"d_safe": self.base_m, "uncertainty": unc, "zone": zone, "moving": moving}
         terms["sigma"] = sum(terms.values())
         return terms

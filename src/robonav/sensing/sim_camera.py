@@ -32,13 +32,14 @@ class SimCamera:
         self.intrinsics = self.renderer.intrinsics
 
     def capture(self, rng: np.random.Generator, *, noise: bool = True, segmentation: bool = False,
-                q: np.ndarray | None = None) -> Frame:
+                q: np.ndarray | None = None, rgb: bool = True) -> Frame:
         """One frame of the world as it is. ``noise``: apply the sensor model (else ideal depth within
-        the sensor's range); ``q``: the joint state to report (default: the world's)."""
-        view = self.renderer.render(self.world.data, rgb=True, depth=True, segmentation=segmentation)
+        the sensor's range); ``q``: the joint state to report (default: the world's); ``rgb=False``:
+        a depth-only frame (its colour image black; the colour pass is most of a render's cost)."""
+        view = self.renderer.render(self.world.data, rgb=rgb, depth=True, segmentation=segmentation)
         nm = self.noise_model
         if noise:
-            rgb, depth = nm.apply_rgb(view.rgb, rng), nm.apply_depth(view.depth_m, rng)
+            rgb, depth = (nm.apply_rgb(view.rgb, rng) if rgb else view.rgb), nm.apply_depth(view.depth_m, rng)
         else:
             z = view.depth_m
             rgb, depth = view.rgb, np.where((z >= nm.min_range_m) & (z <= nm.max_range_m), z, 0.0).astype(np.float32)

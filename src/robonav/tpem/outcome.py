@@ -106,6 +106,8 @@ class TPEMOutcome:
             out["predicted_conflict"] = bool(self.plan["predicted_conflict"])
         if self.plan.get("wait_s") is not None:
             out["wait_s"] = rounded(self.plan["wait_s"], 4)
+        if self.plan.get("tracker") is not None:
+            out["tracker"] = self.plan["tracker"]
         return out
 
     def to_dict(self) -> dict:

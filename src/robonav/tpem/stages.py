@@ -24,7 +24,6 @@ from typing import Sequence
 import numpy as np
 
 from robonav.execution.executor import ExecutionResult, execute
-from robonav.execution.tracking import OracleObstacleTracker
 from robonav.failures import Failure, FailureKind, OutcomeStatus
 from robonav.limits import DEFAULT_LIMITS, Limits
 from robonav.planning.escape import Escape, find_escape
@@ -111,10 +110,10 @@ def retime(path: Sequence[np.ndarray], robot: RobotModel, velocity_scale: float,
         raise Refused(FailureKind.NO_PLAN, f"time parameterisation failed: {e}", stats) from None
 
 
-def prediction(scene: PlanningScene, tracker: OracleObstacleTracker, t0: float) -> ObstaclePrediction:
+def prediction(scene: PlanningScene, tracker, t0: float) -> ObstaclePrediction:
     """The tracked moving obstacles' constant-velocity prediction from time ``t0`` [s]."""
     idx = {o.id: i for i, o in enumerate(scene.obstacles)}
-    moving = [p for p in tracker.primitives if p.id in tracker.links]
+    moving = tracker.tracked()
     return ObstaclePrediction(t0_s=t0, positions0={idx[p.id]: np.asarray(p.position, dtype=float) for p in moving},
                               velocities={idx[p.id]: np.asarray(p.velocity, dtype=float) for p in moving})
 
@@ -128,7 +127,7 @@ class Certificate:
     prediction_ok: bool
 
 
-def certify(scene: PlanningScene, traj: TimedTrajectory, tracker: OracleObstacleTracker, t_exec: float,
+def certify(scene: PlanningScene, traj: TimedTrajectory, tracker, t_exec: float,
             stats: dict | None = None) -> Certificate:
     """Validate ``traj`` at every sample (and between them); refused ``no_plan`` if it fails."""
     rep = check_samples(scene, traj.q, traj.t)
@@ -141,7 +140,7 @@ def certify(scene: PlanningScene, traj: TimedTrajectory, tracker: OracleObstacle
     return Certificate(n_states=rep.n_states, prediction_ok=ok)
 
 
-def wait_for_passage(scene: PlanningScene, tracker: OracleObstacleTracker, traj: TimedTrajectory, q0: np.ndarray,
+def wait_for_passage(scene: PlanningScene, tracker, traj: TimedTrajectory, q0: np.ndarray,
                      t0: float, limits: Limits = DEFAULT_LIMITS) -> TimedTrajectory | None:
     """The shortest hold at ``q0`` (a multiple of ``WAIT_STEP_S``, at most ``limits.max_wait_s``)
     after which ``traj`` is certified under the moving obstacles' constant-velocity prediction,
@@ -202,7 +201,7 @@ class Motion:
         return float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
 
 
-def run_motion(world, segments: Sequence[Segment], scene: PlanningScene, tracker: OracleObstacleTracker | None, *,
+def run_motion(world, segments: Sequence[Segment], scene: PlanningScene, tracker, *,
                stop_threshold_m: float, monitor_period_steps: int) -> Motion:
     """Execute ``segments`` in order in ``world``, each only if the previous one completed."""
     motion = Motion()

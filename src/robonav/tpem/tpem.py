@@ -29,7 +29,7 @@ from typing import Sequence
 
 import numpy as np
 
-from robonav.execution.tracking import OracleObstacleTracker, TrueClearance
+from robonav.execution.tracking import TRACKERS, TrueClearance, make_tracker
 from robonav.failures import Failure, OutcomeStatus
 from robonav.limits import DEFAULT_LIMITS, Limits
 from robonav.planning.goals import goal_pose
@@ -92,14 +92,21 @@ class TPEM:
     """Trajectory planning and execution on a :class:`SimWorld` (see the module docstring).
 
     ``monitor_rate_hz`` (>= 50) sets the clearance monitor; the moving obstacles are updated at
-    ``tracker_rate_hz`` (>= 10) from the simulator's ground truth (:class:`OracleObstacleTracker`).
+    ``tracker_rate_hz`` (>= 10, simulated time) by the ``tracker`` (``"perception"``: the fixed
+    camera, :class:`robonav.execution.perception_tracker.PerceptionTracker`, whose background and
+    tracks carry over from call to call; ``"oracle"``: the simulator's truth, an ablation).
     ``limits`` are enforced on every request; ``margins`` give the inflation's other terms.
     """
 
     def __init__(self, world, robot: RobotModel | None = None, *, monitor_rate_hz: float = 100.0,
-                 tracker_rate_hz: float = 10.0, margins: SafetyMargins | None = None, limits: Limits = DEFAULT_LIMITS):
+                 tracker_rate_hz: float = 10.0, margins: SafetyMargins | None = None, limits: Limits = DEFAULT_LIMITS,
+                 tracker: str = TRACKERS[0]):
         if monitor_rate_hz < 50 or tracker_rate_hz < 10:
             raise ValueError("monitor_rate_hz must be >= 50 and tracker_rate_hz >= 10")
+        if tracker not in TRACKERS:
+            raise ValueError(f"tracker must be one of {TRACKERS}, got {tracker!r}")
+        self.tracker_kind = tracker
+        self._tracker_state = None
         self.world = world
         self.robot = robot or load_robot()
         self.kin = Kinematics(self.robot)
@@ -125,7 +132,9 @@ class TPEM:
         pos, quat = goal_pose(goal)
 
         ts = time.perf_counter()
-        tracker = OracleObstacleTracker(world, list(primitives), rate_hz=self.tracker_rate_hz)
+        tracker = make_tracker(self.tracker_kind, world, list(primitives), rate_hz=self.tracker_rate_hz,
+                               horizon_s=self.base_margins.moving_horizon_s, state=self._tracker_state, seed=req.seed)
+        self._tracker_state = getattr(tracker, "state", None)
         scene = build_planning_scene(tracker.primitives, self.robot, self.base_margins.with_d_safe(req.safety_margin_m))
         timings["scene"] = time.perf_counter() - ts
         stats: dict = {}
@@ -134,9 +143,11 @@ class TPEM:
         except Refused as r:
             timings["total"] = time.perf_counter() - t_start
             out = refusal_outcome(world, r.failure, req, planning_time_s=timings["total"], timings=timings, notes=notes,
-                                  scene=scene, plan=r.plan_stats or stats)
+                                  scene=scene, plan=dict(r.plan_stats or stats))
+            out.plan["tracker"] = tracker.summary()
             self.last_outcome = out
             return out
+        out.plan["tracker"] = tracker.summary()
         self.last_outcome = out
         self._stopped_q = world.q.copy() if out.status == OutcomeStatus.STOPPED else None
         return out

@@ -23,7 +23,8 @@ Zone = Literal["inside", "outside", "critical"]
 @dataclass(frozen=True)
 class Primitive:
     """One obstacle. ``dims``: box (sx, sy, sz) full extents; cylinder (radius, height);
-    sphere (radius,). All metres; ``yaw`` rad about z (boxes); ``velocity`` m/s."""
+    sphere (radius,). All metres; ``yaw`` rad about z (boxes); ``velocity`` m/s; ``track_std_m``:
+    see the field."""
 
     id: str
     label: str
@@ -36,6 +37,10 @@ class Primitive:
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     points: int = 0
     fit_residual_m: float = 0.0
+    #: set by a moving-obstacle tracker: ``position`` is then the centre of the obstacle's predicted
+    #: sweep over the margins' horizon (estimate + velocity x horizon / 2) and this is the 1-sigma
+    #: horizontal position uncertainty [m] at the horizon; None: not tracked (speed x horizon rule)
+    track_std_m: float | None = None
 
     def __post_init__(self):
         expected = {"box": 3, "cylinder": 2, "sphere": 1}[self.shape]
@@ -99,9 +104,7 @@ def obstacle_distance(points: np.ndarray, prims: Sequence[Primitive]) -> np.ndar
 
 def primitive_from_object(obj, t_exec: float = 0.0, zone: Zone = "inside") -> Primitive:
     """The true geometry of a scene object at execution time ``t_exec`` (ground truth)."""
-    velocity = np.zeros(3)
-    if obj.motion is not None and obj.motion.start_s <= t_exec < obj.motion.stop_s:
-        velocity = np.array(obj.motion.velocity, dtype=float)
+    velocity = obj.velocity_at(t_exec)
     common = dict(id=obj.id, label=obj.label, position=obj.position_at(t_exec), zone=zone, velocity=velocity)
     if isinstance(obj, BoxObject):
         return Primitive(shape="box", dims=tuple(obj.size), yaw=obj.yaw, **common)

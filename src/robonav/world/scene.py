@@ -33,19 +33,42 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
+class Leg(_Strict):
+    """One more piece of a motion: ``velocity`` [m/s] (zeros: a pause) for ``duration_s`` [s]."""
+
+    velocity: Vec3
+    duration_s: Positive
+
+
 class Motion(_Strict):
-    """Constant-velocity motion of an obstacle between ``start_s`` and ``stop_s`` [s] after the
-    first trajectory starts executing; ``velocity`` [m/s] in the base frame."""
+    """Piecewise constant-velocity motion of an obstacle: ``velocity`` [m/s] in the base frame
+    between ``start_s`` and ``stop_s`` [s] after the first trajectory starts executing, then each
+    of ``legs`` (optional) in turn; at rest before ``start_s`` and after the last piece."""
 
     velocity: Vec3
     start_s: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
     stop_s: Annotated[float, Field(gt=0, allow_inf_nan=False)]
+    legs: tuple[Leg, ...] | None = None
 
     @model_validator(mode="after")
     def _ordered(self) -> "Motion":
         if self.stop_s <= self.start_s:
             raise ValueError(f"stop_s ({self.stop_s}) must be greater than start_s ({self.start_s})")
         return self
+
+    def pieces(self) -> list[tuple[float, float, np.ndarray]]:
+        """(t_from [s], t_to [s], velocity (3,) [m/s]) of every piece, in order."""
+        out = [(float(self.start_s), float(self.stop_s), np.array(self.velocity, dtype=float))]
+        t = float(self.stop_s)
+        for leg in self.legs or ():
+            out.append((t, t + float(leg.duration_s), np.array(leg.velocity, dtype=float)))
+            t += float(leg.duration_s)
+        return out
+
+    @property
+    def end_s(self) -> float:
+        """When the last piece ends [s] (``stop_s`` without legs)."""
+        return self.pieces()[-1][1]
 
 
 class _Object(_Strict):
@@ -63,8 +86,18 @@ class _Object(_Strict):
         p = np.array(self.position, dtype=float)
         if self.motion is None or t <= self.motion.start_s:
             return p
-        dt = min(t, self.motion.stop_s) - self.motion.start_s
-        return p + dt * np.array(self.motion.velocity)
+        for a, b, v in self.motion.pieces():
+            if t <= a:
+                break
+            p = p + (min(t, b) - a) * v
+        return p
+
+    def velocity_at(self, t: float) -> np.ndarray:
+        """Velocity (3,) [m/s] at ``t`` (the piece with t_from <= t < t_to; zero at rest)."""
+        for a, b, v in (self.motion.pieces() if self.motion is not None else []):
+            if a <= t < b:
+                return v.copy()
+        return np.zeros(3)
 
 
 class BoxObject(_Object):

@@ -73,11 +73,12 @@ class ClearanceChecker:
 def swept_copies(obj, step_m: float = 0.03) -> list:
     """Static copies of a moving object at positions along its whole path (for goal checks)."""
     m = obj.motion
-    travel = (m.stop_s - m.start_s) * np.linalg.norm(m.velocity)
+    # evenly in time at the fastest piece's spacing (one piece: travel / step_m copies, as before legs)
+    travel = (m.end_s - m.start_s) * max(float(np.linalg.norm(v)) for _, _, v in m.pieces())
     n = max(1, int(math.ceil(travel / step_m)))
     out = []
     for k in range(n + 1):
-        t = m.start_s + (m.stop_s - m.start_s) * k / n
+        t = m.start_s + (m.end_s - m.start_s) * k / n
         data = obj.model_dump(exclude={"motion"})
         data["id"] = f"{obj.id}@{k}"
         data["position"] = tuple(float(v) for v in obj.position_at(t))

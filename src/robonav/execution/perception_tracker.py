@@ -1,0 +1,468 @@
+"""Moving obstacles from the fixed camera during execution (the default tracker).
+
+At its rate (``rate_hz``, 10 Hz of simulated time by default) the tracker takes a depth-only frame
+from the fixed camera at a decimated resolution (``DECIMATION`` = 4: 160 x 120; the D435 noise
+model keeps its full-resolution metric noise per pixel, no averaging credit) and:
+
+1. **removes the robot** with perception's self filter (``robonav.perception.selffilter``, its
+   public ``self_filter(intrinsics).mask(q, depth, T)``), padded by one more pixel;
+2. **finds change against the static scene**: a pixel is foreground when its point is above the
+   floor, outside every *static* perceived primitive (inflated by ``STATIC_TOL_M`` + its
+   uncertainty) and nearer than the background depth by more than the sensor's noise allows
+   (``max(BG_MIN_M, BG_K_SIGMA x sigma(z))``). The background depth is the first frame's, raised
+   wherever a later frame sees farther (something moved away), never lowered; where it is unknown
+   (the robot covered it, or a static primitive was found to move) the static-scene test decides;
+3. **clusters** the foreground (8-connected components of at least ``MIN_CLUSTER_PX`` pixels);
+4. **associates** clusters with tracks (nearest predicted measurement, gate ``GATE_M`` + 3 sigma);
+   a cluster next to a static perceived primitive makes that primitive a moving one (it leaves the
+   static scene, its background pixels are forgotten and the frame is segmented again, so the
+   cluster is the whole visible object); a cluster next to nothing starts a new track, reported once
+   it has been seen ``CONFIRM_HITS`` times, as one of the reserved ``SLOTS`` (vertical cylinders of
+   fixed size parked far away until used: the planning scene's obstacles are fixed at its build);
+5. **filters** each track with a constant-velocity Kalman filter on the floor plane (state x, y,
+   vx, vy [m, m/s]; white-acceleration process noise ``ACCEL_STD`` m/s^2; measurement noise
+   ``MEAS_STD_M``), giving position, velocity and their covariance.
+
+Output (``update()``): every tracked primitive at the centre of its predicted sweep over the
+margins' horizon H (position + v H / 2) with ``track_std_m`` = the filter's 1-sigma position
+uncertainty predicted at H (largest eigenvalue), so :class:`robonav.planning.margins.SafetyMargins`
+inflates it by v H / 2 + k track_std_m: the predicted swept volume plus the uncertainty.
+
+Evaluation only (never fed back): after each update the estimates are compared with the
+simulator's truth (``errors``: position / velocity error of each confirmed track against the
+nearest true moving object) and the processing CPU time is recorded (``processing_s``).
+"""
+
+from __future__ import annotations
+
+import time
+import weakref
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy import ndimage
+
+from robonav.perception.cloud import organised_points
+from robonav.perception.decimate import decimated_intrinsics
+from robonav.perception.selffilter import self_filter
+from robonav.sensing.camera import CameraIntrinsics
+from robonav.sensing.noise import D435
+from robonav.sensing.render import CameraRenderer
+from robonav.sensing.sim_camera import SimCamera
+from robonav.world.primitives import Primitive
+
+DECIMATION = 4
+FLOOR_Z_M = 0.03
+ROI_RADIUS_M = 1.6
+ROI_TOP_M = 2.2
+STATIC_TOL_M = 0.03
+BG_MIN_M = 0.03
+BG_K_SIGMA = 4.0
+MIN_CLUSTER_PX = 5
+GATE_M = 0.20
+LINK_DIST_M = 0.06
+CONFIRM_HITS = 2
+MEAS_STD_M = 0.01
+ACCEL_STD = 0.5
+VEL0_STD = 0.15
+#: position std [m] of a track started from a perceived primitive (the object moved before it was seen to)
+LINK_POS_STD_M = 0.10
+#: a track not seen for this long whose prediction left the region of interest is dropped [s]
+DROP_AFTER_S = 0.5
+#: reserved primitives for objects perception never reported: (radius [m], height [m]) each
+SLOTS = ((0.15, 0.5), (0.15, 0.5), (0.35, 2.0), (0.35, 2.0))
+PARK_M = np.array([50.0, 50.0, 0.0])
+SLOT_PREFIX = "track:new"
+
+
+def _F(dt: float) -> np.ndarray:
+    F = np.eye(4)
+    F[0, 2] = F[1, 3] = dt
+    return F
+
+
+def _Q(dt: float, accel_std: float) -> np.ndarray:
+    q = accel_std ** 2
+    a, b, c = dt ** 4 / 4, dt ** 3 / 2, dt ** 2
+    return q * np.array([[a, 0, b, 0], [0, a, 0, b], [b, 0, c, 0], [0, b, 0, c]])
+
+
+@dataclass(eq=False)
+class Track:
+    """One tracked object. ``x`` (4,): visible-centroid position (x, y) [m] and velocity [m/s] on
+    the floor plane at ``t`` [s]; ``P`` (4, 4) its covariance. ``link``: the perceived primitive it
+    moves (its id, and the centroid ``ref`` (2,) [m] measured when it was linked) or None (a slot)."""
+
+    tid: int
+    x: np.ndarray
+    P: np.ndarray
+    t: float
+    hits: int = 1
+    last_seen: float = 0.0
+    link: str | None = None
+    ref: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    slot: int | None = None
+    radius_m: float = 0.0
+    height_m: float = 0.0
+
+    def predict(self, t: float, accel_std: float = ACCEL_STD) -> None:
+        dt = t - self.t
+        if dt > 0:
+            F = _F(dt)
+            self.x = F @ self.x
+            self.P = F @ self.P @ F.T + _Q(dt, accel_std)
+            self.t = t
+
+    def update(self, z: np.ndarray, meas_std: float = MEAS_STD_M) -> None:
+        H = np.zeros((2, 4))
+        H[0, 0] = H[1, 1] = 1.0
+        S = H @ self.P @ H.T + meas_std ** 2 * np.eye(2)
+        K = self.P @ H.T @ np.linalg.inv(S)
+        self.x = self.x + K @ (z - H @ self.x)
+        self.P = (np.eye(4) - K @ H) @ self.P
+        self.P = 0.5 * (self.P + self.P.T)
+        self.hits += 1
+        self.last_seen = self.t
+
+    def gate_m(self) -> float:
+        return GATE_M + 3.0 * float(np.sqrt(max(self.P[0, 0], self.P[1, 1])))
+
+    def std_at(self, horizon_s: float) -> float:
+        """1-sigma horizontal position uncertainty [m] of the constant-velocity prediction
+        ``horizon_s`` ahead (largest axis): the estimate's covariance carried forward. Manoeuvres
+        within the horizon are not in it: the filter's process noise absorbs them update by update
+        and the executor re-checks the remaining motion at every update."""
+        F = _F(horizon_s)
+        P = F @ self.P @ F.T
+        return float(np.sqrt(max(np.linalg.eigvalsh(P[:2, :2]).max(), 0.0)))
+
+
+@dataclass
+class TrackerState:
+    """What the perception tracker keeps between TPEM calls of one world: the background depth,
+    the tracks, the camera's random generator, the evaluation log."""
+
+    rng: np.random.Generator
+    background: np.ndarray | None = None
+    tracks: list[Track] = field(default_factory=list)
+    next_id: int = 1
+    processing_s: list[float] = field(default_factory=list)
+    errors: list[dict] = field(default_factory=list)
+    first_seen: dict[str, float] = field(default_factory=dict)
+    slot_overflow: int = 0
+
+
+_RENDERERS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _camera(world, intr: CameraIntrinsics) -> SimCamera:
+    r = _RENDERERS.get(world)
+    if r is None:
+        r = _RENDERERS[world] = CameraRenderer(world.model, intr)
+    f = DECIMATION
+    noise = replace(D435, max_shadow_px=max(1, D435.max_shadow_px // f), correlation_px=D435.correlation_px / f)
+    return SimCamera(world, noise_model=noise, renderer=r)
+
+
+class PerceptionTracker:
+    """Moving obstacles of a primitive list from the fixed camera (see the module docstring).
+
+    ``primitives``: the perceived scene; ``horizon_s``: the margins' moving horizon H [s];
+    ``state``: carried over from the previous call on the same world (None: a new one, seeded with
+    ``seed``)."""
+
+    kind = "perception"
+
+    def __init__(self, world, primitives: list[Primitive], rate_hz: float = 10.0, horizon_s: float = 1.0,
+                 state: TrackerState | None = None, seed: int = 0, noise: bool = True):
+        self.world = world
+        self.rate_hz = float(rate_hz)
+        self.horizon_s = float(horizon_s)
+        self.noise = bool(noise)
+        self.state = state if state is not None else TrackerState(rng=np.random.default_rng([14, int(seed)]))
+        self.intr = decimated_intrinsics(CameraIntrinsics(), DECIMATION)
+        self.camera = _camera(world, self.intr)
+        self.sigma = self.camera.noise_model.sigma_m
+        self._T = self.camera.renderer.T_base_cam(world.data)
+        self.camera_position = self._T[:3, 3].copy()
+        self._since = (len(self.state.processing_s), len(self.state.errors))
+        self.base = {p.id: p for p in primitives}
+        self.slot_ids = [f"{SLOT_PREFIX}{i + 1}" for i in range(len(SLOTS))]
+        slots = [Primitive(id=sid, label="tracked object", shape="cylinder", position=PARK_M.copy(), dims=dims,
+                           track_std_m=0.0) for sid, dims in zip(self.slot_ids, SLOTS)]
+        self.base.update({s.id: s for s in slots})
+        self.order = [p.id for p in primitives] + self.slot_ids
+        self._relink(primitives)
+        if self.state.background is None:
+            self._process(initial=True)
+        self.primitives = self._output()
+
+    # ------------------------------------------------------------------ interface
+    @property
+    def has_moving(self) -> bool:
+        """Always: the camera is watched for movers whatever the scene looked like."""
+        return True
+
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.rate_hz
+
+    @property
+    def links(self) -> dict[str, int]:
+        """Ids of the primitives the tracker moves (linked perceived ones and the slots) -> track id (0: parked)."""
+        out = {sid: 0 for sid in self.slot_ids}
+        for tr in self.state.tracks:
+            if tr.link is not None:
+                out[tr.link] = tr.tid
+            elif tr.slot is not None:
+                out[self.slot_ids[tr.slot]] = tr.tid
+        return out
+
+    def tracked(self) -> list[Primitive]:
+        """The primitives the tracker moves, as of the last update."""
+        ids = self.links
+        return [p for p in self.primitives if p.id in ids]
+
+    def update(self) -> list[Primitive]:
+        """Capture, segment, associate, filter at the world's execution time; the moved primitives."""
+        before = set(self.links)
+        self._process(initial=False)
+        self.primitives = self._output()
+        ids = before | set(self.links)
+        return [p for p in self.primitives if p.id in ids]
+
+    def summary(self) -> dict:
+        """This call's frames: processing CPU time [ms] per frame, the errors against truth."""
+        st = self.state
+        i, j = self._since
+        return {"kind": self.kind, "frames": len(st.processing_s) - i, "tracks": len(st.tracks),
+                "processing_ms": [round(1e3 * v, 2) for v in st.processing_s[i:]],
+                "errors": list(st.errors[j:]), "first_seen_s": dict(st.first_seen), "slot_overflow": st.slot_overflow}
+
+    # ------------------------------------------------------------------ internals
+    def _relink(self, primitives: list[Primitive]) -> None:
+        """Tie the kept tracks to this call's perceived primitives (nearest centroid within 0.15 m)."""
+        taken: set[str] = set()
+        for tr in self.state.tracks:
+            tr.link = None
+            est = self._estimate_xy(tr)
+            best, best_d = None, 0.15
+            for p in primitives:
+                d = float(np.linalg.norm(p.centroid[:2] - est))
+                if p.id not in taken and d < best_d:
+                    best, best_d = p, d
+            if best is not None:
+                taken.add(best.id)
+                tr.link, tr.ref, tr.slot = best.id, tr.x[:2].copy(), None
+        self._assign_slots()
+
+    def _static(self) -> list[Primitive]:
+        moving = {tr.link for tr in self.state.tracks if tr.link is not None}
+        return [p for pid, p in self.base.items() if pid not in moving and not pid.startswith(SLOT_PREFIX)]
+
+    def _foreground(self, pts: np.ndarray, depth: np.ndarray, valid: np.ndarray, static: list[Primitive]):
+        bg = self.state.background
+        thr = np.maximum(BG_MIN_M, BG_K_SIGMA * self.sigma(np.where(bg > 0, bg, depth))).astype(np.float32)
+        r = np.hypot(pts[..., 0], pts[..., 1])
+        cand = valid & (pts[..., 2] > FLOOR_Z_M) & (pts[..., 2] < ROI_TOP_M) & (r < ROI_RADIUS_M)
+        cand &= (bg <= 0) | (depth < bg - thr)
+        vv, uu = np.nonzero(cand)
+        if len(vv) and static:
+            P = pts[vv, uu].astype(float)
+            d = np.min(np.stack([p.signed_distance(P) - STATIC_TOL_M - p.uncertainty_m for p in static]), axis=0)
+            keep = d > 0
+            cand[vv[~keep], uu[~keep]] = False
+        return cand, thr
+
+    def _clusters(self, fg: np.ndarray, pts: np.ndarray) -> list[np.ndarray]:
+        lab, n = ndimage.label(fg, structure=np.ones((3, 3), bool))
+        out = []
+        if n == 0:
+            return out
+        sizes = ndimage.sum_labels(np.ones_like(lab), lab, index=np.arange(1, n + 1))
+        for k in np.flatnonzero(sizes >= MIN_CLUSTER_PX):
+            out.append(pts[lab == k + 1].astype(float))
+        return out
+
+    def _process(self, initial: bool) -> None:
+        t0 = time.process_time()
+        world, st = self.world, self.state
+        frame = self.camera.capture(st.rng, noise=self.noise, rgb=False)
+        depth = frame.depth_m
+        removed = self_filter(self.intr).mask(frame.q, depth, frame.T_base_cam).removed
+        removed = ndimage.binary_dilation(removed, iterations=1)
+        valid = (depth > 0) & ~removed
+        pts = organised_points(depth, self.intr, frame.T_base_cam)
+        self._T = frame.T_base_cam
+        if st.background is None:
+            st.background = np.where(valid, depth, 0.0).astype(np.float32)
+            st.processing_s.append(time.process_time() - t0)
+            return
+        t = float(world.t_exec)
+        for tr in st.tracks:
+            tr.predict(t)
+        fg, thr = self._foreground(pts, depth, valid, self._static())
+        clusters = self._clusters(fg, pts)
+        assigned, free = self._associate(clusters)
+        if self._link_new(free, pts):
+            fg, thr = self._foreground(pts, depth, valid, self._static())
+            clusters = self._clusters(fg, pts)
+            assigned, free = self._associate(clusters)
+        for tr, pieces in assigned.items():
+            P = np.concatenate(pieces)
+            tr.update(P[:, :2].mean(axis=0))
+            if tr.link is None:
+                self._fit_slot(tr, P)
+        for c in free:
+            if len(c) >= 2 * MIN_CLUSTER_PX:
+                z = c[:, :2].mean(axis=0)
+                tr = Track(st.next_id, np.array([z[0], z[1], 0.0, 0.0]),
+                           np.diag([MEAS_STD_M ** 2] * 2 + [VEL0_STD ** 2] * 2), t, last_seen=t)
+                st.next_id += 1
+                self._fit_slot(tr, c)
+                st.tracks.append(tr)
+        st.tracks = [tr for tr in st.tracks
+                     if not (t - tr.last_seen > DROP_AFTER_S and np.hypot(*tr.x[:2]) > ROI_RADIUS_M)
+                     and not (tr.link is None and tr.hits < CONFIRM_HITS and t - tr.last_seen > 0)]
+        self._assign_slots()
+        # background: raise it wherever this frame sees farther (what was there moved away)
+        bg = st.background
+        up = valid & ~fg & ((bg <= 0) | (depth > bg + thr))
+        bg[up] = depth[up]
+        st.processing_s.append(time.process_time() - t0)
+        self._score(t)
+
+    def _associate(self, clusters: list[np.ndarray]):
+        tracks = self.state.tracks
+        assigned: dict = {}
+        free = []
+        for c in clusters:
+            z = c[:, :2].mean(axis=0)
+            best, best_d = None, np.inf
+            for tr in tracks:
+                d = float(np.linalg.norm(z - tr.x[:2]))
+                if d < tr.gate_m() and d < best_d:
+                    best, best_d = tr, d
+            if best is None:
+                free.append(c)
+            else:
+                assigned.setdefault(best, []).append(c)
+        return assigned, free
+
+    def _link_new(self, free: list[np.ndarray], pts: np.ndarray) -> bool:
+        """Clusters touching a static perceived primitive: that primitive moves. True if any did."""
+        st = self.state
+        linked = False
+        for c in free:
+            best, best_d = None, LINK_DIST_M
+            for p in self._static():
+                d = float(np.min(p.signed_distance(c)))
+                if d < best_d:
+                    best, best_d = p, d
+            if best is None:
+                continue
+            # the primitive leaves the static scene; forget the background it covered
+            bg = st.background
+            known = bg > 0
+            bpts = organised_points(np.where(known, bg, 0.0), self.intr, self._T)
+            vv, uu = np.nonzero(known)
+            inside = best.signed_distance(bpts[vv, uu].astype(float)) < STATIC_TOL_M + best.uncertainty_m
+            bg[vv[inside], uu[inside]] = 0.0
+            # the object's visible centroid where perception saw it: the background points it covered
+            seen = bpts[vv[inside], uu[inside], :2].astype(float)
+            ref = seen.mean(axis=0) if len(seen) else best.centroid[:2].copy()
+            t = float(self.world.t_exec)
+            tr = Track(st.next_id, np.array([ref[0], ref[1], 0.0, 0.0]),
+                       np.diag([LINK_POS_STD_M ** 2] * 2 + [VEL0_STD ** 2] * 2), t, hits=CONFIRM_HITS, last_seen=t,
+                       link=best.id, ref=ref)
+            st.next_id += 1
+            st.tracks.append(tr)
+            linked = True
+        return linked
+
+    def _fit_slot(self, tr: Track, P: np.ndarray) -> None:
+        """A vertical cylinder around the visible points: the centre pushed away from the camera
+        (a convex object's visible side is the near one), radius and height from the points."""
+        cam = self.camera_position
+        c = P[:, :2].mean(axis=0)
+        away = c - cam[:2]
+        away /= max(float(np.linalg.norm(away)), 1e-9)
+        r = float(np.max(np.linalg.norm(P[:, :2] - c, axis=1)))
+        centre = c + 0.64 * r * away
+        tr.radius_m = max(tr.radius_m, float(np.max(np.linalg.norm(P[:, :2] - centre, axis=1))) + 0.02)
+        tr.height_m = max(tr.height_m, float(P[:, 2].max()) + 0.02)
+
+    def _assign_slots(self) -> None:
+        """Confirmed unlinked tracks get a slot: the one they have if it still fits, else the smallest
+        free one that fits, else the largest free one."""
+        tracks = self.state.tracks
+        for tr in tracks:
+            if tr.link is not None or tr.hits < CONFIRM_HITS:
+                tr.slot = None
+
+        def fits(i, tr):
+            return SLOTS[i][0] >= tr.radius_m and SLOTS[i][1] >= tr.height_m
+
+        used = set()
+        for tr in tracks:
+            if tr.slot is not None and fits(tr.slot, tr):
+                used.add(tr.slot)
+            else:
+                tr.slot = None
+        biggest = max(r for r, _ in SLOTS)
+        for tr in tracks:
+            if tr.link is not None or tr.hits < CONFIRM_HITS or tr.slot is not None:
+                continue
+            free = [i for i in range(len(SLOTS)) if i not in used]
+            pick = [i for i in free if fits(i, tr)] or [i for i in free if SLOTS[i][0] == biggest]
+            if pick:
+                tr.slot = pick[0]
+                used.add(pick[0])
+            else:
+                self.state.slot_overflow += 1
+
+    def _estimate_xy(self, tr: Track) -> np.ndarray:
+        """The tracked object's centre (x, y) [m] now."""
+        if tr.link is not None and tr.link in self.base:
+            return self.base[tr.link].position[:2] + (tr.x[:2] - tr.ref)
+        cam = self.camera_position
+        away = tr.x[:2] - cam[:2]
+        away /= max(float(np.linalg.norm(away)), 1e-9)
+        return tr.x[:2] + 0.64 * max(tr.radius_m - 0.02, 0.0) * away
+
+    def _output(self) -> list[Primitive]:
+        H = self.horizon_s
+        by_id = dict(self.base)
+        for sid in self.slot_ids:
+            by_id[sid] = replace(by_id[sid], position=PARK_M.copy(), velocity=np.zeros(3), track_std_m=0.0)
+        for tr in self.state.tracks:
+            tr.predict(float(self.world.t_exec))
+            pid = tr.link if tr.link is not None else (self.slot_ids[tr.slot] if tr.slot is not None else None)
+            if pid is None or pid not in by_id:
+                continue
+            v = np.array([tr.x[2], tr.x[3], 0.0])
+            xy = self._estimate_xy(tr) + 0.5 * H * v[:2]
+            base = by_id[pid]
+            by_id[pid] = replace(base, position=np.array([xy[0], xy[1], float(base.position[2]) if tr.link else 0.0]),
+                                 velocity=v, track_std_m=tr.std_at(H))
+        return [by_id[i] for i in self.order]
+
+    def _score(self, t: float) -> None:
+        """Evaluation only: each confirmed track against the nearest true moving object (truth)."""
+        scene = self.world.scene
+        movers = list(scene.moving_objects) if scene is not None else []
+        if not movers:
+            return
+        for tr in self.state.tracks:
+            if tr.hits < CONFIRM_HITS:
+                continue
+            est = self._estimate_xy(tr)
+            truth = [(float(np.linalg.norm(o.position_at(t)[:2] - est)), o) for o in movers]
+            d, obj = min(truth, key=lambda x: x[0])
+            if d > 0.5:
+                self.state.errors.append({"t": round(t, 3), "track": tr.tid, "matched": None})
+                continue
+            ve = float(np.linalg.norm(obj.velocity_at(t)[:2] - tr.x[2:]))
+            self.state.first_seen.setdefault(obj.id, round(t, 3))
+            self.state.errors.append({"t": round(t, 3), "track": tr.tid, "object": obj.id, "pos_err_m": round(d, 4),
+                                      "vel_err_mps": round(ve, 4), "std_m": round(tr.std_at(0.0), 4)})
