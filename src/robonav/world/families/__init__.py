@@ -30,5 +30,10 @@ class Family:
     goal_clearance_m: float
 
 
-#: name -> Family (no family is registered yet: the built-in S1-S5 are in robonav.world.scenarios)
-FAMILIES: dict[str, Family] = {}
+# the family modules import Family from here: they are imported after it is defined
+from robonav.world.families import movers  # noqa: E402
+
+#: name -> Family (the built-in S1-S5 are in robonav.world.scenarios)
+FAMILIES: dict[str, Family] = {
+    movers.NAME: movers.FAMILY,
+}
