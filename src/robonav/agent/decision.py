@@ -28,7 +28,10 @@ each documented where it is enforced:
   observe move was tried since, and the episode's observe budget is not used up. ``observe``
   takes no parameters (velocity, margin and planner are the framework's, within the same ranges),
   does not need ``mem`` first (memory is about the goal, not the viewpoint) and is not a plan
-  attempt (not in ``planner_used`` / ``replans``).
+  attempt (not in ``planner_used`` / ``replans``). ``wait`` (hold the arm for the framework's wait
+  time while the moving obstacles move and the tracker runs; then re-perceive) only when the latest
+  plan stopped or was refused while the tracker follows a moving obstacle, and the episode's wait
+  budget is not used up; it takes no parameters and is not a plan attempt.
 The numbers are the agent's limits, :class:`robonav.limits.AgentLimits` (``ctx.limits``, derived
 from TPEM's :class:`robonav.limits.Limits` in one place; defaults in brackets):
 
@@ -61,8 +64,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from robonav.limits import DEFAULT_AGENT_LIMITS, STRATEGIES, AgentLimits
 from robonav.text import printable
 
-ACTIONS = ("env", "mem", "plan", "observe", "done", "abort")
-Action = Literal["env", "mem", "plan", "observe", "done", "abort"]
+ACTIONS = ("env", "mem", "plan", "observe", "wait", "done", "abort")
+Action = Literal["env", "mem", "plan", "observe", "wait", "done", "abort"]
 #: Longest reasoning text kept from a reply.
 REASONING_MAX_CHARS = 500
 
@@ -144,6 +147,8 @@ class GuardContext:
     plans_left: int = 1
     observe_left: int = 0              # observe moves left in this episode's budget
     observe_useful: bool = False       # latest plan refused with unknown space near, no observe tried since
+    waits_left: int = 0                # wait actions left in this episode's budget
+    wait_useful: bool = False          # latest plan stopped / refused while a moving obstacle is tracked
 
     @property
     def margin_floor_m(self) -> float:
@@ -164,6 +169,8 @@ def allowed_actions(ctx: GuardContext) -> tuple[str, ...]:
         out.append("plan")
     if ctx.has_scene and ctx.scene_fresh and ctx.observe_useful and ctx.observe_left > 0:
         out.append("observe")
+    if ctx.has_scene and ctx.wait_useful and ctx.waits_left > 0:
+        out.append("wait")
     if ctx.failed_plans > 0 or ctx.scene_unsafe or ctx.plans_left <= 0:
         out.append("abort")
     return tuple(out)
@@ -199,6 +206,10 @@ def _why_not(action: str, ctx: GuardContext) -> str:
             return "observe is refused: the observe budget of this episode is used up"
         return ("observe is refused: only after a plan refused goal_in_collision / no_plan with unknown space "
                 "near the goal or the path, once per refusal")
+    if action == "wait":
+        if ctx.waits_left <= 0:
+            return "wait is refused: the wait budget of this episode is used up"
+        return "wait is refused: only after a stopped or refused plan while a moving obstacle is tracked"
     if action == "abort":
         return "abort is refused: no plan has failed and the scene is safe, keep trying"
     return f"{action} is not allowed now"

@@ -68,6 +68,9 @@ from robonav.world.scene import GoalPose
 DEFAULT_STEP_BUDGET = 20
 DEFAULT_MAX_PLANS = 5
 DEFAULT_LLM_TIMEOUT_S = 30.0
+#: wait actions per episode, and how long each holds the arm [s of simulated time]
+DEFAULT_MAX_WAITS = 4
+DEFAULT_WAIT_S = 2.0
 CIRCUIT_AFTER = 2
 #: Parameter-free actions the framework takes without asking an LLM when they are the only valid one.
 FORCED_ACTIONS = ("env", "mem", "done", "abort")
@@ -217,7 +220,7 @@ class DecisionAgent:
                  memory_k: int = 3, memory_write: bool = True, scene_name: str = "", log=None,
                  velocity_scale_override: float | None = None, unknown_space: bool = True,
                  max_observes: int = DEFAULT_MAX_OBSERVES, limits: AgentLimits = DEFAULT_AGENT_LIMITS,
-                 tracker: str = "perception"):
+                 tracker: str = "perception", max_waits: int = DEFAULT_MAX_WAITS, wait_s: float = DEFAULT_WAIT_S):
         if on_llm_failure not in ("rules", "abort"):
             raise ValueError(f"on_llm_failure must be 'rules' or 'abort', got {on_llm_failure!r}")
         self.world, self.backend = world, backend
@@ -233,6 +236,7 @@ class DecisionAgent:
         self.llm_timeout_s = float(llm_timeout_s)
         self.step_budget, self.max_plans = int(step_budget), int(max_plans)
         self.max_observes = max(0, int(max_observes))
+        self.max_waits, self.wait_s = max(0, int(max_waits)), float(wait_s)
         self.on_llm_failure = on_llm_failure
         self.scene_analysis = bool(scene_analysis)
         self.velocity_scale_override = velocity_scale_override
@@ -262,7 +266,30 @@ class DecisionAgent:
             scene_unobservable=bool(st.situation is not None and not st.situation.observable),
             failed_params={(a.planner, round(a.velocity_scale, 4), round(a.safety_margin_m, 4)) for a in st.failures},
             plans_left=self.max_plans - len(st.attempts),
-            observe_left=self.max_observes - st.observes, observe_useful=bool(self._observe_near(st)))
+            observe_left=self.max_observes - st.observes, observe_useful=bool(self._observe_near(st)),
+            waits_left=self.max_waits - st.waits, wait_useful=self._wait_useful(st))
+
+    def _wait_useful(self, st: AgentState) -> bool:
+        """The latest plan stopped or was refused, no wait since, and the tracker follows a mover."""
+        if not st.attempts or st.attempts[-1].status == "reached" or st.waited_at == len(st.attempts):
+            return False
+        return self.plan_tool.tpem.moving_obstacles() > 0
+
+    def _do_wait(self, st: AgentState, rec: StepRecord) -> None:
+        """Hold the arm for ``wait_s`` of simulated time (the movers move, the tracker runs); look again."""
+        t0 = time.perf_counter()
+        o = self.plan_tool.tpem.hold(st.primitives, self.wait_s)
+        st.outcomes.append(o)
+        st.motion_tools.append("wait")
+        st.waits += 1
+        st.waited_at = len(st.attempts)
+        st.scene_fresh = False
+        st.q = np.asarray(self.world.q, dtype=float)
+        rec.input = {"wait_s": round(self.wait_s, 3)}
+        rec.output = {"waited_s": round(o.execution_time_s, 4), "collided": bool(o.collided),
+                      "min_true_clearance_m": round(float(o.min_true_clearance_m), 4),
+                      "moving_obstacles": self.plan_tool.tpem.moving_obstacles(), "waits_left": self.max_waits - st.waits}
+        rec.tool_time_s = time.perf_counter() - t0
 
     def _observe_near(self, st: AgentState) -> list:
         """Unknown-space boxes near the goal / the TCP path when the latest plan was refused in a
@@ -476,6 +503,8 @@ class DecisionAgent:
                 self._do_plan(st, rec, d)
             elif d.action == "observe":
                 self._do_observe(st, rec)
+            elif d.action == "wait":
+                self._do_wait(st, rec)
             elif d.action == "done":
                 rec.output = {"reached": True, "confirmed_by": "simulator",
                               "tcp_error_m": round(self._tcp_error(), 5)}
@@ -485,7 +514,7 @@ class DecisionAgent:
                 rec.output = {"failure": failure.to_dict()}
                 finished = True
             st.history.append(rec)
-            if d.action in ("plan", "observe") and st.outcomes and st.outcomes[-1].collided:
+            if d.action in ("plan", "observe", "wait") and st.outcomes and st.outcomes[-1].collided:
                 failure = Failure(FailureKind.COLLISION, "contact with a real object during execution; "
                                                          "the episode stops (no further motion)")
                 finished = True

@@ -116,12 +116,14 @@ class AgentState:
     memory_hits: list = field(default_factory=list)   # MemoryHit of the latest mem step
     attempts: list[Attempt] = field(default_factory=list)
     outcomes: list = field(default_factory=list)      # TPEMOutcome of every TPEM call (plans and observe moves), in order
-    motion_tools: list = field(default_factory=list)  # "plan" | "observe" for each entry of outcomes
+    motion_tools: list = field(default_factory=list)  # "plan" | "observe" | "wait" for each entry of outcomes
     reached: bool = False
     history: list[StepRecord] = field(default_factory=list)
     env_count: int = 0
     observes: int = 0                                 # observe steps taken (the budget counts these)
     observe_tried_at: int | None = None               # len(attempts) at the latest observe step
+    waits: int = 0                                    # wait steps taken (the budget counts these)
+    waited_at: int | None = None                      # len(attempts) at the latest wait step
     observed_at: int | None = None                    # len(attempts) at the latest observe step that moved the arm
     refusal_unknown: list = field(default_factory=list)  # unknown-space boxes the latest plan refusal named
 

@@ -137,15 +137,18 @@ class _NoPhantomContacts:
 def execute(world, traj: TimedTrajectory, scene: PlanningScene, tracker=None,
             stop_threshold_m: float = DEFAULT_LIMITS.stop_threshold_m, monitor_period_steps: int = 5,
             position_gain: float = POSITION_GAIN, a_stop: np.ndarray | None = None,
-            settle_s: float = SETTLE_S) -> ExecutionResult:
+            settle_s: float = SETTLE_S, revalidate: bool = True) -> ExecutionResult:
     """Execute ``traj`` (sampled at the world's timestep) in ``world``; see module doc. ``tracker``: a
-    ``PerceptionTracker`` / ``OracleObstacleTracker`` (``robonav.execution.tracking.make_tracker``) or None."""
+    ``PerceptionTracker`` / ``OracleObstacleTracker`` (``robonav.execution.tracking.make_tracker``) or None;
+    ``revalidate=False``: obstacle updates do not re-check the remaining motion (a hold: a standing
+    arm has nothing to stop)."""
     with _NoPhantomContacts(world):
         return _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps, position_gain,
-                        a_stop, settle_s)
+                        a_stop, settle_s, revalidate)
 
 
-def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps, position_gain, a_stop, settle_s):
+def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps, position_gain, a_stop, settle_s,
+             revalidate=True):
     m = world.model
     dt = float(m.opt.timestep)
     if abs(traj.dt_s - dt) > 1e-9:
@@ -208,6 +211,8 @@ def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps
                 break
         if update_steps is not None and steps[0] % update_steps == 0:
             moved = obstacle_update()
+            if not revalidate:
+                continue
             pred = ObstaclePrediction(
                 t0_s=world.t_exec,
                 positions0={idx_of[p.id]: np.asarray(p.position, dtype=float) for p in moved},

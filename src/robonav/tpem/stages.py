@@ -160,11 +160,13 @@ def wait_for_passage(scene: PlanningScene, tracker, traj: TimedTrajectory, q0: n
 @dataclass(frozen=True)
 class Segment:
     """One piece of motion: ``traj``, checked (and monitored) with the obstacles relaxed as in
-    ``relax`` (an escape), then held for ``settle_s`` (None: the executor's default)."""
+    ``relax`` (an escape), then held for ``settle_s`` (None: the executor's default);
+    ``revalidate=False``: obstacle updates do not re-check it (a hold)."""
 
     traj: TimedTrajectory
     relax: dict | None = None
     settle_s: float | None = None
+    revalidate: bool = True
 
 
 @dataclass
@@ -213,7 +215,7 @@ def run_motion(world, segments: Sequence[Segment], scene: PlanningScene, tracker
         scene.relax(seg.relax)
         try:
             r = execute(world, seg.traj, scene, tracker, stop_threshold_m=stop_threshold_m,
-                        monitor_period_steps=monitor_period_steps, **kw)
+                        monitor_period_steps=monitor_period_steps, revalidate=seg.revalidate, **kw)
         finally:
             scene.relax(None)
         motion.results.append(r)

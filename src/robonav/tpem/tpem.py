@@ -25,17 +25,18 @@ from __future__ import annotations
 
 import math
 import time
+from types import SimpleNamespace
 from typing import Sequence
 
 import numpy as np
 
 from robonav.execution.tracking import TRACKERS, TrueClearance, make_tracker
-from robonav.failures import Failure, OutcomeStatus
+from robonav.failures import Failure, FailureKind, OutcomeStatus
 from robonav.limits import DEFAULT_LIMITS, Limits
 from robonav.planning.goals import goal_pose
 from robonav.planning.margins import SafetyMargins
 from robonav.planning.scene import PlanningScene, build_planning_scene
-from robonav.planning.timing import waypoint_count
+from robonav.planning.timing import hold_trajectory, waypoint_count
 from robonav.robot.kinematics import Kinematics
 from robonav.robot.model import RobotModel, load_robot
 from robonav.tpem.outcome import TPEMOutcome
@@ -47,6 +48,8 @@ from robonav.world.scene import GoalPose
 
 #: settle time after an escape motion, before the planned motion starts [s]
 ESCAPE_SETTLE_S = 0.05
+#: a track faster than this counts as a moving obstacle [m/s]
+MOVING_SPEED_MPS = 0.02
 
 
 def refusal_outcome(world, failure: Failure, request: PlanRequest, *, planning_time_s: float, timings: dict,
@@ -150,6 +153,44 @@ class TPEM:
         out.plan["tracker"] = tracker.summary()
         self.last_outcome = out
         self._stopped_q = world.q.copy() if out.status == OutcomeStatus.STOPPED else None
+        return out
+
+    def moving_obstacles(self) -> int:
+        """How many moving obstacles the tracker follows now (perception: confirmed tracks faster than
+        ``MOVING_SPEED_MPS``; oracle: the moving objects it linked at the last call)."""
+        st = self._tracker_state
+        if st is not None:
+            return sum(1 for tr in st.tracks if float(np.hypot(tr.x[2], tr.x[3])) > MOVING_SPEED_MPS)
+        out = self.last_outcome
+        return int(((out.plan or {}).get("tracker") or {}).get("tracks", 0)) if out is not None else 0
+
+    def hold(self, primitives: Sequence[Primitive], duration_s: float) -> TPEMOutcome:
+        """Hold the arm where it is for ``duration_s`` [s] (clamped to (0, ``Limits.max_wait_s``]) of
+        simulated time: the moving obstacles move, the tracker runs at its rate and the clearance
+        monitor watches (a standing arm cannot stop further; a monitor alarm is recorded as a stop).
+        The outcome reports what happened (``reached`` = the hold ran to its end, no contact)."""
+        t_start = time.perf_counter()
+        world = self.world
+        duration = min(max(float(duration_s), world.model.opt.timestep), self.limits.max_wait_s)
+        req = PlanRequest(planner="hold", velocity_scale=self.limits.velocity_scale_range[0],
+                          safety_margin_m=self.limits.margin_floor_m)
+        tracker = make_tracker(self.tracker_kind, world, list(primitives), rate_hz=self.tracker_rate_hz,
+                               horizon_s=self.base_margins.moving_horizon_s, state=self._tracker_state, seed=0)
+        self._tracker_state = getattr(tracker, "state", None)
+        scene = build_planning_scene(tracker.primitives, self.robot, self.base_margins)
+        dt = float(world.model.opt.timestep)
+        like = SimpleNamespace(dt_s=dt, v_limit=self.robot.v_max, a_limit=self.robot.a_max, velocity_scale=1.0)
+        traj = hold_trajectory(world.q, duration, like)
+        motion = run_motion(world, [Segment(traj, settle_s=0.0, revalidate=False)], scene, tracker, stop_threshold_m=-math.inf,
+                            monitor_period_steps=self._monitor_steps(dt))
+        status = OutcomeStatus.FAILED if motion.collided else OutcomeStatus.REACHED
+        failure = Failure(FailureKind.COLLISION, f"true contact while holding: {motion.contacts[:3]}") \
+            if motion.collided else None
+        timings = {"total": time.perf_counter() - t_start}
+        out = motion_outcome(motion, status, failure, req, planning_time_s=0.0, timings=timings, notes=[], scene=scene,
+                             path=[world.q], traj=traj, reached_error_m=0.0, plan={"hold_s": duration})
+        out.plan["tracker"] = tracker.summary()
+        self._stopped_q = world.q.copy() if self._stopped_q is not None else None
         return out
 
     def _plan_and_execute(self, scene, tracker, q0, pos, quat, req: PlanRequest, notes, timings, t_start, was_stopped,

@@ -3,6 +3,8 @@
 It follows the paper's Decision-Making Prompt with explicit rules over the same inputs
 (obstacle count, minimum obstacle distance, goal, previous failures) and the retrieved memory:
 
+0. ``wait`` whenever it is allowed (the latest plan stopped or was refused while the tracker
+   follows a moving obstacle, wait budget left): let it pass before perceiving again.
 1. No scene, or the scene is stale after a failed / stopped plan: ``env`` -- unless the failure
    cannot be fixed by anything (``unreachable_goal``; goal / start in collision at the margin
    floor): then ``abort`` at once -- unless an observe move may still change the scene (below), or
@@ -96,6 +98,9 @@ class RulesBackend:
             return {"action": "abort", "reasoning": f"the plan budget is used up after {len(state.attempts)} plan(s)"}
         if not ctx.has_scene:
             return {"action": "env", "reasoning": "no scene yet: perceive first"}
+        if "wait" in allowed:
+            return {"action": "wait", "reasoning": "the last plan stopped or was refused while an obstacle is moving: "
+                    "hold and let it pass, then look again"}
         if not ctx.scene_fresh:
             if "abort" in allowed and self._unrecoverable(state, ctx):
                 return {"action": "abort", "reasoning": self._abort_reason(state)}
