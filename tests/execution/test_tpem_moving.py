@@ -21,8 +21,10 @@ VELOCITY = 0.5
 
 @pytest.fixture(scope="module")
 def intruder_run():
+    # the stop / replan mechanics with exact estimates (the oracle tracker); the camera-based
+    # tracker on the same crossing: tests/execution/test_perception_tracker.py
     sc = intruder_scene()
-    world, tpem = fresh(sc)
+    world, tpem = fresh(sc, tracker="oracle")
     req = request("RRTConnect", VELOCITY, 0.02, seed=0)
     first = tpem.plan_and_execute(truth_prims(sc, world), sc.goal(0), req)
     stop = {"q": world.q, "qd": world.qd, "t": world.t_exec, "intruder": world.object_position("intruder")}
@@ -101,7 +103,7 @@ def test_braking_and_replan_respect_the_velocity_limits(intruder_run):
 
 def test_the_stop_is_repeatable(intruder_run):
     sc, first = intruder_run["scene"], intruder_run["first"]
-    world, tpem = fresh(sc)
+    world, tpem = fresh(sc, tracker="oracle")
     again = tpem.plan_and_execute(truth_prims(sc, world), sc.goal(0), intruder_run["request"])
     assert again.status == first.status and again.stop_reason == first.stop_reason
     assert len(again.path) == len(first.path) and all(np.array_equal(a, b) for a, b in zip(again.path, first.path))
@@ -113,8 +115,9 @@ def test_the_stop_is_repeatable(intruder_run):
 def _agent_episode(sc, goal_index: int, seed: int, max_calls: int = 6):
     """Plan and execute until reached or refused, replanning after each stop the way the rules
     policy does (BiTRRT, velocity x 0.6 (>= 0.1), margin + 1 cm (<= 6 cm)); the obstacles are
-    the true ones at the current execution time (a perfect, up-to-date perception)."""
-    world, tpem = fresh(sc)
+    the true ones at the current execution time (a perfect, up-to-date perception), and so are the
+    moving obstacles' estimates (the oracle tracker: these are TPEM's replan mechanics)."""
+    world, tpem = fresh(sc, tracker="oracle")
     planner, velocity, margin = "RRTConnect", 0.7, 0.03
     outcomes = []
     for _ in range(max_calls):

@@ -20,8 +20,9 @@ def crossing_scene(speed: float = 0.2):
 
 
 def test_the_arm_waits_for_a_crossing_obstacle_instead_of_stopping():
+    # the obstacle moves from t = 0: only the oracle knows its velocity before execution starts
     sc = crossing_scene()
-    world, tpem = fresh(sc)
+    world, tpem = fresh(sc, tracker="oracle")
     out = tpem.plan_and_execute(truth_prims(sc, world), sc.goal(0), request("RRTConnect", 0.5, 0.02, seed=0))
     assert out.plan["predicted_conflict"] is True
     assert out.plan["wait_s"] is not None and 0 < out.plan["wait_s"] <= DEFAULT_LIMITS.max_wait_s

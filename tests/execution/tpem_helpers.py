@@ -49,11 +49,11 @@ def wall_scene(height: float = 0.8) -> Scene:
 WALL_GOAL = (0.5, -0.4, 0.15)
 
 
-def fresh(scene: Scene, q0=None):
-    """(world at rest at ``q0`` (home), a TPEM on it)."""
+def fresh(scene: Scene, q0=None, tracker: str = "perception"):
+    """(world at rest at ``q0`` (home), a TPEM on it with the moving-obstacle ``tracker``)."""
     w = SimWorld(scene)
     w.reset(robot().home if q0 is None else q0)
-    return w, TPEM(w, robot())
+    return w, TPEM(w, robot(), tracker=tracker)
 
 
 def truth_prims(scene: Scene, world) -> list:

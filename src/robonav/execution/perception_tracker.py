@@ -5,7 +5,7 @@ from the fixed camera at a decimated resolution (``DECIMATION`` = 4: 160 x 120; 
 model keeps its full-resolution metric noise per pixel, no averaging credit) and:
 
 1. **removes the robot** with perception's self filter (``robonav.perception.selffilter``, its
-   public ``self_filter(intrinsics).mask(q, depth, T)``), padded by one more pixel;
+   public ``self_filter(intrinsics).mask(q, depth, T)``), padded by two more pixels;
 2. **finds change against the static scene**: a pixel is foreground when its point is above the
    floor, outside every *static* perceived primitive (inflated by ``STATIC_TOL_M`` + its
    uncertainty) and nearer than the background depth by more than the sensor's noise allows
@@ -19,7 +19,10 @@ model keeps its full-resolution metric noise per pixel, no averaging credit) and
    cluster is the whole visible object); a cluster next to nothing starts a new track, reported once
    it has been seen ``CONFIRM_HITS`` times, as one of the reserved ``SLOTS`` (vertical cylinders of
    fixed size parked far away until used: the planning scene's obstacles are fixed at its build);
-5. **filters** each track with a constant-velocity Kalman filter on the floor plane (state x, y,
+5. **measures** a track that moves a perceived primitive by fitting that primitive's shape to its
+   cluster (:func:`fit_translation`: robust to the arm hiding part of it), a new object by its
+   visible points' centroid;
+6. **filters** each track with a constant-velocity Kalman filter on the floor plane (state x, y,
    vx, vy [m, m/s]; white-acceleration process noise ``ACCEL_STD`` m/s^2; measurement noise
    ``MEAS_STD_M``), giving position, velocity and their covariance.
 
@@ -49,7 +52,7 @@ from robonav.sensing.camera import CameraIntrinsics
 from robonav.sensing.noise import D435
 from robonav.sensing.render import CameraRenderer
 from robonav.sensing.sim_camera import SimCamera
-from robonav.world.primitives import Primitive
+from robonav.world.primitives import Primitive, primitive_sdf
 
 DECIMATION = 4
 FLOOR_Z_M = 0.03
@@ -61,6 +64,8 @@ BG_K_SIGMA = 4.0
 MIN_CLUSTER_PX = 5
 GATE_M = 0.20
 LINK_DIST_M = 0.06
+#: points within this distance [m] of a linked primitive's surface are fitted to it
+FIT_INLIER_M = 0.06
 CONFIRM_HITS = 2
 MEAS_STD_M = 0.01
 ACCEL_STD = 0.5
@@ -73,6 +78,35 @@ DROP_AFTER_S = 0.5
 SLOTS = ((0.15, 0.5), (0.15, 0.5), (0.35, 2.0), (0.35, 2.0))
 PARK_M = np.array([50.0, 50.0, 0.0])
 SLOT_PREFIX = "track:new"
+
+
+def fit_translation(prim: Primitive, points: np.ndarray, xy0: np.ndarray, iters: int = 6,
+                    inlier_m: float = FIT_INLIER_M) -> np.ndarray | None:
+    """Support point (x, y) [m] that puts ``prim``'s surface through ``points`` (N, 3) [m] best
+    (least squares on the signed distance, Gauss-Newton from ``xy0``, points farther than
+    ``inlier_m`` from the surface ignored); None with fewer than ``MIN_CLUSTER_PX`` inliers. Unlike
+    the visible points' centroid, it does not move when part of the object is hidden."""
+    xy = np.asarray(xy0, dtype=float).copy()
+    z0 = float(prim.position[2])
+    eps = 1e-3
+    for _ in range(iters):
+        pos = np.array([xy[0], xy[1], z0])
+        d = primitive_sdf(points, prim.shape, pos, prim.dims, prim.yaw)
+        keep = np.abs(d) < inlier_m
+        if int(keep.sum()) < MIN_CLUSTER_PX:
+            return None
+        Pk, dk = points[keep], d[keep]
+        gx = (primitive_sdf(Pk, prim.shape, pos + [eps, 0, 0], prim.dims, prim.yaw) - dk) / eps
+        gy = (primitive_sdf(Pk, prim.shape, pos + [0, eps, 0], prim.dims, prim.yaw) - dk) / eps
+        J = np.stack([gx, gy], axis=1)
+        step = np.linalg.solve(J.T @ J + 1e-4 * np.eye(2), -J.T @ dk)
+        n = float(np.linalg.norm(step))
+        if n > 0.05:
+            step *= 0.05 / n
+        xy += step
+        if n < 1e-4:
+            break
+    return xy
 
 
 def _F(dt: float) -> np.ndarray:
@@ -89,9 +123,10 @@ def _Q(dt: float, accel_std: float) -> np.ndarray:
 
 @dataclass(eq=False)
 class Track:
-    """One tracked object. ``x`` (4,): visible-centroid position (x, y) [m] and velocity [m/s] on
-    the floor plane at ``t`` [s]; ``P`` (4, 4) its covariance. ``link``: the perceived primitive it
-    moves (its id, and the centroid ``ref`` (2,) [m] measured when it was linked) or None (a slot)."""
+    """One tracked object. ``x`` (4,): position (x, y) [m] and velocity [m/s] on the floor plane at
+    ``t`` [s] -- of the support point of the perceived primitive it moves (``link``, its id; measured
+    by fitting that primitive's shape to the cluster), or of the visible points' centroid (a slot,
+    ``link`` None); ``P`` (4, 4) its covariance."""
 
     tid: int
     x: np.ndarray
@@ -100,7 +135,6 @@ class Track:
     hits: int = 1
     last_seen: float = 0.0
     link: str | None = None
-    ref: np.ndarray = field(default_factory=lambda: np.zeros(2))
     slot: int | None = None
     radius_m: float = 0.0
     height_m: float = 0.0
@@ -253,7 +287,7 @@ class PerceptionTracker:
                     best, best_d = p, d
             if best is not None:
                 taken.add(best.id)
-                tr.link, tr.ref, tr.slot = best.id, tr.x[:2].copy(), None
+                tr.link, tr.slot = best.id, None
         self._assign_slots()
 
     def _static(self) -> list[Primitive]:
@@ -290,7 +324,7 @@ class PerceptionTracker:
         frame = self.camera.capture(st.rng, noise=self.noise, rgb=False)
         depth = frame.depth_m
         removed = self_filter(self.intr).mask(frame.q, depth, frame.T_base_cam).removed
-        removed = ndimage.binary_dilation(removed, iterations=1)
+        removed = ndimage.binary_dilation(removed, iterations=2)
         valid = (depth > 0) & ~removed
         pts = organised_points(depth, self.intr, frame.T_base_cam)
         self._T = frame.T_base_cam
@@ -310,8 +344,12 @@ class PerceptionTracker:
             assigned, free = self._associate(clusters)
         for tr, pieces in assigned.items():
             P = np.concatenate(pieces)
-            tr.update(P[:, :2].mean(axis=0))
-            if tr.link is None:
+            if tr.link is not None:
+                z = fit_translation(self.base[tr.link], P, tr.x[:2])
+                if z is not None:
+                    tr.update(z)
+            else:
+                tr.update(P[:, :2].mean(axis=0))
                 self._fit_slot(tr, P)
         for c in free:
             if len(c) >= 2 * MIN_CLUSTER_PX:
@@ -368,13 +406,11 @@ class PerceptionTracker:
             vv, uu = np.nonzero(known)
             inside = best.signed_distance(bpts[vv, uu].astype(float)) < STATIC_TOL_M + best.uncertainty_m
             bg[vv[inside], uu[inside]] = 0.0
-            # the object's visible centroid where perception saw it: the background points it covered
-            seen = bpts[vv[inside], uu[inside], :2].astype(float)
-            ref = seen.mean(axis=0) if len(seen) else best.centroid[:2].copy()
             t = float(self.world.t_exec)
-            tr = Track(st.next_id, np.array([ref[0], ref[1], 0.0, 0.0]),
+            z = np.asarray(best.position, dtype=float)[:2]
+            tr = Track(st.next_id, np.array([z[0], z[1], 0.0, 0.0]),
                        np.diag([LINK_POS_STD_M ** 2] * 2 + [VEL0_STD ** 2] * 2), t, hits=CONFIRM_HITS, last_seen=t,
-                       link=best.id, ref=ref)
+                       link=best.id)
             st.next_id += 1
             st.tracks.append(tr)
             linked = True
@@ -423,8 +459,8 @@ class PerceptionTracker:
 
     def _estimate_xy(self, tr: Track) -> np.ndarray:
         """The tracked object's centre (x, y) [m] now."""
-        if tr.link is not None and tr.link in self.base:
-            return self.base[tr.link].position[:2] + (tr.x[:2] - tr.ref)
+        if tr.link is not None:
+            return tr.x[:2].copy()
         cam = self.camera_position
         away = tr.x[:2] - cam[:2]
         away /= max(float(np.linalg.norm(away)), 1e-9)

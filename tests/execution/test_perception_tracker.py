@@ -1,0 +1,94 @@
+"""The camera-based moving-obstacle tracker: it recovers a known mover's position and velocity
+from depth frames alone, reports nothing moving in a static scene, and the arm crossing a seeded
+intruder's path under it makes no contact (a stop, holds while the tracker runs, replans)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from planning_helpers import robot
+from tpem_helpers import fresh, independent_min_clearance, intruder_scene, make_scene, request, truth_prims
+
+from robonav.execution import PerceptionTracker
+from robonav.world.scene import BoxObject, Motion
+
+RATE_HZ = 10.0
+SPEED = (0.0, 0.10, 0.0)
+
+
+def _mover_scene():
+    # in full view of the camera the whole time (the arm at home hides none of its path)
+    box = BoxObject(id="mover", label="tote", shape="box", position=(0.45, -0.62, 0.0), size=(0.16, 0.14, 0.12),
+                    motion=Motion(velocity=SPEED, start_s=0.2, stop_s=6.0))
+    still = BoxObject(id="still", label="box", shape="box", position=(0.35, 0.45, 0.0), size=(0.12, 0.12, 0.15))
+    return make_scene("mover", [box, still])
+
+
+def _watch(sc, duration_s: float):
+    """Hold the arm at home for ``duration_s`` [s], updating a perception tracker at RATE_HZ; the
+    tracker is given the scene's true objects at t = 0 as the perceived scene (the static map)."""
+    world, _ = fresh(sc)
+    tracker = PerceptionTracker(world, truth_prims(sc, world), rate_hz=RATE_HZ, seed=3)
+    q = robot().home
+    every = int(round(1.0 / (RATE_HZ * world.model.opt.timestep)))
+    log = []
+    for k in range(1, int(round(duration_s / world.model.opt.timestep)) + 1):
+        world.step(q, np.zeros(7))
+        if k % every == 0:
+            tracker.update()
+            log.append((world.t_exec, {p.id: p for p in tracker.tracked()}))
+    return world, tracker, log
+
+
+@pytest.fixture(scope="module")
+def mover_run():
+    return _watch(_mover_scene(), 3.0)
+
+
+def test_tracker_recovers_a_known_movers_position_and_velocity(mover_run):
+    world, tracker, log = mover_run
+    obj = world.scene.objects[0]
+    late = [(t, p["mover"]) for t, p in log if t >= 1.5 and "mover" in p]
+    assert len(late) >= 10, "the mover was not tracked through the last 1.5 s"
+    H = tracker.horizon_s
+    pos_err, vel_err = [], []
+    for t, p in late:
+        v = np.asarray(p.velocity)
+        est = np.asarray(p.position)[:2] - 0.5 * H * v[:2]     # undo the sweep-centre shift
+        pos_err.append(float(np.linalg.norm(est - obj.position_at(t)[:2])))
+        vel_err.append(float(np.linalg.norm(v[:2] - np.asarray(SPEED[:2]))))
+        assert 0.0 < p.track_std_m < 0.10    # 1-sigma at the 1 s horizon (white-acceleration model)
+    assert np.median(pos_err) < 0.01 and np.max(pos_err) < 0.03, np.round(pos_err, 3)
+    assert np.median(vel_err) < 0.02 and np.max(vel_err) < 0.04, np.round(vel_err, 3)
+    # the static box is never made a mover, and no other object appears
+    assert all(set(p) <= {"mover"} | set(tracker.slot_ids) for _, p in log)
+    moved_slots = [pid for _, p in log for pid, q in p.items() if pid in tracker.slot_ids and q.position[0] < 10]
+    assert not moved_slots, moved_slots
+
+
+def test_a_static_scene_shows_no_moving_obstacle():
+    still = BoxObject(id="still", label="box", shape="box", position=(0.45, 0.2, 0.0), size=(0.12, 0.12, 0.15))
+    world, tracker, log = _watch(make_scene("static", [still]), 1.0)
+    assert not tracker.state.tracks
+    assert all(np.linalg.norm(p.velocity) == 0.0 for _, ps in log for p in ps.values())
+
+
+def test_crossing_intruder_under_the_perception_tracker_makes_no_contact():
+    # safety only: under the camera's estimates the replans after the stop need not reach the goal
+    # (the intruder comes to rest beside the stopped arm, which hides part of it)
+    sc = intruder_scene()
+    world, tpem = fresh(sc)
+    req = request("RRTConnect", 0.5, 0.02, seed=0)
+    outcomes = [tpem.plan_and_execute(truth_prims(sc, world), sc.goal(0), req)]
+    for _ in range(3):
+        if outcomes[-1].status == "reached":
+            break
+        outcomes.append(tpem.hold(truth_prims(sc, world), 1.0))
+        outcomes.append(tpem.plan_and_execute(truth_prims(sc, world), sc.goal(0), req))
+    assert outcomes[0].status == "stopped", "the intruder pushed into the path must stop the first motion"
+    for o in outcomes:
+        assert not o.collided and not o.contacts, o.contacts
+        if len(o.executed_q):
+            assert o.min_true_clearance_m > 0.0
+            assert independent_min_clearance(sc, o.executed_t, o.executed_q, every=25) > 0.0
+    assert any(o.status == "reached" for o in outcomes[1::2]), "the holds ran to their end"
