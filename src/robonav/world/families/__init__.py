@@ -7,31 +7,16 @@ registered family by its name. Families build their scenes with :mod:`robonav.wo
 (camera visibility, clearance checks, goal sampling), so a family's goals mean what S1-S5's mean:
 each has a collision-free IK solution with the family's stated clearance.
 
-To add one: a module ``robonav/world/families/<name>.py`` with a ``Family`` instance, and one line
+To add one: a module ``robonav/world/families/<name>.py`` with a ``Family`` instance (``family.Family``), and one line
 in ``FAMILIES`` below.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable
+from robonav.world.families import movers
+from robonav.world.families.family import Family
 
-from robonav.world.scene import Scene
-
-
-@dataclass(frozen=True)
-class Family:
-    """``generate(seed, n_goals) -> Scene`` (same seed, same scene); ``description`` for listings;
-    ``goal_clearance_m``: the clearance every goal's IK solution keeps from every object [m]."""
-
-    name: str
-    description: str
-    generate: Callable[[int, int], Scene]
-    goal_clearance_m: float
-
-
-# the family modules import Family from here: they are imported after it is defined
-from robonav.world.families import movers  # noqa: E402
+__all__ = ["FAMILIES", "Family"]
 
 #: name -> Family (the built-in S1-S5 are in robonav.world.scenarios)
 FAMILIES: dict[str, Family] = {

@@ -25,7 +25,7 @@ import numpy as np
 
 from robonav.robot.model import load_robot
 from robonav.world import workspace as ws
-from robonav.world.families import Family
+from robonav.world.families.family import Family
 from robonav.world.scene import Leg, Motion, Scene
 from robonav.world.scene_tools import ClearanceChecker, in_camera_view, make_object, sample_goals, swept_copies
 
