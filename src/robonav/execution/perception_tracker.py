@@ -5,7 +5,8 @@ from the fixed camera at a decimated resolution (``DECIMATION`` = 4: 160 x 120; 
 model keeps its full-resolution metric noise per pixel, no averaging credit) and:
 
 1. **removes the robot** with perception's self filter (``robonav.perception.selffilter``, its
-   public ``self_filter(intrinsics).mask(q, depth, T)``), padded by two more pixels;
+   public ``self_filter(intrinsics).mask(q, depth, T)``); within ``ROBOT_PAD_PX`` more pixels of
+   the robot only what is clearly in front of it is kept (edge and mixed pixels are not movers);
 2. **finds change against the static scene**: a pixel is foreground when its point is above the
    floor, outside every *static* perceived primitive (inflated by ``STATIC_TOL_M`` + its
    uncertainty) and nearer than the background depth by more than the sensor's noise allows
@@ -24,7 +25,8 @@ model keeps its full-resolution metric noise per pixel, no averaging credit) and
    visible points' centroid;
 6. **filters** each track with a constant-velocity Kalman filter on the floor plane (state x, y,
    vx, vy [m, m/s]; white-acceleration process noise ``ACCEL_STD`` m/s^2; measurement noise
-   ``MEAS_STD_M``), giving position, velocity and their covariance.
+   ``MEAS_STD_M``), giving position, velocity and their covariance; an unseen track coasts for
+   ``MAX_COAST_S``, then is held at rest (its uncertainty frozen: a limitation).
 
 Output (``update()``): every tracked primitive at the centre of its predicted sweep over the
 margins' horizon H (position + v H / 2) with ``track_std_m`` = the filter's 1-sigma position
@@ -68,7 +70,11 @@ LINK_DIST_M = 0.06
 FIT_INLIER_M = 0.06
 CONFIRM_HITS = 2
 MEAS_STD_M = 0.01
-ACCEL_STD = 0.5
+ACCEL_STD = 0.25
+#: an unseen track coasts this long [s], then is held at rest
+MAX_COAST_S = 1.0
+#: fg pixels within this many pixels of the robot are dropped unless clearly in front of it
+ROBOT_PAD_PX = 3
 VEL0_STD = 0.15
 #: position std [m] of a track started from a perceived primitive (the object moved before it was seen to)
 LINK_POS_STD_M = 0.10
@@ -140,7 +146,13 @@ class Track:
     height_m: float = 0.0
 
     def predict(self, t: float, accel_std: float = ACCEL_STD) -> None:
+        """Constant-velocity prediction to ``t`` [s]; a track unseen for ``MAX_COAST_S`` is held at
+        rest where it was predicted, its uncertainty no longer growing (else it grows without bound)."""
         dt = t - self.t
+        if dt > 0 and t - self.last_seen > MAX_COAST_S:
+            self.x[2:] = 0.0
+            self.t = t
+            return
         if dt > 0:
             F = _F(dt)
             self.x = F @ self.x
@@ -323,8 +335,11 @@ class PerceptionTracker:
         world, st = self.world, self.state
         frame = self.camera.capture(st.rng, noise=self.noise, rgb=False)
         depth = frame.depth_m
-        removed = self_filter(self.intr).mask(frame.q, depth, frame.T_base_cam).removed
-        removed = ndimage.binary_dilation(removed, iterations=2)
+        sm = self_filter(self.intr).mask(frame.q, depth, frame.T_base_cam)
+        # beyond the self filter's padding: near the robot, only what is clearly in front of it counts
+        zr = np.where(sm.robot, sm.robot_depth_m, np.inf)
+        near = ndimage.minimum_filter(zr, size=2 * ROBOT_PAD_PX + 1, mode="nearest")
+        removed = sm.removed | (np.isfinite(near) & ~(depth < near - BG_MIN_M))
         valid = (depth > 0) & ~removed
         pts = organised_points(depth, self.intr, frame.T_base_cam)
         self._T = frame.T_base_cam
