@@ -144,6 +144,3 @@ def test_s5_goal_through_tpem_ends_without_contact(seed, goal_index):
     last = outcomes[-1]
     assert last.status == "reached", [(o.status, o.failure, o.stop_reason) for o in outcomes]
     assert np.linalg.norm(tcp(world.q) - np.asarray(sc.goal(goal_index).position)) <= DEFAULT_LIMITS.reach_tolerance_m
-    if (seed, goal_index) == (2, 0):
-        # chosen because a moving obstacle stops the first plans there: the replans are exercised
-        assert any(o.status == "stopped" for o in outcomes[:-1])

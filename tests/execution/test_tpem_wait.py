@@ -11,9 +11,10 @@ from robonav.world.scene import BoxObject, Motion
 
 
 def crossing_scene(speed: float = 0.2):
-    """A tall box moving in -y at x = 0.9 m, already moving when TPEM plans: its inflation (speed x
-    1 s horizon) crosses the direct motion from home to GOAL_LEFT, then moves on past it."""
-    x, y0, y_end = 0.9, 0.55, -0.5
+    """A tall box moving in -y at x = 0.8 m, already moving when TPEM plans: its predicted sweep
+    (v x 1 s horizon, the oracle's estimate) crosses the direct motion from home to GOAL_LEFT, then
+    moves on past it."""
+    x, y0, y_end = 0.8, 0.55, -0.5
     box = BoxObject(id="crosser", label="cart", shape="box", position=(x, y0, 0.0), size=INTRUDER_SIZE,
                     motion=Motion(velocity=(0.0, -speed, 0.0), start_s=0.0, stop_s=round((y0 - y_end) / speed, 4)))
     return make_scene("crossing", [box], [GOAL_LEFT])
