@@ -11,7 +11,9 @@ plus the tool to call)::
 each documented where it is enforced:
 
 * **Parsing**: one JSON object (a fenced ```json block or surrounding prose is tolerated, a
-  second object is not needed); fields typed and finite (pydantic).
+  second object is not needed); fields typed and finite (pydantic). A reply longer than
+  ``REPLY_MAX_CHARS`` is refused unread (a decision is one short object); what the record keeps
+  of any reply is capped at ``RAW_MAX_CHARS`` (``reasoning``: ``REASONING_MAX_CHARS``, printable).
 * **Actions** (tool order): ``env`` | ``mem`` | ``plan`` | ``observe`` | ``done`` | ``abort``, allowed as
   :func:`allowed_actions` says: ``env`` first (no ``plan`` before a scene exists), and again
   only once the arm has moved (the world changes only during execution); ``plan``
@@ -21,7 +23,8 @@ each documented where it is enforced:
   consulted since the latest ``env``; nothing but ``abort`` when perception could not observe
   the workspace (view blocked, no floor); ``done`` only when the simulator confirmed the goal
   reached (and then only ``done``); ``abort`` only after a failed plan, or when perception
-  reports the scene unsafe; ``observe`` (move the arm out of the camera's way to a viewpoint the
+  reports the scene unsafe -- but not while a ``start_in_collision`` refusal awaits its retry
+  (one re-perception and one plan at the margin floor; the rules policy's recovery), ``observe`` (move the arm out of the camera's way to a viewpoint the
   framework picks, a full TPEM plan + execution, then re-perceive; :mod:`robonav.agent.observe`)
   only on a scene perceived after the last plan, when the latest plan was refused
   ``goal_in_collision`` / ``no_plan`` with unknown (unseen) space near the goal or the way to it, no
@@ -68,6 +71,11 @@ ACTIONS = ("env", "mem", "plan", "observe", "wait", "done", "abort")
 Action = Literal["env", "mem", "plan", "observe", "wait", "done", "abort"]
 #: Longest reasoning text kept from a reply.
 REASONING_MAX_CHARS = 500
+#: Longest reply the guardrails read (a decision is one JSON object of a few hundred characters).
+REPLY_MAX_CHARS = 20_000
+#: Longest part of a raw reply / an error text the run record keeps (the rest is counted, not stored).
+RAW_MAX_CHARS = 2_000
+ERROR_MAX_CHARS = 300
 
 
 class Proposal(BaseModel):
@@ -149,6 +157,7 @@ class GuardContext:
     observe_useful: bool = False       # latest plan refused with unknown space near, no observe tried since
     waits_left: int = 0                # wait actions left in this episode's budget
     wait_useful: bool = False          # latest plan stopped / refused while a moving obstacle is tracked
+    recovery_pending: bool = False     # latest plan refused start_in_collision, not yet retried after a new view
 
     @property
     def margin_floor_m(self) -> float:
@@ -171,7 +180,7 @@ def allowed_actions(ctx: GuardContext) -> tuple[str, ...]:
         out.append("observe")
     if ctx.has_scene and ctx.wait_useful and ctx.waits_left > 0:
         out.append("wait")
-    if ctx.failed_plans > 0 or ctx.scene_unsafe or ctx.plans_left <= 0:
+    if (ctx.failed_plans > 0 or ctx.scene_unsafe or ctx.plans_left <= 0) and not (ctx.recovery_pending and ctx.plans_left > 0):
         out.append("abort")
     return tuple(out)
 
@@ -211,6 +220,10 @@ def _why_not(action: str, ctx: GuardContext) -> str:
             return "wait is refused: the wait budget of this episode is used up"
         return "wait is refused: only after a stopped or refused plan while a moving obstacle is tracked"
     if action == "abort":
+        if ctx.recovery_pending:
+            return ("abort is refused: the start was refused start_in_collision once; re-perceive (env) and "
+                    "plan again at the margin floor first (a perceived object overlapping the arm is a "
+                    "perception error a new view may correct)")
         return "abort is refused: no plan has failed and the scene is safe, keep trying"
     return f"{action} is not allowed now"
 
@@ -223,6 +236,9 @@ def parse_json_object(text: str | None) -> dict:
     if text is None or not str(text).strip():
         raise GuardrailError("empty reply: answer with one JSON object")
     s = str(text).strip()
+    if len(s) > REPLY_MAX_CHARS:
+        raise GuardrailError(f"reply of {len(s)} characters refused unread (at most {REPLY_MAX_CHARS}): "
+                             f"answer with one short JSON object")
     try:
         obj = json.loads(s)
     except json.JSONDecodeError:

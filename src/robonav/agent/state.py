@@ -89,15 +89,27 @@ class StepRecord:
     fallback_reason: str | None = None
     reasoning: str = ""
     notes: list = field(default_factory=list)
+    #: the LLM decided: what the rules policy would have proposed in the same state, and whether
+    #: the two agree (same action; for plan also the same planner, velocity and margin)
+    rules_would: dict | None = None
+    agrees_with_rules: bool | None = None
+    #: the LLM's reply was asked for while the previous tool (a perception of an unchanged world) ran
+    speculative: bool = False
 
     def to_json(self) -> dict:
-        return {
+        out = {
             "step": self.step, "tool": self.tool, "input": self.input, "output": self.output,
             "decided_by": self.decided_by, "backend": self.backend, "raw": self.raw,
             "attempts": self.attempts, "latency_s": round(self.latency_s, 6),
             "tool_time_s": round(self.tool_time_s, 6), "fallback_reason": self.fallback_reason,
             "reasoning": self.reasoning, "notes": self.notes,
         }
+        if self.rules_would is not None:
+            out["rules_would"] = self.rules_would
+            out["agrees_with_rules"] = self.agrees_with_rules
+        if self.speculative:
+            out["speculative"] = True
+        return out
 
 
 @dataclass
@@ -126,6 +138,12 @@ class AgentState:
     waited_at: int | None = None                      # len(attempts) at the latest wait step
     observed_at: int | None = None                    # len(attempts) at the latest observe step that moved the arm
     refusal_unknown: list = field(default_factory=list)  # unknown-space boxes the latest plan refusal named
+    outcomes_at_env: int = 0                          # len(outcomes) at the latest env step
+
+    @property
+    def moved_since_env(self) -> bool:
+        """The arm moved after the latest perception (so the world, as the camera sees it, may differ)."""
+        return any(o.moved for o in self.outcomes[self.outcomes_at_env:])
 
     @property
     def plan_outcomes(self) -> list:
@@ -136,6 +154,19 @@ class AgentState:
     def observed_since_failure(self) -> bool:
         """The arm moved to a viewpoint (and the scene was seen anew) after the latest plan."""
         return self.observed_at is not None and self.observed_at >= len(self.attempts)
+
+    def start_retried(self, floor_m: float) -> bool:
+        """The latest two plans were refused ``start_in_collision``, the latest at the margin
+        floor ``floor_m``: the re-perception in between did not free the start."""
+        last2 = self.attempts[-2:]
+        return (len(last2) == 2 and all(a.kind == "start_in_collision" for a in last2)
+                and last2[-1].safety_margin_m <= floor_m + 1e-9)
+
+    def start_recovery_pending(self, floor_m: float) -> bool:
+        """The latest plan was refused ``start_in_collision`` and its recovery (a new view, one
+        more plan at the floor) has not been tried yet: the agent may not abort now."""
+        last = self.attempts[-1] if self.attempts else None
+        return last is not None and last.kind == "start_in_collision" and not self.start_retried(floor_m)
 
     @property
     def failures(self) -> list[Attempt]:

@@ -6,22 +6,29 @@ trial ``i`` of scenario ``S`` uses goal ``i % 30`` of ``generate_scenario(S, see
 A *configuration* is an agent backend (``rules``, ``openai``, ``llamacpp``) or ``baseline``
 (the MoveIt-default-like pipeline of :mod:`robonav.bench.baseline`). Each finished trial is one
 run record (``robonav-result/1``) appended as a line of ``results.jsonl`` with the extra fields
-``scenario``, ``configuration``, ``trial``, ``scene_seed`` and ``goal_index``; a re-run with the
-same options skips the trials already there.
+``scenario``, ``configuration``, ``trial``, ``scene_seed``, ``goal_index`` and ``bench_options``
+(what else the result depends on: :func:`options_fingerprint`). A re-run with the same options
+skips the trials already there; a re-run into the same directory with other options (another
+``--seed``, ``--detector``, memory or model) is refused before anything runs, so a summary never
+mixes runs. An interrupted write leaves a torn last line: it is cut off before more records are
+appended (its trial runs again); unreadable lines are skipped.
+
+Trials run on an executor (:mod:`robonav.bench.executors`): spawned worker processes that die
+with the main process (the default), or Ray tasks on a local Ray or a cluster.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
-import multiprocessing
 import os
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from robonav.agent.runner import RunConfig, make_agent_backend, run_scene
 from robonav.bench.baseline import run_baseline
+from robonav.bench.executors import Executor, make_executor
 from robonav.errors import InputError
 from robonav.world.scenarios import N_GOALS, generate_scenario, scenario_names
 
@@ -75,19 +82,67 @@ def plan_trials(scenarios: Iterable[str], trials: int, configurations: Iterable[
 
 
 def load_results(path: Path) -> list[dict]:
-    """Records already in ``results.jsonl`` (a torn last line from an interrupted run is dropped)."""
+    """Records already in ``results.jsonl`` (unreadable lines, such as a torn last line from an
+    interrupted run, are dropped)."""
     if not path.exists():
         return []
     records = []
-    for line in path.read_text().splitlines():
+    for line in path.read_text(errors="replace").splitlines():
         line = line.strip()
         if not line:
             continue
         try:
-            records.append(json.loads(line))
+            rec = json.loads(line)
         except json.JSONDecodeError:
             continue
+        if isinstance(rec, dict):
+            records.append(rec)
     return records
+
+
+def repair_results(path: Path) -> int:
+    """Make ``results.jsonl`` end with a complete line before records are appended to it: a torn
+    last line (an interrupted write) is cut off; a complete record that lacks only its newline
+    gets it. Returns the number of bytes cut."""
+    if not path.exists():
+        return 0
+    with path.open("rb+") as f:
+        data = f.read()
+        if not data or data.endswith(b"\n"):
+            return 0
+        start = data.rfind(b"\n") + 1
+        try:
+            json.loads(data[start:])
+            f.write(b"\n")
+            return 0
+        except ValueError:
+            f.truncate(start)
+            return len(data) - start
+
+
+def options_fingerprint(options: "BenchOptions") -> dict:
+    """The options a trial's result depends on besides its key, as stored in each record
+    (the LLM endpoint as a hash: a URL may carry credentials)."""
+    d = asdict(options)
+    url = d.pop("llm_base_url")
+    d["llm_endpoint_sha256"] = hashlib.sha256(url.encode()).hexdigest()[:16] if url else None
+    return d
+
+
+def check_resume(records: list[dict], options: "BenchOptions", path: Path) -> None:
+    """Refuse to add trials to ``path`` when its records were run with other options."""
+    want = options_fingerprint(options)
+    for r in records:
+        got = r.get("bench_options")
+        if got == want:
+            continue
+        if not isinstance(got, dict):
+            why = "were written without their options (an earlier version)"
+        else:
+            diff = [f"{k} {got.get(k)!r} (now {v!r})" for k, v in want.items() if got.get(k) != v]
+            why = "were run with " + ", ".join(diff)
+        raise InputError(f"--out {path.parent}: the trials already in {path.name} {why}; use another --out "
+                         f"directory, or the same options to resume")
 
 
 def record_key(r: dict) -> tuple[str, str, int]:
@@ -122,49 +177,63 @@ def run_trial(trial: Trial, options: BenchOptions) -> dict:
             _BACKENDS[trial.configuration] = make_agent_backend(cfg)
         record, _ = run_scene(scene, goal, cfg, scenario=trial.scenario, backend=_BACKENDS[trial.configuration])
     record.update(scenario=trial.scenario, configuration=trial.configuration, trial=trial.trial,
-                  scene_seed=trial.scene_seed, goal_index=trial.goal_index)
+                  scene_seed=trial.scene_seed, goal_index=trial.goal_index,
+                  bench_options=options_fingerprint(options))
     return record
 
 
-def _worker_init() -> None:
-    # one BLAS / OpenMP thread per worker process: the pool is the parallelism
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
-
-
 # ---------------------------------------------------------------------------- driver
-def run_bench(trials: list[Trial], options: BenchOptions, out: Path, workers: int,
-              on_result: Callable[[Trial, dict], None] = lambda t, r: None) -> list[dict]:
-    """Run the trials not yet in ``out/results.jsonl``; return all records of these trials."""
+FAILURES_FILE = "failures.jsonl"
+
+
+def run_bench(trials: list[Trial], options: BenchOptions, out: Path, workers: int | None = None,
+              on_result: Callable[[Trial, dict], None] = lambda t, r: None,
+              executor: Executor | None = None,
+              trial_fn: Callable[[Trial, BenchOptions], dict] = run_trial) -> list[dict]:
+    """Run the trials not yet in ``out/results.jsonl`` on ``executor`` (default: ``workers``
+    spawned processes, inline for 1) with ``trial_fn`` (a module-level function: workers import it)
+    and return all records of these trials. Each record is
+    appended as it arrives (``bench_attempts`` when a retry was needed); a trial that failed every
+    attempt is appended to ``out/failures.jsonl`` instead (with its error) and runs again on resume."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / RESULTS_FILE
-    done = {record_key(r): r for r in load_results(path)}
+    repair_results(path)
+    existing = load_results(path)
+    check_resume(existing, options, path)
+    done = {record_key(r): r for r in existing}
     todo = [t for t in trials if t.key not in done]
-    with path.open("a") as f:
-        def keep(t: Trial, rec: dict) -> None:
-            f.write(json.dumps(rec) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-            done[t.key] = rec
-            on_result(t, rec)
-
-        if workers <= 1:
-            for t in todo:
-                keep(t, run_trial(t, options))
-        else:
-            # spawned, not forked: a fork of a process with threads (renderers, ChromaDB, llama.cpp)
-            # can inherit a held lock and hang
-            ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, mp_context=ctx) as pool:
-                futures = {pool.submit(run_trial, t, options): t for t in todo}
-                for fut in as_completed(futures):
-                    keep(futures[fut], fut.result())
+    own = executor is None
+    executor = executor or make_executor("process", workers)
+    index = {t.key: i for i, t in enumerate(todo)}
+    try:
+        with path.open("a") as f, (out / FAILURES_FILE).open("a") as ff:
+            for t, rec, error in executor.map(trial_fn, todo, (options,)):
+                attempts = executor.attempts.get(index[t.key], 1)
+                if error is not None:
+                    ff.write(json.dumps({**asdict(t), "error": error, "attempts": attempts,
+                                         "executor": executor.name}) + "\n")
+                    ff.flush()
+                    on_result(t, {"success": False, "failure": {"kind": "bench_error", "detail": error}})
+                    continue
+                if attempts > 1:
+                    rec["bench_attempts"] = attempts
+                f.write(json.dumps(rec) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+                done[t.key] = rec
+                on_result(t, rec)
+    finally:
+        if own:
+            executor.close()
+    if not (out / FAILURES_FILE).stat().st_size:
+        (out / FAILURES_FILE).unlink()
     return [done[t.key] for t in trials if t.key in done]
 
 
-def bench_meta(options: BenchOptions, scenarios, trials: int, configurations, workers: int) -> dict:
+def bench_meta(options: BenchOptions, scenarios, trials: int, configurations, workers: int,
+               executor: str = "process") -> dict:
     import platform
 
     return {"scenarios": list(scenarios), "trials_per_scenario": trials, "configurations": list(configurations),
-            "workers": workers, "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+            "workers": workers, "executor": executor, "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
             **{k: v for k, v in asdict(options).items() if k != "llm_base_url"}}

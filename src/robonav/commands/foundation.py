@@ -22,11 +22,12 @@ def register(app: typer.Typer) -> None:
 
     @app.command("fk")
     def fk(
-        q: Annotated[list[float], typer.Option("--q", help="7 joint angles [rad], Kinova order/signs")],
+        q: Annotated[tuple[float, float, float, float, float, float, float],
+                     typer.Option("--q", help="7 joint angles Q1 ... Q7 [rad] after one --q, Kinova order/signs")],
     ) -> None:
         """Forward kinematics: print the TCP position [m] and orientation (wxyz) as JSON."""
-        if len(q) != 7 or not all(math.isfinite(v) for v in q):
-            raise InputError(f"--q: expected 7 finite joint angles [rad], got {len(q)} values")
+        if not all(math.isfinite(v) for v in q):
+            raise InputError(f"--q: expected 7 finite joint angles [rad], got {list(q)}")
         from robonav.robot.kinematics import Kinematics
 
         kin = Kinematics()
@@ -41,16 +42,20 @@ def register(app: typer.Typer) -> None:
 
     @app.command("ik")
     def ik(
-        goal: Annotated[list[float], typer.Option("--goal", help="TCP position X Y Z [m], base frame")],
-        quat: Annotated[list[float] | None, typer.Option("--quat", help="orientation W X Y Z (default: grasp orientation)")] = None,
+        goal: Annotated[tuple[float, float, float], typer.Option("--goal", help="TCP position X Y Z [m], base frame")],
+        quat: Annotated[tuple[float, float, float, float] | None,
+                        typer.Option("--quat", help="orientation W X Y Z (default: grasp orientation)")] = None,
         seeds: Annotated[int, typer.Option(min=1, max=64, help="IK restarts")] = 8,
         seed: int = 0,
     ) -> None:
         """Inverse kinematics: print the joint solutions (nearest to home first) as JSON."""
-        if len(goal) != 3 or not all(math.isfinite(v) for v in goal):
-            raise InputError(f"--goal: expected 3 finite numbers X Y Z [m], got {goal}")
-        if quat is not None and (len(quat) != 4 or not all(math.isfinite(v) for v in quat) or np.linalg.norm(quat) < 1e-9):
-            raise InputError(f"--quat: expected 4 finite numbers W X Y Z with nonzero norm, got {quat}")
+        if not all(math.isfinite(v) for v in goal):
+            raise InputError(f"--goal: expected 3 finite numbers X Y Z [m], got {list(goal)}")
+        if quat is not None:
+            norm = math.hypot(*quat)   # no overflow for huge components
+            if not (all(math.isfinite(v) for v in quat) and 1e-9 < norm < math.inf):
+                raise InputError(f"--quat: expected 4 finite numbers W X Y Z with a nonzero norm, got {list(quat)}")
+            quat = tuple(v / norm for v in quat)
         from robonav.robot.kinematics import Kinematics
 
         res = Kinematics().ik(np.array(goal), quat_wxyz=quat, n_seeds=seeds, rng=np.random.default_rng(seed))
@@ -67,6 +72,7 @@ def register(app: typer.Typer) -> None:
         """Validate a scene file; list its objects (inside/outside the workspace) and goal reachability."""
         from rich.console import Console
         from rich.table import Table
+        from rich.text import Text
 
         from robonav.robot.kinematics import Kinematics
         from robonav.world.scene import load_scene
@@ -74,12 +80,13 @@ def register(app: typer.Typer) -> None:
 
         scene = load_scene(scene_file)
         console = Console()
-        table = Table(title=f"scene '{scene.name}': {len(scene.objects)} objects")
+        # text from the file is shown as text: never as rich markup ("[/]", "[link=...]")
+        table = Table(title=Text(f"scene '{scene.name}': {len(scene.objects)} objects"))
         for col in ("id", "label", "shape", "support point [m]", "workspace", "moving"):
             table.add_column(col)
         for o in scene.objects:
             inside = footprint_in_workspace(o.position, o.footprint_radius, o.position[2])
-            table.add_row(o.id, o.label, o.shape, "(" + ", ".join(f"{v:.3f}" for v in o.position) + ")",
+            table.add_row(Text(o.id), Text(o.label), o.shape, "(" + ", ".join(f"{v:.3f}" for v in o.position) + ")",
                           "inside" if inside else "outside", "yes" if o.moving else "")
         console.print(table)
         kin = Kinematics()

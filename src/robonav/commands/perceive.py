@@ -21,22 +21,32 @@ def register(app: typer.Typer) -> None:
         detector: Annotated[str, typer.Option("--detector", help="geometric (default) | oracle (ablation)")] = "geometric",
         noise: Annotated[bool, typer.Option("--noise/--no-noise", help="depth sensor noise (on by default)")] = True,
         goal_index: Annotated[int | None, typer.Option("--goal-index", help="goal of the scene (default 0)")] = None,
-        goal: Annotated[list[float] | None, typer.Option("--goal", help="goal X Y Z [m] instead of --goal-index")] = None,
+        goal: Annotated[tuple[float, float, float] | None, typer.Option("--goal", help="goal X Y Z [m] instead of --goal-index")] = None,
     ) -> None:
         """Perceive a scene from the fixed RGB-D camera; write scene_report.json, rgb/depth/masks/overlay.png."""
-        from robonav.commands.common import goal_from_options, scene_from_options
+        from robonav.commands.common import (
+            check_goal_options,
+            check_out_dir,
+            check_scene_options,
+            goal_from_options,
+            prepare_out_dir,
+            scene_from_options,
+        )
         from robonav.perception import DETECTORS
 
         if seed < 0:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
         if detector not in DETECTORS:
             raise InputError(f"--detector: unknown detector {detector!r} (valid: {', '.join(DETECTORS)})")
+        files = ("scene_report.json", "rgb.png", "depth.png", "masks.png", "overlay.png")
+        check_scene_options(scene, scenario)
+        check_goal_options(goal_index, list(goal) if goal is not None else None)
+        check_out_dir(out, files)
         sc = scene_from_options(scene, scenario, seed)
         g = None
         if sc.goals or goal is not None or goal_index is not None:
-            g = goal_from_options(sc, goal_index, goal)
-        if out.exists() and not out.is_dir():
-            raise InputError(f"--out: {out} exists and is not a directory")
+            g = goal_from_options(sc, goal_index, list(goal) if goal is not None else None)
+        prepare_out_dir(out, files)
 
         from robonav.perception import perceive_world
         from robonav.perception.pictures import write_pictures
@@ -78,8 +88,10 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
         if detector not in DETECTORS:
             raise InputError(f"--detector: unknown detector {detector!r} (valid: {', '.join(DETECTORS)})")
-        if out is not None and out.exists() and not out.is_dir():
-            raise InputError(f"--out: {out} exists and is not a directory")
+        if out is not None:
+            from robonav.commands.common import prepare_out_dir
+
+            prepare_out_dir(out, ("eval.json", "rows.jsonl"))
         from robonav.bench.perception_eval import print_summary, run_benchmark, write_results
 
         result = run_benchmark(names, scenes, detector=detector, noise=noise, first_seed=seed, progress=True)

@@ -32,6 +32,7 @@ def register(app: typer.Typer) -> None:
         llm_api_key: Annotated[str | None, typer.Option("--llm-api-key", help="API key (prefer $OPENAI_API_KEY: command lines are visible to other users)", show_default=False)] = None,
         llm_timeout: Annotated[float, typer.Option("--llm-timeout", help="seconds per decision step for the LLM (retry included)")] = 30.0,
         llm_json_mode: Annotated[str | None, typer.Option("--llm-json-mode", help="openai: object (response_format json_object, default) | schema (+ the step's JSON schema, llama.cpp-python servers) | off")] = None,
+        llm_prompt: Annotated[str | None, typer.Option("--llm-prompt", help="the decision prompt: compact (small local models; the llamacpp default) | full (the paper's, the openai default)")] = None,
         on_llm_failure: Annotated[str, typer.Option("--on-llm-failure", help="rules: the rules policy takes the step; abort: refuse safely (failure llm_unavailable)")] = "rules",
         scene_analysis: Annotated[bool, typer.Option("--scene-analysis/--no-scene-analysis", help="LLM backends: also ask the paper's Scene Analysis Prompt after each perception (advisory, recorded)")] = False,
         max_steps: Annotated[int, typer.Option("--max-steps", help="decision step budget")] = 20,
@@ -45,25 +46,39 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Plan and execute one goal of a scene with the decision agent; write DIR/result.json."""
         from robonav.agent.runner import RunConfig, run_scene, validate_config
-        from robonav.commands.common import goal_from_options, scene_from_options
+        from robonav.commands.common import (
+            check_goal_options,
+            check_out_dir,
+            check_scene_options,
+            goal_from_options,
+            prepare_out_dir,
+            scene_from_options,
+        )
         from robonav.errors import InputError
-        from robonav.record.files import write_run_outputs
+        from robonav.record.files import RUN_FILES, write_run_outputs
+        from robonav.robot.model import load_robot
+        from robonav.text import printable
 
         if seed < 0:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
-        scn = scene_from_options(scene_file, scenario, seed if scenario_seed is None else scenario_seed)
-        g = goal_from_options(scn, goal_index, list(goal) if goal is not None else None)
         cfg = RunConfig(agent=agent.strip().lower(), seed=seed, detector=detector, noise=not no_noise, memory=memory,
                         memory_write=not memory_readonly, kappa_threshold=kappa_threshold, llm_base_url=llm_base_url,
-                        llm_api_key=llm_api_key, llm_model=llm_model, llm_timeout_s=llm_timeout, llm_json_mode=llm_json_mode,
+                        llm_api_key=llm_api_key, llm_model=llm_model, llm_timeout_s=llm_timeout, llm_json_mode=llm_json_mode, llm_prompt=llm_prompt,
                         on_llm_failure=on_llm_failure, scene_analysis=scene_analysis, max_steps=max_steps,
                         max_plans=max_plans, velocity_scale_override=velocity,
                         unknown_space=unknown_space, tracker=tracker.strip().lower())
-        validate_config(cfg)
+        validate_config(cfg)   # the options first: a generated scenario takes seconds
+        check_scene_options(scene_file, scenario)
+        check_goal_options(goal_index, list(goal) if goal is not None else None)
+        check_out_dir(out, RUN_FILES)
+        scn = scene_from_options(scene_file, scenario, seed if scenario_seed is None else scenario_seed)
+        g = goal_from_options(scn, goal_index, list(goal) if goal is not None else None)
+        scn.start_q(load_robot())   # a start beyond the joint limits is bad input, refused now
+        prepare_out_dir(out, RUN_FILES)   # before anything moves: a bad --out is refused, not found out afterwards
 
-        def log(msg: str) -> None:
+        def log(msg: str) -> None:   # messages quote server errors and LLM text: printable only
             if not quiet or msg.startswith("warning"):
-                typer.echo(msg, err=True)
+                typer.echo(printable(msg, 2000), err=True)
 
         record, ep = run_scene(scn, g, cfg, scenario=scenario.upper() if scenario else None, log=log)
         paths = write_run_outputs(out, scn, record, ep.state.report)
@@ -79,7 +94,7 @@ def register(app: typer.Typer) -> None:
                        f"-> {paths['result']}")
             raise typer.Exit(0)
         f = record.get("failure") or {}
-        typer.echo(f"refused/failed: {f.get('kind')}: {f.get('message')}{mem_note} -> {paths['result']}",
+        typer.echo(printable(f"refused/failed: {f.get('kind')}: {f.get('message')}{mem_note} -> {paths['result']}", 4000),
                    err=False)
         sys.stdout.flush()
         raise typer.Exit(1)

@@ -1,9 +1,15 @@
 """Safety inflation sigma_i of each obstacle (the paper's g_i' = g_i (+) B(sigma_i), sigma_i = f(g_i, lambda_i)).
 
-    sigma_i = max(d_safe, limits.margin_floor_m) + lambda_i
+    sigma_i = max(d_safe, limits.margin_floor_m) + lambda_i       (objects, measured occupied space)
+    sigma_i = limits.margin_floor_m + lambda_i                    (unknown space)
     lambda_i = min(uncertainty_gain * uncertainty_m_i, limits.max_uncertainty_term_m)   (perception)
              + zone_extra_m[zone_i]                          (critical zone: close to goal / tool path)
              + speed_i * moving_horizon_s                    (moving obstacle: ISO/TS 15066 separation)
+
+Unknown space (``Primitive.kind == "unknown"``: cells of the volumetric belief no ray has reached)
+is already a conservative region -- whatever may stand there lies inside it -- so it is kept at the
+margin floor, not at the agent's d_safe, which widens the berth around perceived objects (whose
+geometry is uncertain). It has no perception-uncertainty term of its own (``uncertainty_m`` 0).
 
 For a *tracked* moving obstacle (``Primitive.track_std_m`` set, by
 :mod:`robonav.execution.perception_tracker` or the oracle ablation) the last term is instead the
@@ -86,7 +92,8 @@ class SafetyMargins:
             moving = float(prim.speed) * self.moving_horizon_s
         else:
             moving = 0.5 * float(prim.speed) * self.moving_horizon_s + self.track_sigma_k * float(prim.track_std_m)
-        terms = {"d_safe": self.base_m, "uncertainty": unc, "zone": zone, "moving": moving}
+        base = self.limits.margin_floor_m if prim.kind == "unknown" else self.base_m
+        terms = {"d_safe": base, "uncertainty": unc, "zone": zone, "moving": moving}
         terms["sigma"] = sum(terms.values())
         return terms
 

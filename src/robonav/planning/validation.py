@@ -26,7 +26,10 @@ obstacles along their predicted (constant-velocity) paths, adding their speed to
 
 from __future__ import annotations
 
+from collections import deque
+from contextlib import contextmanager
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Callable, Sequence
 
 import numpy as np
@@ -41,6 +44,9 @@ MIN_ADVANCE_M = 1e-4
 PLANNING_MIN_ADVANCE_M = 2e-3
 #: CA gives up on a single motion after this many states (it then rejects it).
 MAX_STATES_PER_MOTION = 20000
+#: Near a segment end the uncertified threshold shrinks to this fraction of the travel left to the
+#: end (see :func:`check_segment`), never below ``MIN_ADVANCE_M``.
+APPROACH_FRACTION = 0.1
 
 
 @dataclass(frozen=True)
@@ -111,9 +117,34 @@ class _Tally:
             reason="" if ok else (reason or self.reason or "uncertified"))
 
 
+class CertifiedSegments:
+    """Segments :func:`check_segment` certified while recording on a scene, with the smallest slack
+    and obstacle clearance seen at their checked states: :func:`validate_path` does not certify
+    them again (same scene, nothing moved: the log is dropped when the scene changes).
+
+    Keys are the exact bytes of both end configurations, so only the very segment that was
+    certified is skipped."""
+
+    def __init__(self):
+        self.segments: dict[tuple[bytes, bytes], tuple[float, float]] = {}
+
+    @contextmanager
+    def recording(self, scene: PlanningScene):
+        prev = scene.certified_log
+        scene.certified_log = self.segments
+        try:
+            yield self
+        finally:
+            scene.certified_log = prev
+
+    def get(self, qa: np.ndarray, qb: np.ndarray) -> tuple[float, float] | None:
+        return self.segments.get((qa.tobytes(), qb.tobytes()))
+
+
 def _step(r, rates: list, rmax: float, la: float) -> tuple[float, float]:
-    """(min slack, certified parameter step) for one evaluation under per-code ``rates``."""
-    ds = la / rmax
+    """(min slack, certified parameter step) for one evaluation under per-code ``rates``
+    (a zero-length segment, ``rmax`` = 0: the whole parameter range)."""
+    ds = la / rmax if rmax > 0.0 else float("inf")
     if r is None:
         return la, ds
     ms = la
@@ -128,60 +159,228 @@ def _step(r, rates: list, rmax: float, la: float) -> tuple[float, float]:
     return ms, ds
 
 
+class _Segment:
+    """A straight joint segment qa -> qb under CA: per-pair travel rates [m per unit parameter]
+    and the evaluation of states on it (``radius``: the parameter half-width a state certifies)."""
+
+    __slots__ = ("scene", "qa", "qb", "dq", "rates", "rmax", "la", "ev", "tally")
+
+    def __init__(self, scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _Tally | None, extra_rate: float = 0.0):
+        self.scene, self.qa, self.qb, self.tally = scene, qa, qb, tally
+        self.dq = qb - qa
+        rates_v = scene.levers.rates(np.abs(self.dq)) + extra_rate
+        self.rmax = float(rates_v.max())
+        self.rates = rates_v.tolist()
+        self.la = scene.lookahead_m
+        self.ev = partial(scene.certificate, fail_fast=True)     # a violation rejects the segment anyway
+
+    def radius(self, r, q) -> float | None:
+        """Certified half-width around a state with evaluation ``r`` (None: it violates a requirement)."""
+        if self.tally is not None:
+            self.tally.take(self.scene, r, q)
+        ms, ds = _step(r, self.rates, self.rmax, self.la)
+        return None if ms < 0.0 else ds
+
+    def at(self, s: float) -> np.ndarray:
+        return self.qa + s * self.dq
+
+    def cover(self, gaps: deque, min_adv: float, n0: int = 0, provisional_half: float = 0.0,
+              certified: list | None = None) -> bool:
+        """Evaluate the middle of each parameter gap until all are covered (coarse to fine).
+
+        Certify mode (``provisional_half`` = 0): False on a violation or an uncertified state (see
+        :func:`check_segment`). Scan mode (``provisional_half`` > 0): a state covers at least
+        ``provisional_half`` on each side, small certificates are not refused, and the certified
+        intervals ``(s - ds, s + ds)`` are appended to ``certified``; False only on a violation."""
+        rmax = self.rmax
+        tally = self.tally
+        n = n0
+        while gaps:
+            lo, hi = gaps.popleft()
+            s = 0.5 * (lo + hi)
+            q = self.at(s)
+            ds = self.radius(self.ev(q), q)
+            if ds is None:
+                return False
+            n += 1
+            if provisional_half > 0.0:
+                certified.append((s - ds, s + ds))
+                ds = max(ds, provisional_half)
+            else:
+                travel = ds * rmax
+                if travel < min_adv:
+                    to_end = min(s, 1.0 - s) * rmax
+                    if travel < max(MIN_ADVANCE_M, APPROACH_FRACTION * to_end) or to_end * APPROACH_FRACTION >= min_adv:
+                        if tally is not None and not tally.reason:
+                            tally.reason, tally.bad_q = "uncertified", q
+                        return False
+            if n > MAX_STATES_PER_MOTION:
+                if tally is not None and not tally.reason:
+                    tally.reason, tally.bad_q = "uncertified", q
+                return False
+            if lo < s - ds:
+                gaps.append((lo, s - ds))
+            if s + ds < hi:
+                gaps.append((s + ds, hi))
+        return True
+
+
+def _limits_ok(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _Tally | None) -> bool:
+    if scene.within_limits(qa) and scene.within_limits(qb):
+        return True
+    if tally is not None and not tally.reason:
+        tally.reason = "limits"
+        tally.bad_q = qa if not scene.within_limits(qa) else qb
+    return False
+
+
 def check_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, tally: _Tally | None = None,
                   speed_bound_mps: float = 0.0, duration_s: float = 0.0) -> bool:
     """True iff the straight joint segment qa -> qb is valid at every point (CA, see module doc).
 
     ``speed_bound_mps`` * ``duration_s``: extra travel of the obstacles during the segment (for
     timed checks against moving obstacles); 0 for geometric paths.
+
+    Order (coarse to fine): the end state, the start state, then the middle of the largest part
+    of the segment not yet certified, and so on; every evaluated state certifies the parameter
+    interval ``[s - ds, s + ds]`` on *both* sides of it (the travel bound does not depend on the
+    direction). A blocked segment is usually rejected after a few states, and a state's certificate
+    is used twice as far as by a one-directional sweep.
+
+    Rejection as uncertified (see ``MIN_ADVANCE_M``): a state whose certified travel is below the
+    scene's ``min_advance_m``, except closer to a segment end than ``min_advance_m /
+    APPROACH_FRACTION`` of travel, where the threshold is ``APPROACH_FRACTION`` times the travel
+    left to the end (never below ``MIN_ADVANCE_M``): a motion into (or out of) a configuration with
+    little slack, such as a tight goal, is certified by states that close in on it geometrically.
     """
     qa = np.asarray(qa, dtype=float)
     qb = np.asarray(qb, dtype=float)
-    if not (scene.within_limits(qa) and scene.within_limits(qb)):
-        if tally is not None and not tally.reason:
-            tally.reason = "limits"
-            tally.bad_q = qa if not scene.within_limits(qa) else qb
+    if not _limits_ok(scene, qa, qb, tally):
         return False
-    dq = qb - qa
-    min_adv = scene.min_advance_m
-    rates_v = scene.levers.rates(np.abs(dq)) + speed_bound_mps * duration_s
-    rmax = float(rates_v.max())
-    la = scene.lookahead_m
-    ev = scene.evaluate
-    if rmax <= 0.0:
-        r = ev(qa)
-        ms = tally.take(scene, r, qa) if tally is not None else (la if r is None else min(r[0]))
-        return ms >= 0.0
-    rates = rates_v.tolist()
-    # end state first (cheap rejection), and the interval it certifies
-    r = ev(qb)
-    if tally is not None:
-        tally.take(scene, r, qb)
-    ms, ds = _step(r, rates, rmax, la)
-    if ms < 0.0:
+    log = scene.certified_log if speed_bound_mps * duration_s == 0.0 else None
+    if log is not None and tally is None:
+        tally = _Tally()          # the log keeps the smallest slack / clearance of what it certifies
+    if speed_bound_mps * duration_s == 0.0:
+        # cheap yes/no probes inside the segment first: most rejected segments fail at one of them
+        dq = qb - qa
+        for frac in SEGMENT_PROBES:
+            q = qa + frac * dq
+            if scene.quick_violation(q):
+                if tally is not None:
+                    tally.take(scene, scene.certificate(q, True), q)      # what it violates, for the report
+                return False
+    seg = _Segment(scene, qa, qb, tally, speed_bound_mps * duration_s)
+    if seg.rmax <= 0.0:
+        return seg.radius(seg.ev(qa), qa) is not None
+    db = seg.radius(seg.ev(qb), qb)
+    if db is None:
         return False
-    s_end = 1.0 - ds
-    s = 0.0
-    n = 0
-    while s < s_end:
-        q = qa + s * dq
-        r = ev(q)
-        if tally is not None:
-            tally.take(scene, r, q)
-        ms, ds = _step(r, rates, rmax, la)
-        if ms < 0.0:
-            return False
-        if ds * rmax < min_adv:
-            if tally is not None and not tally.reason:
-                tally.reason, tally.bad_q = "uncertified", q
-            return False
-        s += ds
-        n += 1
-        if n > MAX_STATES_PER_MOTION:
-            if tally is not None and not tally.reason:
-                tally.reason, tally.bad_q = "uncertified", q
-            return False
+    da = seg.radius(seg.ev(qa), qa)
+    if da is None:
+        return False
+    gaps = deque([(da, 1.0 - db)] if da < 1.0 - db else [])
+    if not seg.cover(gaps, scene.min_advance_m, n0=2):
+        return False
+    _log(log, qa, qb, tally, seg.la)
     return True
+
+
+#: Parameters probed yes/no (:meth:`PlanningScene.quick_violation`) before a scan's certificates.
+QUICK_PROBES = (1.0, 0.5, 0.25, 0.125)
+#: ... and before :func:`check_segment`'s (a segment between two known-valid configurations).
+SEGMENT_PROBES = (0.5, 0.25, 0.75)
+
+
+@dataclass
+class Scan:
+    """What :func:`scan_segment` found: ``ok`` (no sampled state violates a requirement),
+    ``gaps`` (parameter intervals of the segment no certificate covers), ``cert_b`` (the end
+    state's evaluation), the smallest slack / obstacle clearance at the sampled states [m]."""
+
+    ok: bool
+    gaps: list
+    cert_b: object = None
+    min_slack_m: float = float("inf")
+    min_clearance_m: float = float("inf")
+
+
+def scan_segment(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, scan_travel_m: float,
+                 cert_a=None, cert_b=None) -> Scan:
+    """Lazy check of qa -> qb: states no farther apart than ``scan_travel_m`` of travel (any robot
+    point, the CA bound), coarse to fine, each also certifying what its exact slacks allow; where
+    certificates cover the segment it is certified, the rest is returned as ``gaps`` for
+    :func:`certify_gaps`. ``cert_a`` / ``cert_b``: the end states' evaluations when known.
+
+    A scan proves nothing about the gaps: a planner may use it to search, and must certify the
+    gaps of the motions it returns (``certify_gaps``) before anything relies on them."""
+    qa = np.asarray(qa, dtype=float)
+    qb = np.asarray(qb, dtype=float)
+    tally = _Tally()
+    if not _limits_ok(scene, qa, qb, tally):
+        return Scan(False, [])
+    # cheap yes/no probes first, where a blocked edge out of a tree node usually fails: its end,
+    # then halfway, a quarter and an eighth of the way (measured on the hard suite: 80-99 % of
+    # blocked random edges fail at one of these)
+    dq = qb - qa
+    for frac in (QUICK_PROBES if cert_b is None else QUICK_PROBES[1:]):
+        if scene.quick_violation(qb if frac == 1.0 else qa + frac * dq):
+            return Scan(False, [])
+    if cert_b is None:
+        cert_b = scene.certificate(qb, True)
+    seg = _Segment(scene, qa, qb, tally)
+    db = seg.radius(cert_b, qb)
+    if db is None:
+        return Scan(False, [], cert_b)
+    if seg.rmax <= 0.0:
+        return Scan(True, [], cert_b, tally.min_slack, tally.min_clear)
+    da = seg.radius(seg.ev(qa) if cert_a is None else cert_a, qa)
+    if da is None:
+        return Scan(False, [], cert_b)
+    half = 0.5 * scan_travel_m / seg.rmax
+    certified = [(-1.0, da), (1.0 - db, 2.0)]
+    gaps = deque([(max(da, half), 1.0 - max(db, half))] if max(da, half) < 1.0 - max(db, half) else [])
+    if not seg.cover(gaps, 0.0, n0=2, provisional_half=half, certified=certified):
+        return Scan(False, [], cert_b)
+    return Scan(True, _uncovered(certified), cert_b, tally.min_slack, tally.min_clear)
+
+
+def _uncovered(intervals: list) -> list:
+    """Parts of [0, 1] outside the union of ``intervals`` (lo, hi), in order."""
+    out, reach = [], 0.0
+    for lo, hi in sorted(intervals):
+        if lo > reach:
+            out.append((reach, min(lo, 1.0)))
+        reach = max(reach, hi)
+        if reach >= 1.0:
+            break
+    if reach < 1.0:
+        out.append((reach, 1.0))
+    return [(a, b) for a, b in out if b > a]
+
+
+def certify_gaps(scene: PlanningScene, qa: np.ndarray, qb: np.ndarray, gaps, tally: _Tally | None = None,
+                 known: tuple[float, float] | None = None) -> bool:
+    """Certify the parameter ``gaps`` of qa -> qb that a :func:`scan_segment` left (CA, certify
+    mode, as :func:`check_segment`): True iff the whole segment is then certified. On success the
+    segment enters the scene's certified log (``known``: the scan's smallest slack / clearance)."""
+    qa = np.asarray(qa, dtype=float)
+    qb = np.asarray(qb, dtype=float)
+    log = scene.certified_log
+    if tally is None:
+        tally = _Tally()
+    seg = _Segment(scene, qa, qb, tally)
+    if gaps and not seg.cover(deque(gaps), scene.min_advance_m):
+        return False
+    if known is not None:
+        tally.min_slack = min(tally.min_slack, known[0])
+        tally.min_clear = min(tally.min_clear, known[1])
+    _log(log, qa, qb, tally, seg.la)
+    return True
+
+
+def _log(log, qa, qb, tally, la) -> None:
+    if log is not None:
+        log[(qa.tobytes(), qb.tobytes())] = (min(tally.min_slack, la), min(tally.min_clear, la))
 
 
 def check_curve(scene: PlanningScene, fn: Callable[[float], np.ndarray], deriv_bound: np.ndarray,
@@ -203,7 +402,7 @@ def check_curve(scene: PlanningScene, fn: Callable[[float], np.ndarray], deriv_b
             if tally is not None and not tally.reason:
                 tally.reason, tally.bad_q = "limits", q
             return False
-        r = scene.evaluate(q)
+        r = scene.certificate(q)
         if tally is not None:
             tally.take(scene, r, q)
         if rmax <= 0.0:
@@ -224,8 +423,12 @@ def check_curve(scene: PlanningScene, fn: Callable[[float], np.ndarray], deriv_b
             return True
 
 
-def validate_path(scene: PlanningScene, path: Sequence[np.ndarray]) -> ValidationReport:
-    """Validate a piecewise-linear joint path (waypoints (N, 7) [rad]) with the CA guarantee."""
+def validate_path(scene: PlanningScene, path: Sequence[np.ndarray],
+                  certified: CertifiedSegments | None = None) -> ValidationReport:
+    """Validate a piecewise-linear joint path (waypoints (N, 7) [rad]) with the CA guarantee.
+
+    ``certified``: segments certified already in this scene (:class:`CertifiedSegments`), taken
+    as they are (their smallest slack / clearance enter the report)."""
     tally = _Tally()
     Q = [np.asarray(q, dtype=float) for q in path]
     if len(Q) == 0:
@@ -234,6 +437,11 @@ def validate_path(scene: PlanningScene, path: Sequence[np.ndarray]) -> Validatio
         ok = check_segment(scene, Q[0], Q[0], tally)
         return tally.report(ok, scene, 0, Q[0])
     for i in range(len(Q) - 1):
+        known = certified.get(Q[i], Q[i + 1]) if certified is not None else None
+        if known is not None:
+            tally.min_slack = min(tally.min_slack, known[0])
+            tally.min_clear = min(tally.min_clear, known[1])
+            continue
         if not check_segment(scene, Q[i], Q[i + 1], tally):
             return tally.report(False, scene, i, Q[i])
     return tally.report(True, scene)
@@ -282,7 +490,7 @@ def check_samples(scene: PlanningScene, Q: np.ndarray, t: np.ndarray | None = No
     if N - start == 1:
         if moving:
             scene.set_obstacle_positions(prediction.at(float(t[start])))
-        r = scene.evaluate(Qs[0])
+        r = scene.certificate(Qs[0])
         ms = tally.take(scene, r, Qs[0])
         return tally.report(ms >= 0.0, scene, start, Qs[0])
     absd = np.abs(np.diff(Qs, axis=0))                      # (M, 7)
@@ -299,7 +507,7 @@ def check_samples(scene: PlanningScene, Q: np.ndarray, t: np.ndarray | None = No
         while k < last:
             if moving:
                 scene.set_obstacle_positions(prediction.at(float(t[start + k])))
-            r = scene.evaluate(Qs[k])
+            r = scene.certificate(Qs[k])
             ms = tally.take(scene, r, Qs[k])
             if ms < 0.0:
                 return tally.report(False, scene, start + k, Qs[k])
@@ -327,7 +535,7 @@ def check_samples(scene: PlanningScene, Q: np.ndarray, t: np.ndarray | None = No
         # reached the last sample exactly: evaluate it
         if moving:
             scene.set_obstacle_positions(prediction.at(float(t[start + last])))
-        r = scene.evaluate(Qs[last])
+        r = scene.certificate(Qs[last])
         ms = tally.take(scene, r, Qs[last])
         return tally.report(ms >= 0.0, scene, start + last, Qs[last])
     finally:

@@ -18,12 +18,17 @@ from robonav.world.scene import BoxObject, CylinderObject, Scene, SphereObject
 
 Shape = Literal["box", "cylinder", "sphere"]
 Zone = Literal["inside", "outside", "critical"]
+#: What an obstacle is: a perceived (or true) ``object``; ``occupied`` space measured by the depth
+#: rays that no object explains; ``unknown`` space no ray has reached (perception's volumetric
+#: belief, :mod:`robonav.perception.belief`).
+Kind = Literal["object", "occupied", "unknown"]
 
 
 @dataclass(frozen=True)
 class Primitive:
     """One obstacle. ``dims``: box (sx, sy, sz) full extents; cylinder (radius, height);
-    sphere (radius,). All metres; ``yaw`` rad about z (boxes); ``velocity`` m/s; ``track_std_m``:
+    sphere (radius,). All metres; ``yaw`` rad about z (boxes); ``velocity`` m/s; ``kind``
+    (:data:`Kind`) says whether it is an object or a piece of the volumetric belief; ``track_std_m``:
     see the field."""
 
     id: str
@@ -37,6 +42,7 @@ class Primitive:
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     points: int = 0
     fit_residual_m: float = 0.0
+    kind: Kind = "object"
     #: set by a moving-obstacle tracker: ``position`` is then the centre of the obstacle's predicted
     #: sweep over the margins' horizon (estimate + velocity x horizon / 2) and this is the 1-sigma
     #: horizontal position uncertainty [m] at the horizon; None: not tracked (speed x horizon rule)

@@ -28,6 +28,9 @@ class Completion:
     latency_s: float
     error: str | None = None
     transport: bool = False
+    #: CPU time of the calling thread [s] (an in-process model computing in this thread: its time
+    #: on an idle core, whatever else loads the machine); None when not measured (remote models)
+    cpu_s: float | None = None
 
 
 @dataclass(frozen=True)
@@ -37,6 +40,10 @@ class DecisionSpace:
     allowed_actions: tuple[str, ...]
     planners: tuple[str, ...]
     limits: AgentLimits = DEFAULT_AGENT_LIMITS
+    #: the (planner, velocity scale, margin [m]) plans that already failed in this episode (each
+    #: rounded to 4 decimals, as ``Decision.params``): the guardrails refuse them, so a backend that
+    #: decodes field by field does not offer them
+    failed: frozenset = frozenset()
 
 
 class LLMBackend(ABC):
@@ -44,6 +51,9 @@ class LLMBackend(ABC):
 
     name: str = "llm"
     is_llm: bool = True
+    #: the Decision-Making Prompt's form (``robonav.agent.prompts.PROMPT_STYLES``): ``full`` for
+    #: hosted models, ``compact`` for small local ones
+    prompt_style: str = "full"
 
     @property
     def model(self) -> str | None:

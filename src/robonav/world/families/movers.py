@@ -25,7 +25,6 @@ import numpy as np
 
 from robonav.robot.model import load_robot
 from robonav.world import workspace as ws
-from robonav.world.families.family import Family
 from robonav.world.scene import Leg, Motion, Scene
 from robonav.world.scene_tools import ClearanceChecker, in_camera_view, make_object, sample_goals, swept_copies
 
@@ -183,5 +182,4 @@ def generate(seed: int, n_goals: int) -> Scene:
     return Scene(format="robonav-scene/1", name=f"movers_seed{seed}", start="home", goals=goals, objects=objects)
 
 
-FAMILY = Family(name=NAME, description="two movers that start mid-motion, reverse, stop in the way, approach the arm, "
-                "or walk through as a tall person", generate=generate, goal_clearance_m=GOAL_CLEARANCE_M)
+DESCRIPTION = "two movers that start mid-motion, reverse, stop in the way, approach the arm, or walk through as a tall person"
