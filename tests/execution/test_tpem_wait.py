@@ -11,17 +11,19 @@ from robonav.world.scene import BoxObject, Motion
 
 
 def crossing_scene(speed: float = 0.2):
-    """A tall box moving in -y at x = 0.9 m, already moving when TPEM plans: its inflation (speed x
-    1 s horizon) crosses the direct motion from home to GOAL_LEFT, then moves on past it."""
-    x, y0, y_end = 0.9, 0.55, -0.5
+    """A tall box moving in -y at x = 0.8 m, already moving when TPEM plans: its predicted sweep
+    (v x 1 s horizon, the oracle's estimate) crosses the direct motion from home to GOAL_LEFT, then
+    moves on past it."""
+    x, y0, y_end = 0.8, 0.55, -0.5
     box = BoxObject(id="crosser", label="cart", shape="box", position=(x, y0, 0.0), size=INTRUDER_SIZE,
                     motion=Motion(velocity=(0.0, -speed, 0.0), start_s=0.0, stop_s=round((y0 - y_end) / speed, 4)))
     return make_scene("crossing", [box], [GOAL_LEFT])
 
 
 def test_the_arm_waits_for_a_crossing_obstacle_instead_of_stopping():
+    # the obstacle moves from t = 0: only the oracle knows its velocity before execution starts
     sc = crossing_scene()
-    world, tpem = fresh(sc)
+    world, tpem = fresh(sc, tracker="oracle")
     out = tpem.plan_and_execute(truth_prims(sc, world), sc.goal(0), request("RRTConnect", 0.5, 0.02, seed=0))
     assert out.plan["predicted_conflict"] is True
     assert out.plan["wait_s"] is not None and 0 < out.plan["wait_s"] <= DEFAULT_LIMITS.max_wait_s

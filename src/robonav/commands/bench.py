@@ -38,6 +38,7 @@ def register(app: typer.Typer) -> None:
         executor: Annotated[str, typer.Option("--executor", help="where trials run: process (spawned workers here) | ray (a local Ray, or --ray-address)")] = "process",
         ray_address: Annotated[str | None, typer.Option("--ray-address", help="an existing Ray cluster (auto, HOST:6379, ray://HOST:10001)")] = None,
         detector: Annotated[str, typer.Option("--detector", help="perception detector: geometric | oracle")] = "geometric",
+        tracker: Annotated[str, typer.Option("--tracker", help="moving obstacles during execution: perception (default) | oracle (ablation)")] = "perception",
         llm_base_url: Annotated[str | None, typer.Option("--llm-base-url", help="OpenAI-compatible endpoint (default $OPENAI_BASE_URL)")] = None,
         llm_model: Annotated[str | None, typer.Option("--llm-model", help="model name or GGUF path")] = None,
         llm_timeout: Annotated[float, typer.Option("--llm-timeout", help="seconds per decision step")] = 30.0,
@@ -86,11 +87,15 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--executor {executor!r}: unknown executor (valid: {', '.join(EXECUTORS)})")
         if ray_address and executor != "ray":
             raise InputError("--ray-address needs --executor ray")
+        from robonav.execution.tracking import TRACKERS
+        tracker = tracker.strip().lower()
+        if tracker not in TRACKERS:
+            raise InputError(f"--tracker {tracker!r}: unknown tracker (valid: {', '.join(TRACKERS)})")
         prepare_out_dir(out, ("results.jsonl", "summary.json", "summary.md"))
         configs = list(dict.fromkeys(agents + ([BASELINE] if baseline else [])))
         plan = plan_trials(scen, trials, configs, seed)
         options = BenchOptions(seed=seed, memory=memory, detector=detector, llm_base_url=llm_base_url,
-                               llm_model=llm_model, llm_timeout_s=llm_timeout)
+                               llm_model=llm_model, llm_timeout_s=llm_timeout, tracker=tracker)
         check_resume(load_results(out / RESULTS_FILE), options, out / RESULTS_FILE)   # before anything runs
         runner = make_executor(executor, workers, ray_address)
         workers = runner.workers

@@ -24,7 +24,6 @@ from typing import Sequence
 import numpy as np
 
 from robonav.execution.executor import ExecutionResult, execute
-from robonav.execution.tracking import OracleObstacleTracker
 from robonav.failures import Failure, FailureKind, OutcomeStatus
 from robonav.limits import DEFAULT_LIMITS, Limits
 from robonav.planning.escape import Escape, find_escape
@@ -136,10 +135,10 @@ def retime(path: Sequence[np.ndarray], robot: RobotModel, velocity_scale: float,
         raise Refused(FailureKind.NO_PLAN, f"time parameterisation failed: {e}", stats) from None
 
 
-def prediction(scene: PlanningScene, tracker: OracleObstacleTracker, t0: float) -> ObstaclePrediction:
+def prediction(scene: PlanningScene, tracker, t0: float) -> ObstaclePrediction:
     """The tracked moving obstacles' constant-velocity prediction from time ``t0`` [s]."""
     idx = {o.id: i for i, o in enumerate(scene.obstacles)}
-    moving = [p for p in tracker.primitives if p.id in tracker.links]
+    moving = tracker.tracked()
     return ObstaclePrediction(t0_s=t0, positions0={idx[p.id]: np.asarray(p.position, dtype=float) for p in moving},
                               velocities={idx[p.id]: np.asarray(p.velocity, dtype=float) for p in moving})
 
@@ -153,7 +152,7 @@ class Certificate:
     prediction_ok: bool
 
 
-def certify(scene: PlanningScene, traj: TimedTrajectory, tracker: OracleObstacleTracker, t_exec: float,
+def certify(scene: PlanningScene, traj: TimedTrajectory, tracker, t_exec: float,
             stats: dict | None = None) -> Certificate:
     """Validate ``traj`` at every sample (and between them); refused ``no_plan`` if it fails."""
     rep = check_samples(scene, traj.q, traj.t)
@@ -166,7 +165,7 @@ def certify(scene: PlanningScene, traj: TimedTrajectory, tracker: OracleObstacle
     return Certificate(n_states=rep.n_states, prediction_ok=ok)
 
 
-def wait_for_passage(scene: PlanningScene, tracker: OracleObstacleTracker, traj: TimedTrajectory, q0: np.ndarray,
+def wait_for_passage(scene: PlanningScene, tracker, traj: TimedTrajectory, q0: np.ndarray,
                      t0: float, limits: Limits = DEFAULT_LIMITS) -> TimedTrajectory | None:
     """The shortest hold at ``q0`` (a multiple of ``WAIT_STEP_S``, at most ``limits.max_wait_s``)
     after which ``traj`` is certified under the moving obstacles' constant-velocity prediction,
@@ -186,11 +185,13 @@ def wait_for_passage(scene: PlanningScene, tracker: OracleObstacleTracker, traj:
 @dataclass(frozen=True)
 class Segment:
     """One piece of motion: ``traj``, checked (and monitored) with the obstacles relaxed as in
-    ``relax`` (an escape), then held for ``settle_s`` (None: the executor's default)."""
+    ``relax`` (an escape), then held for ``settle_s`` (None: the executor's default);
+    ``revalidate=False``: obstacle updates do not re-check it (a hold)."""
 
     traj: TimedTrajectory
     relax: dict | None = None
     settle_s: float | None = None
+    revalidate: bool = True
 
 
 @dataclass
@@ -227,7 +228,7 @@ class Motion:
         return float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
 
 
-def run_motion(world, segments: Sequence[Segment], scene: PlanningScene, tracker: OracleObstacleTracker | None, *,
+def run_motion(world, segments: Sequence[Segment], scene: PlanningScene, tracker, *,
                stop_threshold_m: float, monitor_period_steps: int) -> Motion:
     """Execute ``segments`` in order in ``world``, each only if the previous one completed."""
     motion = Motion()
@@ -239,7 +240,7 @@ def run_motion(world, segments: Sequence[Segment], scene: PlanningScene, tracker
         scene.relax(seg.relax)
         try:
             r = execute(world, seg.traj, scene, tracker, stop_threshold_m=stop_threshold_m,
-                        monitor_period_steps=monitor_period_steps, **kw)
+                        monitor_period_steps=monitor_period_steps, revalidate=seg.revalidate, **kw)
         finally:
             scene.relax(None)
         motion.results.append(r)

@@ -28,7 +28,8 @@ Kind = Literal["object", "occupied", "unknown"]
 class Primitive:
     """One obstacle. ``dims``: box (sx, sy, sz) full extents; cylinder (radius, height);
     sphere (radius,). All metres; ``yaw`` rad about z (boxes); ``velocity`` m/s; ``kind``
-    (:data:`Kind`) says whether it is an object or a piece of the volumetric belief."""
+    (:data:`Kind`) says whether it is an object or a piece of the volumetric belief; ``track_std_m``:
+    see the field."""
 
     id: str
     label: str
@@ -42,6 +43,10 @@ class Primitive:
     points: int = 0
     fit_residual_m: float = 0.0
     kind: Kind = "object"
+    #: set by a moving-obstacle tracker: ``position`` is then the centre of the obstacle's predicted
+    #: sweep over the margins' horizon (estimate + velocity x horizon / 2) and this is the 1-sigma
+    #: horizontal position uncertainty [m] at the horizon; None: not tracked (speed x horizon rule)
+    track_std_m: float | None = None
 
     def __post_init__(self):
         expected = {"box": 3, "cylinder": 2, "sphere": 1}[self.shape]
@@ -105,9 +110,7 @@ def obstacle_distance(points: np.ndarray, prims: Sequence[Primitive]) -> np.ndar
 
 def primitive_from_object(obj, t_exec: float = 0.0, zone: Zone = "inside") -> Primitive:
     """The true geometry of a scene object at execution time ``t_exec`` (ground truth)."""
-    velocity = np.zeros(3)
-    if obj.motion is not None and obj.motion.start_s <= t_exec < obj.motion.stop_s:
-        velocity = np.array(obj.motion.velocity, dtype=float)
+    velocity = obj.velocity_at(t_exec)
     common = dict(id=obj.id, label=obj.label, position=obj.position_at(t_exec), zone=zone, velocity=velocity)
     if isinstance(obj, BoxObject):
         return Primitive(shape="box", dims=tuple(obj.size), yaw=obj.yaw, **common)
