@@ -22,7 +22,7 @@ def all_output(out, p) -> str:
 def test_openai_backend_full_run_against_llama_server(llama_server, scene_files, tmp_path, robot, kin):
     out = tmp_path / "o"
     p = robonav("run", "--scene", scene_files["S3"], "--agent", "openai", "--llm-base-url", llama_server,
-                "--llm-json-mode", "schema", "--llm-timeout", "60", "--scene-analysis", "--out", out,
+                "--llm-json-mode", "schema", "--llm-timeout", "150", "--scene-analysis", "--out", out,
                 env={"OPENAI_API_KEY": LLAMA_KEY, "ROBONAV_LLM_MODEL": ""})
     rec = load(out)
     check_record(rec, robot, kin)

@@ -34,6 +34,7 @@ import time
 import numpy as np
 
 from robonav.planning.bounds import planning_bounds
+from robonav.planning.planners.tree import NodeTree
 from robonav.planning.scene import PlanningScene
 from robonav.planning.simplify import simplify_path
 from robonav.planning.validation import check_segment
@@ -41,36 +42,20 @@ from robonav.planning.validation import check_segment
 _TRAPPED, _ADVANCED, _REACHED = 0, 1, 2
 
 
-class _Tree:
+class _Tree(NodeTree):
+    """Nodes with the cost (clearance cost) of each."""
+
     def __init__(self, dof: int = 7, capacity: int = 1024):
-        self.X = np.zeros((capacity, dof))
-        self.parent: list[int] = []
+        super().__init__(capacity, dof)
         self.cost: list[float] = []
-        self.root: list[int] = []     # index of the root each node descends from
-        self.n = 0
 
     def add(self, q: np.ndarray, parent: int, cost: float) -> int:
-        if self.n == len(self.X):
-            self.X = np.vstack([self.X, np.zeros_like(self.X)])
-        i = self.n
-        self.X[i] = q
-        self.parent.append(parent)
         self.cost.append(cost)
-        self.root.append(i if parent < 0 else self.root[parent])
-        self.n += 1
-        return i
+        return self._append(q, parent)
 
     def nearest(self, q: np.ndarray) -> tuple[int, float]:
-        d = np.einsum("ij,ij->i", self.X[:self.n] - q, self.X[:self.n] - q)
-        i = int(np.argmin(d))
-        return i, math.sqrt(float(d[i]))
-
-    def branch(self, i: int) -> list[np.ndarray]:
-        out = []
-        while i >= 0:
-            out.append(self.X[i].copy())
-            i = self.parent[i]
-        return out   # node ... root
+        i, d2 = self.nearest_sq(q)
+        return i, math.sqrt(d2)
 
 
 class BiTRRT:

@@ -33,43 +33,26 @@ import time
 import numpy as np
 
 from robonav.planning.bounds import planning_bounds
+from robonav.planning.planners.tree import NodeTree
 from robonav.planning.scene import PlanningScene
 from robonav.planning.simplify import simplify_path
 
 _TRAPPED, _ADVANCED, _REACHED = 0, 1, 2
 
 
-class _Tree:
+class _Tree(NodeTree):
     """Nodes (N, 7) [rad], parents, the root each node descends from, and each node's certificate."""
 
     def __init__(self, capacity: int = 512):
-        self.X = np.zeros((capacity, 7))
-        self.parent: list[int] = []
-        self.root: list[int] = []
+        super().__init__(capacity)
         self.cert: list = []
-        self.n = 0
 
     def add(self, q: np.ndarray, parent: int, cert) -> int:
-        if self.n == len(self.X):
-            self.X = np.vstack([self.X, np.zeros_like(self.X)])
-        i = self.n
-        self.X[i] = q
-        self.parent.append(parent)
-        self.root.append(i if parent < 0 else self.root[parent])
         self.cert.append(cert)
-        self.n += 1
-        return i
+        return self._append(q, parent)
 
     def nearest(self, q: np.ndarray) -> int:
-        d = self.X[:self.n] - q
-        return int(np.argmin(np.einsum("ij,ij->i", d, d)))
-
-    def branch(self, i: int) -> list[np.ndarray]:
-        out = []
-        while i >= 0:
-            out.append(self.X[i].copy())
-            i = self.parent[i]
-        return out        # node ... root
+        return self.nearest_sq(q)[0]
 
 
 class BubbleConnect:
