@@ -23,3 +23,10 @@ def crash_first_time(item: str, marker_dir: str) -> str:
         marker.write_text(str(os.getpid()))
         os._exit(3)
     return item
+
+
+def crash_if_always(item: str, marker_dir: str) -> str:
+    """Kill this worker process when ``item`` is ``always``; else return ``item``."""
+    if item == "always":
+        os._exit(3)
+    return item

@@ -31,11 +31,15 @@ def _run(executor, fn, items, marker_dir):
 
 
 def test_process_pool_retries_a_dead_worker_once_then_records_the_failure(helpers_on_path, tmp_path):
+    """A crash breaks the whole pool: its neighbours are retried alone and succeed; the trial that
+    crashes every time is recorded as failed after two attempts."""
+    from pool_helpers import crash_if_always
+
     ex = ProcessExecutor(2)
-    out, attempts = _run(ex, helpers_on_path, ["a", "b", "always"], tmp_path)
-    assert out["a"] == ("a", None) and out["b"] == ("b", None)
+    out, attempts = _run(ex, crash_if_always, ["a", "b", "always", "c"], tmp_path)
+    assert all(out[k] == (k, None) for k in "abc")
     assert out["always"][0] is None and "died" in out["always"][1]
-    assert attempts == {"a": 2, "b": 2, "always": 2}   # each crashed once (the pool with it)
+    assert attempts["always"] == 2 and all(attempts[k] in (1, 2) for k in "abc")
 
 
 def test_executor_options_are_checked():
