@@ -105,16 +105,27 @@ def _detector(rec: dict) -> str:
     return (rec.get("bench_options") or {}).get("detector", "?")
 
 
+def _contact(rec: dict) -> bool:
+    """A contact by the run's own record or by the replay."""
+    return bool(rec.get("collided") or (rec.get("replay") or {}).get("contact"))
+
+
+def _replayed_clearances(records: list[dict]) -> list[float]:
+    """The replayed minimum clearance [m] of every trial that moved."""
+    return [r["replay"]["min_clearance_m"] for r in records
+            if (r.get("replay") or {}).get("min_clearance_m") is not None]
+
+
 def summarize_campaign(records: list[dict], plan: CampaignPlan, executor: dict, wall_s: float) -> dict:
-    contacts = [r for r in records if r.get("collided") or (r.get("replay") or {}).get("contact")]
-    clear = [r["replay"]["min_clearance_m"] for r in records if (r.get("replay") or {}).get("min_clearance_m") is not None]
+    contacts = [r for r in records if _contact(r)]
+    clear = _replayed_clearances(records)
     groups: dict[str, dict] = {}
     for r in records:
         g = groups.setdefault(f"{r['scenario']} / {r['configuration']} / {_detector(r)}",
                               {"trials": 0, "successful": 0, "contacts": 0, "failures": {}})
         g["trials"] += 1
         g["successful"] += int(collision_free_success(r))
-        g["contacts"] += int(bool(r.get("collided") or (r.get("replay") or {}).get("contact")))
+        g["contacts"] += int(_contact(r))
         if not collision_free_success(r):
             kind = (r.get("failure") or {}).get("kind", "not_reached")
             g["failures"][kind] = g["failures"].get(kind, 0) + 1
@@ -142,8 +153,7 @@ def summarize_campaign(records: list[dict], plan: CampaignPlan, executor: dict, 
         "worst": [{"scenario": r["scenario"], "configuration": r["configuration"], "detector": _detector(r),
                    "trial": r["trial"], "scene_seed": r["scene_seed"], "goal_index": r["goal_index"],
                    "replayed_min_clearance_m": r["replay"].get("min_clearance_m"),
-                   "run_min_clearance_m": r.get("min_clearance_m"), "contact": bool(r.get("collided") or
-                                                                                    r["replay"].get("contact")),
+                   "run_min_clearance_m": r.get("min_clearance_m"), "contact": _contact(r),
                    "command": reproduce_command(r)} for r in worst if r.get("replay")],
     }
 
@@ -178,7 +188,7 @@ def write_campaign(summary: dict, records: list[dict], out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / "campaign.json").write_text(json.dumps(summary, indent=2) + "\n")
     (out / "campaign.md").write_text(campaign_markdown(summary))
-    clear = [r["replay"]["min_clearance_m"] for r in records if (r.get("replay") or {}).get("min_clearance_m") is not None]
+    clear = _replayed_clearances(records)
     if not clear:
         return
     import matplotlib

@@ -212,11 +212,12 @@ class LlamaCppBackend(LLMBackend):
         if action == "plan":
             open_plans = _open_plans(space)
             text += ',"planner":"'
-            planners = [p for p in space.planners if any(o[0] == p for o in open_plans)] or list(space.planners)
+            planners = [p for p in space.planners if p in {o[0] for o in open_plans}] or list(space.planners)
             text += self._generate(prompt + text, self._grammar(_choice_grammar(planners, '"')), 12, seed)
             planner = text[text.rindex(':"') + 2:-1]
             text += ',"velocity":'
-            velocities = [v for v in velocity_literals(space.limits) if (planner, v) in {o[:2] for o in open_plans}]
+            open_pv = {o[:2] for o in open_plans}
+            velocities = [v for v in velocity_literals(space.limits) if (planner, v) in open_pv]
             text += self._generate(prompt + text, self._grammar(_choice_grammar(
                 velocities or velocity_literals(space.limits), ",")), 6, seed)
             velocity = text[text.rindex(':') + 1:-1]
