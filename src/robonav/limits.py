@@ -190,6 +190,9 @@ class SceneLimits:
         max_speed_mps: fastest obstacle motion [m/s] (2 m/s: ISO 13855's approach speed of a
             human hand; a faster obstacle is not one a monitored arm can keep clear of).
         max_motion_time_s: latest ``start_s`` / ``stop_s`` of an obstacle motion [s].
+        max_mesh_bytes: largest mesh file (``mesh`` objects) read [bytes].
+        max_mesh_faces: most triangles of a mesh file (the S6 meshes have about 1,000).
+        min_mesh_extent_m: smallest extent (x, y and z, after scaling) of a ``mesh`` object [m].
     """
 
     max_file_bytes: int = 1_048_576
@@ -200,6 +203,9 @@ class SceneLimits:
     max_extent_m: float = 10.0
     max_speed_mps: float = 2.0
     max_motion_time_s: float = 3600.0
+    max_mesh_bytes: int = 16_777_216
+    max_mesh_faces: int = 200_000
+    min_mesh_extent_m: float = 0.002
 
     def __post_init__(self):
         own = type(self).__name__

@@ -120,7 +120,7 @@ class _NoPhantomContacts:
 
     def __init__(self, world):
         self.world = world
-        self.geoms = list(getattr(world, "object_geom", {}).values())
+        self.geoms = [g for gs in getattr(world, "object_collision_geoms", {}).values() for g in gs]
 
     def __enter__(self):
         m = self.world.model

@@ -128,8 +128,9 @@ class TrueClearance:
         m = world.model
         self.range_m = float(range_m)
         self.robot = np.array(world.robot_geoms, dtype=int)
-        self.objects = np.array(list(world.object_geom.values()), dtype=int)
-        self.object_ids = list(world.object_geom.keys())
+        pairs = [(oid, g) for oid, gs in world.object_collision_geoms.items() for g in gs]   # mesh: each piece
+        self.objects = np.array([g for _, g in pairs], dtype=int)
+        self.object_ids = [oid for oid, _ in pairs]
         self.r_robot = m.geom_rbound[self.robot].copy()
         self.r_obj = m.geom_rbound[self.objects].copy() if len(self.objects) else np.zeros(0)
 

@@ -273,7 +273,7 @@ class Replay:
         mujoco.mj_kinematics(self.model, self.data)
         fromto = np.zeros(6)
         best = distmax_m
-        for g_obj in self.world.object_geom.values():
+        for g_obj in (g for gs in self.world.object_collision_geoms.values() for g in gs):
             for g_rob in self.world.robot_geoms:
                 best = min(best, mujoco.mj_geomDistance(self.model, self.data, g_rob, g_obj, distmax_m, fromto))
         return float(best)

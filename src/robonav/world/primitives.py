@@ -14,7 +14,7 @@ from typing import Literal, Sequence
 
 import numpy as np
 
-from robonav.world.scene import BoxObject, CylinderObject, Scene, SphereObject
+from robonav.world.scene import BoxObject, CylinderObject, MeshObject, Scene, SphereObject
 
 Shape = Literal["box", "cylinder", "sphere"]
 Zone = Literal["inside", "outside", "critical"]
@@ -109,7 +109,8 @@ def obstacle_distance(points: np.ndarray, prims: Sequence[Primitive]) -> np.ndar
 
 
 def primitive_from_object(obj, t_exec: float = 0.0, zone: Zone = "inside") -> Primitive:
-    """The true geometry of a scene object at execution time ``t_exec`` (ground truth)."""
+    """The true geometry of a scene object at execution time ``t_exec`` (ground truth; a mesh
+    object: its axis-aligned bounding box, which encloses it)."""
     velocity = obj.velocity_at(t_exec)
     common = dict(id=obj.id, label=obj.label, position=obj.position_at(t_exec), zone=zone, velocity=velocity)
     if isinstance(obj, BoxObject):
@@ -118,6 +119,9 @@ def primitive_from_object(obj, t_exec: float = 0.0, zone: Zone = "inside") -> Pr
         return Primitive(shape="cylinder", dims=(obj.radius, obj.height), **common)
     if isinstance(obj, SphereObject):
         return Primitive(shape="sphere", dims=(obj.radius,), **common)
+    if isinstance(obj, MeshObject):
+        v = obj.placement.local_vertices
+        return Primitive(shape="box", dims=tuple(float(x) for x in v.max(axis=0) - v.min(axis=0)), **common)
     raise TypeError(type(obj).__name__)
 
 

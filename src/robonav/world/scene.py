@@ -24,11 +24,13 @@ from pathlib import Path
 from typing import Annotated, Literal, Union
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator,
+                      model_validator)
 
 from robonav.errors import InputError
 from robonav.limits import DEFAULT_SCENE_LIMITS, SceneLimits
 from robonav.text import SAFE_NAME_RULE, first_unprintable, is_safe_name, printable
+from robonav.world import mesh_file
 
 SCENE_FORMAT = "robonav-scene/1"
 
@@ -52,6 +54,22 @@ def _printable_text(what: str, v: str) -> str:
         i, ch = bad
         raise ValueError(f"{what} must be printable text: character U+{ord(ch):04X} at index {i}")
     return v
+
+
+def _unit_quat(q):
+    """``q`` (4 numbers) scaled to unit length (ValueError for a zero quaternion)."""
+    if q is None:
+        return q
+    big = max(abs(v) for v in q)
+    norm = big * math.sqrt(sum((v / big) ** 2 for v in q)) if big > 0 else 0.0   # no overflow
+    if not norm >= 1e-6:
+        raise ValueError("quaternion must have a nonzero norm")
+    if abs(norm - 1.0) > 1e-9:
+        q = tuple(v / norm for v in q)
+    return q
+
+
+Quat = tuple[Finite, Finite, Finite, Finite]
 
 
 class SceneError(InputError):
@@ -178,25 +196,85 @@ class SphereObject(_Object):
         return self.radius
 
 
-SceneObject = Annotated[Union[BoxObject, CylinderObject, SphereObject], Field(discriminator="shape")]
+class MeshObject(_Object):
+    """A closed triangle mesh from a file (an extension of ``robonav-scene/1``, see the README
+    "Mesh objects" and :mod:`robonav.world.mesh_file`): ``file`` (OBJ / STL / PLY; relative to the
+    scene file's folder, absolute, or ``robonav:<path>`` for a shipped mesh), ``scale`` (one factor
+    or three per-axis factors, file units -> m), orientation ``yaw`` [rad] about z or ``quat_wxyz``
+    (not both); ``position`` is the centre of the bottom face of the placed mesh's axis-aligned
+    bounding box. Loaded from a file, a relative ``file`` is stored resolved (absolute)."""
 
+    shape: Literal["mesh"]
+    file: Annotated[str, Field(min_length=1, max_length=1000)]
+    scale: Positive | tuple[Positive, Positive, Positive] = 1.0
+    yaw: Yaw | None = None
+    quat_wxyz: Quat | None = None
 
-class GoalPose(_Strict):
-    position: Vec3
-    quat_wxyz: tuple[Finite, Finite, Finite, Finite] | None = None
+    @field_validator("file")
+    @classmethod
+    def _readable_mesh(cls, v: str, info: ValidationInfo) -> str:
+        _printable_text("the file name", v)
+        base = (info.context or {}).get("base_dir") if info.context is not None else None
+        path = mesh_file.resolve_mesh_path(v, base)
+        limits = (info.context or {}).get("limits", DEFAULT_SCENE_LIMITS)
+        mesh_file.load_mesh(path, limits)   # ValueError naming the problem
+        return v if v.startswith(mesh_file.PACKAGE_PREFIX) or Path(v).is_absolute() else str(path.resolve())
 
     @field_validator("quat_wxyz")
     @classmethod
     def _unit(cls, q):
-        if q is None:
-            return q
-        big = max(abs(v) for v in q)
-        norm = big * math.sqrt(sum((v / big) ** 2 for v in q)) if big > 0 else 0.0   # no overflow
-        if not norm >= 1e-6:
-            raise ValueError("quaternion must have a nonzero norm")
-        if abs(norm - 1.0) > 1e-9:
-            q = tuple(v / norm for v in q)
-        return q
+        return _unit_quat(q)
+
+    @model_validator(mode="after")
+    def _one_orientation(self) -> "MeshObject":
+        if self.yaw is not None and self.quat_wxyz is not None:
+            raise ValueError("give yaw or quat_wxyz, not both")
+        ext = self.placement.local_vertices.max(axis=0) - self.placement.local_vertices.min(axis=0)
+        small = DEFAULT_SCENE_LIMITS.min_mesh_extent_m
+        if not ext.min() >= small:
+            raise ValueError(f"scale: the placed mesh's extents {np.round(ext, 5).tolist()} m include one under "
+                             f"{small:g} m (SceneLimits.min_mesh_extent_m)")
+        return self
+
+    @property
+    def quat(self) -> tuple[float, float, float, float]:
+        """Orientation (w, x, y, z) of the mesh file in the base frame."""
+        if self.quat_wxyz is not None:
+            return self.quat_wxyz
+        return mesh_file.yaw_quat(self.yaw or 0.0)
+
+    @property
+    def path(self) -> Path:
+        return mesh_file.resolve_mesh_path(self.file)
+
+    @property
+    def mesh(self) -> "mesh_file.MeshData":
+        return mesh_file.load_mesh(self.path)
+
+    @property
+    def placement(self) -> "mesh_file.Placement":
+        return mesh_file.place_vertices(self.mesh, self.scale, self.quat)
+
+    @property
+    def height(self) -> float:
+        return self.placement.height
+
+    @property
+    def footprint_radius(self) -> float:
+        return self.placement.footprint_radius
+
+
+SceneObject = Annotated[Union[BoxObject, CylinderObject, SphereObject, MeshObject], Field(discriminator="shape")]
+
+
+class GoalPose(_Strict):
+    position: Vec3
+    quat_wxyz: Quat | None = None
+
+    @field_validator("quat_wxyz")
+    @classmethod
+    def _unit(cls, q):
+        return _unit_quat(q)
 
 
 Joint7 = tuple[Finite, Finite, Finite, Finite, Finite, Finite, Finite]
@@ -310,7 +388,7 @@ def _format_errors(err: ValidationError, source: str) -> str:
         for part in e["loc"]:
             if isinstance(part, int):
                 loc += f"[{part}]"
-            elif part in ("box", "cylinder", "sphere", "tuple[float, float, float]", "GoalPose",
+            elif part in ("box", "cylinder", "sphere", "mesh", "tuple[float, float, float]", "GoalPose",
                           "function-after[_ordered(), Motion]", "literal['home','retract']", "json-or-python[json=list[...],python=chain[is-instance[list],function-wrap[validate_list()]]]"):
                 continue  # union-branch tags pydantic puts in the location
             elif str(part).startswith(("tuple[", "function-", "literal[", "json-or-python")):
@@ -325,9 +403,9 @@ def _format_errors(err: ValidationError, source: str) -> str:
                 lines.append(msg)   # the message names its own field
                 continue
         if e["type"] == "union_tag_invalid":
-            msg = "unknown shape " + repr(e.get("input", {}).get("shape") if isinstance(e.get("input"), dict) else e.get("input")) + " (valid: box, cylinder, sphere)"
+            msg = "unknown shape " + repr(e.get("input", {}).get("shape") if isinstance(e.get("input"), dict) else e.get("input")) + " (valid: box, cylinder, sphere, mesh)"
         elif e["type"] == "union_tag_not_found":
-            msg = "missing field 'shape' (valid: box, cylinder, sphere)"
+            msg = "missing field 'shape' (valid: box, cylinder, sphere, mesh)"
         lines.append(f"{loc or '<root>'}: {msg}")
     # pydantic reports each failed union branch; keep the list short and unique
     uniq = list(dict.fromkeys(lines))
@@ -376,8 +454,10 @@ def _first_problem(value, max_nesting: int) -> str | None:
     return None
 
 
-def parse_scene(text: str, source: str = "<scene>", limits: SceneLimits = DEFAULT_SCENE_LIMITS) -> Scene:
-    """Parse and validate scene JSON text; raises :class:`SceneError` naming the field.
+def parse_scene(text: str, source: str = "<scene>", limits: SceneLimits = DEFAULT_SCENE_LIMITS,
+                base_dir: str | Path | None = None) -> Scene:
+    """Parse and validate scene JSON text; raises :class:`SceneError` naming the field. A mesh
+    object's relative ``file`` is found under ``base_dir`` (default: the working directory).
 
     Sizes first (``limits``: text length, JSON nesting, object and goal counts), then the JSON's
     numbers and keys, then every field (pydantic)."""
@@ -407,7 +487,7 @@ def parse_scene(text: str, source: str = "<scene>", limits: SceneLimits = DEFAUL
             raise SceneError(f"{source}: invalid scene: {key}: {len(raw[key])} {key}, at most {cap} "
                              f"(SceneLimits.{name})")
     try:
-        scene = Scene.model_validate_json(text)
+        scene = Scene.model_validate_json(text, context={"base_dir": base_dir, "limits": limits})
     except ValidationError as e:
         raise SceneError(_format_errors(e, source)) from None
     if limits != DEFAULT_SCENE_LIMITS:   # the model checked the default limits; these are others
@@ -438,4 +518,4 @@ def load_scene(path: str | Path, limits: SceneLimits = DEFAULT_SCENE_LIMITS) -> 
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
         raise SceneError(f"{path}: not UTF-8 text: byte 0x{data[e.start]:02x} at offset {e.start}") from None
-    return parse_scene(text, source=str(path), limits=limits)
+    return parse_scene(text, source=str(path), limits=limits, base_dir=path.parent)

@@ -18,7 +18,7 @@ from robonav.robot.kinematics import Kinematics
 from robonav.robot.model import RobotModel
 from robonav.sensing.camera import CameraIntrinsics, T_base_optical
 from robonav.world import workspace as ws
-from robonav.world.scene import BoxObject, CylinderObject, Motion, Scene, SphereObject
+from robonav.world.scene import BoxObject, CylinderObject, MeshObject, Motion, Scene, SphereObject
 from robonav.world.simulator import SimWorld
 
 #: The paper's representative goal, first in a scene whenever it qualifies [m].
@@ -36,15 +36,24 @@ def in_camera_view(point, margin_px: float = 25.0) -> bool:
     return margin_px <= u <= intr.width - margin_px and margin_px <= v <= intr.height - margin_px
 
 
+def _mesh_at_origin(spec: dict) -> MeshObject:
+    return MeshObject(**spec, position=(0.0, 0.0, 0.0))
+
+
 def spec_footprint_radius(spec: dict) -> float:
-    """Radius [m] of the disc a spec dict's footprint fits in (box: half its diagonal)."""
+    """Radius [m] of the disc a spec dict's footprint fits in (box: half its diagonal; mesh: its
+    farthest vertex from the support point)."""
     if spec["shape"] == "box":
         return 0.5 * math.hypot(spec["size"][0], spec["size"][1])
+    if spec["shape"] == "mesh":
+        return _mesh_at_origin(spec).footprint_radius
     return spec["radius"]
 
 
 def spec_height(spec: dict) -> float:
     """Height [m] of a spec dict's object."""
+    if spec["shape"] == "mesh":
+        return _mesh_at_origin(spec).height
     return {"box": lambda s: s["size"][2], "cylinder": lambda s: s["height"], "sphere": lambda s: 2 * s["radius"]}[spec["shape"]](spec)
 
 
@@ -55,7 +64,7 @@ def make_object(spec: dict, xy, motion: Motion | None = None, z: float = 0.0):
     kw["position"] = pos
     if motion is not None:
         kw["motion"] = motion
-    cls = {"box": BoxObject, "cylinder": CylinderObject, "sphere": SphereObject}[spec["shape"]]
+    cls = {"box": BoxObject, "cylinder": CylinderObject, "sphere": SphereObject, "mesh": MeshObject}[spec["shape"]]
     return cls(**kw)
 
 

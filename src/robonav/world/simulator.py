@@ -5,6 +5,13 @@
 obstacles with the execution clock, and measures true contacts and true clearance between the
 robot's collision primitives and the real objects.
 
+A ``mesh`` object is two things in the model: its own triangles as a visual geom named
+``obj:<id>`` (rendered, seen by the camera, never colliding) and its convex pieces
+(:mod:`robonav.world.convex`) as colliding geoms ``obj:<id>#<k>`` in ``PIECE_GROUP`` (not
+rendered). ``SimWorld.object_geom`` maps an object to the geom the camera sees,
+``SimWorld.object_collision_geoms`` to the geoms contacts and clearances are measured on (for a
+primitive both are its one geom).
+
 True clearance is exact and cheap: object geoms carry ``margin = gap = CLEARANCE_RANGE_M``, so
 MuJoCo's collision pass reports every robot-object pair closer than that range with its signed
 distance, while only penetrating pairs (distance < 0) enter the contact solver.
@@ -21,11 +28,14 @@ import numpy as np
 
 from robonav.robot.model import ARM_JOINTS, MODEL_PATH, ROBOT_BODIES, robot_collision_geoms
 from robonav.sensing.camera import mjcf_camera_element
-from robonav.world.scene import BoxObject, CylinderObject, Scene, SphereObject
+from robonav.world.convex import convex_pieces
+from robonav.world.scene import BoxObject, CylinderObject, MeshObject, Scene, SphereObject
 
 #: Robot-object pairs closer than this are reported with their distance [m].
 CLEARANCE_RANGE_M = 0.10
 OBJECT_PREFIX = "obj:"
+#: Geom group of mesh objects' convex pieces (not rendered by the camera or the default viewer).
+PIECE_GROUP = 4
 
 _LABEL_COLOURS = {
     "box": (0.72, 0.55, 0.35), "cardboard box": (0.72, 0.55, 0.35), "book": (0.20, 0.35, 0.65),
@@ -58,6 +68,34 @@ def body_quat_for_yaw(yaw: float) -> str:
     return f"{math.cos(yaw / 2)} 0 0 {math.sin(yaw / 2)}"
 
 
+def _numbers(a: np.ndarray, fmt: str) -> str:
+    return " ".join(fmt % v for v in np.asarray(a).ravel())
+
+
+def mesh_object_parts(obj: MeshObject) -> tuple[tuple[np.ndarray, np.ndarray], list[np.ndarray]]:
+    """((vertices (N, 3), faces (M, 3)) of the visual mesh, [vertices (K, 3) of each convex piece]),
+    in the object's support frame (origin at ``position``, base-frame axes) [m]."""
+    place, mesh = obj.placement, obj.mesh
+    return (place.local_vertices, mesh.faces), [place.apply(p) for p in convex_pieces(mesh)]
+
+
+def _add_mesh_object(root, body, obj: MeshObject, rgba: str, collide: dict) -> None:
+    asset = root.find("asset")
+    if asset is None:
+        asset = ET.Element("asset")
+        root.insert(0, asset)
+    (verts, faces), pieces = mesh_object_parts(obj)
+    name = OBJECT_PREFIX + obj.id
+    ET.SubElement(asset, "mesh", {"name": name, "vertex": _numbers(verts, "%.6g"), "face": _numbers(faces, "%d")})
+    ET.SubElement(body, "geom", {"name": name, "type": "mesh", "mesh": name, "rgba": rgba, "group": "0",
+                                 "contype": "0", "conaffinity": "0", "mass": "0"})
+    for k, p in enumerate(pieces):
+        pname = f"{name}#{k}"
+        ET.SubElement(asset, "mesh", {"name": pname, "vertex": _numbers(p, "%.6g")})
+        ET.SubElement(body, "geom", {"name": pname, "type": "mesh", "mesh": pname, "rgba": "0.5 0.5 0.5 0.3",
+                                     "group": str(PIECE_GROUP), "mass": "0", **collide})
+
+
 def build_world_xml(scene: Scene | None, robot_xml_path=MODEL_PATH, with_camera: bool = True,
                     object_margin: float = CLEARANCE_RANGE_M) -> str:
     """MJCF text of robot + floor + camera + the scene's objects (true geometry)."""
@@ -67,6 +105,7 @@ def build_world_xml(scene: Scene | None, robot_xml_path=MODEL_PATH, with_camera:
     worldbody = root.find("worldbody")
     if with_camera:
         worldbody.insert(0, ET.fromstring(mjcf_camera_element()))
+    collide = {"contype": "2", "conaffinity": "1", "margin": str(object_margin), "gap": str(object_margin)}
     for i, obj in enumerate(scene.objects if scene else []):
         yaw = obj.yaw if isinstance(obj, BoxObject) else 0.0
         body = ET.SubElement(worldbody, "body", {
@@ -77,10 +116,11 @@ def build_world_xml(scene: Scene | None, robot_xml_path=MODEL_PATH, with_camera:
         if obj.moving:
             body.set("mocap", "true")
         r, g, b = object_colour(obj.label, i)
+        if isinstance(obj, MeshObject):
+            _add_mesh_object(root, body, obj, f"{r} {g} {b} 1", collide)
+            continue
         attrs = object_geom_attrs(obj)
-        attrs.update({"name": OBJECT_PREFIX + obj.id, "rgba": f"{r} {g} {b} 1", "group": "0",
-                      "contype": "2", "conaffinity": "1",
-                      "margin": str(object_margin), "gap": str(object_margin)})
+        attrs.update({"name": OBJECT_PREFIX + obj.id, "rgba": f"{r} {g} {b} 1", "group": "0", **collide})
         ET.SubElement(body, "geom", attrs)
     return ET.tostring(root, encoding="unicode")
 
@@ -107,14 +147,17 @@ class SimWorld:
         self.robot_body_ids = {mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in ROBOT_BODIES}
         self.floor_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
         self.object_geom: dict[str, int] = {}
+        self.object_collision_geoms: dict[str, list[int]] = {}
         self.object_mocap: dict[str, int] = {}
         for obj in (scene.objects if scene else []):
             gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, OBJECT_PREFIX + obj.id)
             self.object_geom[obj.id] = gid
+            bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, OBJECT_PREFIX + obj.id)
+            self.object_collision_geoms[obj.id] = [g for g in range(m.ngeom) if m.geom_bodyid[g] == bid
+                                                   and (m.geom_contype[g] or m.geom_conaffinity[g])]
             if obj.moving:
-                bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, OBJECT_PREFIX + obj.id)
                 self.object_mocap[obj.id] = int(m.body_mocapid[bid])
-        self._geom_to_object = {g: oid for oid, g in self.object_geom.items()}
+        self._geom_to_object = {g: oid for oid, gs in self.object_collision_geoms.items() for g in gs}
         self.t_exec = 0.0
 
     # --------------------------------------------------------------------- state
@@ -159,7 +202,7 @@ class SimWorld:
     # --------------------------------------------------------------- measurement
     def robot_object_contacts(self) -> list[Contact]:
         """Robot-object pairs within ``CLEARANCE_RANGE_M`` (from the last collision pass), one per
-        geom pair, with the exact signed distance (``mj_geomDistance``): the contact points of
+        geom pair (a mesh object: one per convex piece), with the exact signed distance (``mj_geomDistance``): the contact points of
         MuJoCo's box-box collider can overestimate the distance of near-parallel faces."""
         d, m = self.data, self.model
         pairs: dict[tuple[int, int], None] = {}
