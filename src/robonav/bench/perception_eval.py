@@ -24,6 +24,13 @@ For each scenario and seed the scene is generated, the arm is put at the scene's
   ``uncertainty_m``, the occupied and unknown boxes of the volumetric map
   (:mod:`robonav.perception.belief`) grown by 2 cm -- for every true object (hidden ones too);
   ``belief_coverage_bare`` without the growth;
+* **mesh objects** (issue 12, S6): a mesh's shape, zone and size are judged on its axis-aligned
+  bounding box (shape accuracy leaves meshes out: no primitive is a mesh); its volume samples are
+  uniform inside the mesh itself (rejection in its box), and ``belief_coverage_surface`` /
+  ``coverage_surface`` use 2000 samples on its surface (area-weighted). The summary's
+  ``mesh_kinds`` gives, per object label, the mean and minimum belief coverage (volume and
+  surface) and the fitted primitives' coverage, and ``mesh_worst`` the five mesh objects with the
+  lowest belief surface coverage;
 * **robot intersections** (issue 11): perceived objects whose exact distance to the robot at
   its joint state is negative (``distance_to_robot_m`` < 0), and occupied / unknown boxes that
   overlap the robot's collision geometry;
@@ -82,9 +89,9 @@ from robonav.perception.zones import classify_zone
 from robonav.robot.model import COLLISION_GROUP, load_robot
 from robonav.sensing.camera import CAMERA_NAME, CameraIntrinsics
 from robonav.sensing.sim_camera import sim_camera
-from robonav.world.primitives import primitive_sdf
+from robonav.world.primitives import primitive_from_object, primitive_sdf
 from robonav.world.scenarios import generate_scenario
-from robonav.world.scene import BoxObject, CylinderObject
+from robonav.world.scene import BoxObject, CylinderObject, MeshObject
 from robonav.world.simulator import SimWorld
 
 MIN_VISIBLE = 0.30
@@ -113,6 +120,9 @@ TARGETS = {
 
 # ----------------------------------------------------------------------------- truth helpers
 def true_dims(obj) -> tuple[tuple[float, ...], float]:
+    """(dims, yaw) of a true object's primitive (a mesh: its axis-aligned bounding box)."""
+    if isinstance(obj, MeshObject):
+        return primitive_from_object(obj).dims, 0.0
     if isinstance(obj, BoxObject):
         return tuple(obj.size), float(obj.yaw)
     if isinstance(obj, CylinderObject):
@@ -132,6 +142,8 @@ def extents(shape: str, dims) -> np.ndarray:
 def sample_volume(obj, n: int, rng: np.random.Generator) -> np.ndarray:
     """``n`` points uniform in a true object's volume (base frame) [m]."""
     p = np.asarray(obj.position, dtype=float)
+    if isinstance(obj, MeshObject):
+        return _mesh_volume_samples(obj, n, rng) + p
     if isinstance(obj, BoxObject):
         local = (rng.random((n, 3)) - 0.5) * np.asarray(obj.size)
         local[:, 2] += obj.size[2] / 2
@@ -146,6 +158,39 @@ def sample_volume(obj, n: int, rng: np.random.Generator) -> np.ndarray:
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     d *= obj.radius * rng.random((n, 1)) ** (1 / 3)
     return d + p + np.array([0, 0, obj.radius])
+
+
+def _placed_trimesh(obj: MeshObject):
+    import trimesh
+
+    return trimesh.Trimesh(obj.placement.local_vertices, obj.mesh.faces, process=False)
+
+
+def _mesh_volume_samples(obj: MeshObject, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` points uniform inside a mesh object (its support frame), by rejection in its box."""
+    mesh = _placed_trimesh(obj)
+    lo, hi = mesh.bounds
+    out, tries = [], 0
+    while sum(len(x) for x in out) < n and tries < 200:
+        tries += 1
+        cand = lo + rng.random((4 * n, 3)) * (hi - lo)
+        out.append(cand[mesh.contains(cand)])
+    pts = np.concatenate(out)
+    return pts[:n] if len(pts) >= n else np.concatenate([pts, sample_surface(obj, n - len(pts), rng)
+                                                         - np.asarray(obj.position, dtype=float)])
+
+
+def sample_surface(obj: MeshObject, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` points uniform on a mesh object's surface (base frame) [m], area-weighted."""
+    v, f = obj.placement.local_vertices, obj.mesh.faces
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    tri = rng.choice(len(f), size=n, p=area / area.sum())
+    u, w = rng.random(n), rng.random(n)
+    flip = u + w > 1
+    u[flip], w[flip] = 1 - u[flip], 1 - w[flip]
+    pts = a[tri] + u[:, None] * (b[tri] - a[tri]) + w[:, None] * (c[tri] - a[tri])
+    return pts + np.asarray(obj.position, dtype=float)
 
 
 class VisibilityRenderer:
@@ -225,15 +270,10 @@ def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed:
     boxes = belief.occupied + belief.unknown
     for i, t in enumerate(truths):
         dims, yaw = true_dims(t)
-        tz = classify_zone(t.shape, t.position, dims, yaw, goal, tcp).zone
-        samples = sample_volume(t, COVERAGE_SAMPLES, rng)
-        sd = np.full(len(samples), np.inf)
-        sdu = np.full(len(samples), np.inf)
-        for o in objs:
-            d = primitive_sdf(samples, o.shape, o.position, o.dims, o.yaw)
-            sd = np.minimum(sd, d)
-            sdu = np.minimum(sdu, d - o.uncertainty_m)
-        sb = np.min(np.stack([b.signed_distance(samples) for b in boxes]), axis=0) if boxes else np.full(len(samples), np.inf)
+        is_mesh = isinstance(t, MeshObject)
+        t_shape = "box" if is_mesh else t.shape   # a mesh is judged on its bounding box
+        tz = classify_zone(t_shape, t.position, dims, yaw, goal, tcp).zone
+        sd, sdu, sb = _belief_distances(sample_volume(t, COVERAGE_SAMPLES, rng), objs, boxes)
         row = dict(kind="truth", scene=scene.name, id=t.id, shape=t.shape, label=t.label, visible=round(vis.get(t.id, 0.0), 4),
                    true_zone=tz, matched=i in pairs,
                    belief_coverage=float(np.mean(np.minimum(sdu, sb) <= DEFAULT_INFLATION_M)),
@@ -241,9 +281,13 @@ def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed:
                    coverage=float(np.mean(sd <= DEFAULT_INFLATION_M)),
                    coverage_with_uncertainty=float(np.mean(sdu <= DEFAULT_INFLATION_M)),
                    coverage_bare=float(np.mean(sd <= 0.0)))
+        if is_mesh:
+            sd_s, sdu_s, sb_s = _belief_distances(sample_surface(t, COVERAGE_SAMPLES, rng), objs, boxes)
+            row.update(belief_coverage_surface=float(np.mean(np.minimum(sdu_s, sb_s) <= DEFAULT_INFLATION_M)),
+                       coverage_surface=float(np.mean(sd_s <= DEFAULT_INFLATION_M)))
         if i in pairs:
             o = objs[pairs[i]]
-            te, oe = extents(t.shape, dims), extents(o.shape, o.dims)
+            te, oe = extents(t_shape, dims), extents(o.shape, o.dims)
             row.update(
                 report_id=o.id, reported_shape=o.shape, reported_zone=o.zone,
                 support_error_m=float(np.linalg.norm(np.array(o.position) - np.array(t.position))),
@@ -251,7 +295,7 @@ def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed:
                 support_error_paper_m=float(np.linalg.norm(np.array(o.position_paper) - np.array(t.position))),
                 support_error_paper_xy_m=float(math.dist(o.position_paper[:2], t.position[:2])),
                 size_error_m=float(np.mean(np.abs(te - oe))),
-                shape_correct=o.shape == t.shape, zone_correct=o.zone == tz,
+                shape_correct=None if is_mesh else o.shape == t.shape, zone_correct=o.zone == tz,
                 uncertainty_m=o.uncertainty_m, occluded=o.occluded, points=o.points)
             if t.shape == "box" and o.shape == "box":
                 dyaw = (o.yaw - yaw) % (math.pi / 2)
@@ -278,6 +322,32 @@ def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed:
                  unknown_boxes=len(belief.unknown),
                  timing_s=rep.timing_s, safe_to_move=rep.safe_to_move, visible_fraction=rep.workspace_visible_fraction)
     return frame, rows
+
+
+def _belief_distances(samples: np.ndarray, objs, boxes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Signed distances [m] of ``samples`` to the reported primitives (bare, minus each one's
+    ``uncertainty_m``) and to the belief's occupied / unknown boxes (inf where there are none)."""
+    sd = np.full(len(samples), np.inf)
+    sdu = np.full(len(samples), np.inf)
+    for o in objs:
+        d = primitive_sdf(samples, o.shape, o.position, o.dims, o.yaw)
+        sd = np.minimum(sd, d)
+        sdu = np.minimum(sdu, d - o.uncertainty_m)
+    sb = np.min(np.stack([b.signed_distance(samples) for b in boxes]), axis=0) if boxes else np.full(len(samples), np.inf)
+    return sd, sdu, sb
+
+
+def _mesh_kinds(truths: list[dict]) -> tuple[dict, list[dict]]:
+    """Per label of the mesh objects: their coverage figures; and the five least covered."""
+    meshes = [r for r in truths if r["shape"] == "mesh"]
+    keys = ("belief_coverage", "belief_coverage_surface", "coverage", "coverage_surface")
+    kinds = {}
+    for label in sorted({r["label"] for r in meshes}):
+        rs = [r for r in meshes if r["label"] == label]
+        kinds[label] = {"n": len(rs), **{f"{k}_mean": float(np.mean([r[k] for r in rs])) for k in keys},
+                        **{f"{k}_min": float(np.min([r[k] for r in rs])) for k in keys}}
+    worst = sorted(meshes, key=lambda r: (r["belief_coverage_surface"], r["belief_coverage"]))[:5]
+    return kinds, [{k: r[k] for k in ("scene", "id", "label", "visible", *keys)} for r in worst]
 
 
 def _box_overlaps_robot(b, vol: RobotVolume) -> bool:
@@ -317,7 +387,8 @@ def summarise(frames: list[dict], rows: list[dict]) -> dict:
         size_error_median_m=_pct([r["size_error_m"] for r in matched], 50),
         size_error_p90_m=_pct([r["size_error_m"] for r in matched], 90),
         yaw_error_median_rad=_pct([r["yaw_error_rad"] for r in matched if "yaw_error_rad" in r], 50),
-        shape_accuracy=float(np.mean([r["shape_correct"] for r in matched])) if matched else None,
+        shape_accuracy=(float(np.mean([r["shape_correct"] for r in matched if r["shape_correct"] is not None]))
+                        if any(r["shape_correct"] is not None for r in matched) else None),
         zone_accuracy=float(np.mean([r["zone_correct"] for r in matched])) if matched else None,
         coverage_mean=float(np.mean([r["coverage"] for r in vis30])) if vis30 else None,
         coverage_p10=_pct([r["coverage"] for r in vis30], 10),
@@ -339,6 +410,13 @@ def summarise(frames: list[dict], rows: list[dict]) -> dict:
         ms_perception_median=_pct(msp, 50), ms_perception_p90=_pct(msp, 90),
         ms_perception_cpu_median=_pct(mscpu, 50), ms_perception_cpu_p90=_pct(mscpu, 90),
     )
+    if any(r["shape"] == "mesh" for r in truths):
+        meshes = [r for r in truths if r["shape"] == "mesh"]
+        out["mesh_objects"] = len(meshes)
+        out["belief_coverage_surface_mean"] = float(np.mean([r["belief_coverage_surface"] for r in meshes]))
+        out["belief_coverage_surface_min"] = float(np.min([r["belief_coverage_surface"] for r in meshes]))
+        out["coverage_surface_mean"] = float(np.mean([r["coverage_surface"] for r in meshes]))
+        out["mesh_kinds"], out["mesh_worst"] = _mesh_kinds(truths)
     return out
 
 
@@ -432,6 +510,9 @@ _ROWS = [
     ("belief coverage (+2 cm) mean", "belief_coverage_mean", "{:.4f}"),
     ("belief coverage (+2 cm) min", "belief_coverage_min", "{:.4f}"),
     ("objects >= 99.5 % covered", "belief_covered_share", "{:.3f}"),
+    ("mesh belief coverage (+2 cm) surface mean", "belief_coverage_surface_mean", "{:.4f}"),
+    ("mesh belief coverage (+2 cm) surface min", "belief_coverage_surface_min", "{:.4f}"),
+    ("mesh primitives coverage (+2 cm) surface mean", "coverage_surface_mean", "{:.3f}"),
     ("perceived objects / boxes in the robot", "robot_intersections", "{:.0f}"),
     ("ms fusion (map) median", "ms_fusion_median", "{:.0f}"),
     ("CPU ms fusion (map) median", "ms_fusion_cpu_median", "{:.0f}"),
@@ -485,6 +566,22 @@ def print_summary(res: BenchmarkResult) -> None:
     if c.width < 120:
         c = Console(width=160)
     c.print(t)
+    for col in cols:
+        kinds = res.summary[col].get("mesh_kinds")
+        if not kinds or col == "all" and len(cols) > 2:
+            continue
+        kt = Table(title=f"{col}: coverage of each true mesh by the inflated belief (+2 cm), per kind")
+        for h in ("kind", "n", "belief vol mean", "belief vol min", "belief surf mean", "belief surf min",
+                  "primitives surf mean", "primitives surf min"):
+            kt.add_column(h, justify="left" if h == "kind" else "right")
+        for label, k in kinds.items():
+            kt.add_row(label, str(k["n"]), *(f"{k[f]:.3f}" for f in (
+                "belief_coverage_mean", "belief_coverage_min", "belief_coverage_surface_mean",
+                "belief_coverage_surface_min", "coverage_surface_mean", "coverage_surface_min")))
+        c.print(kt)
+        c.print("worst: " + "; ".join(f"{w['scene']}/{w['id']} ({w['label']}, {100 * w['visible']:.0f} % visible): "
+                                      f"surface {w['belief_coverage_surface']:.3f}, volume {w['belief_coverage']:.3f}"
+                                      for w in res.summary[col]["mesh_worst"]))
     import os
 
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")

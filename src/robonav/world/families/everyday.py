@@ -45,9 +45,12 @@ def _nearest_gap(lay: Layout, spec: dict, xy) -> float:
 def generate(seed: int, n_goals: int = 30):
     rng = np.random.default_rng([VERSION, 6, seed])
     lay = Layout(NAME)
-    for _ in range(int(rng.integers(N_INSIDE[0], N_INSIDE[1] + 1))):
+    target = int(rng.integers(N_INSIDE[0], N_INSIDE[1] + 1))
+    for _ in range(6 * target):   # a new object (kind, size) when one finds no place
+        if len(lay.objects) >= target:
+            break
         spec = _random_spec(rng, lay.next_id())
-        for _ in range(200):
+        for _ in range(100):
             r = math.sqrt(rng.uniform(0.32 ** 2, 0.72 ** 2))
             xy = polar_xy(r, math.radians(rng.uniform(-70.0, 70.0)))
             if lay.objects and _nearest_gap(lay, spec, xy) > GAP_M[1] + 0.10:
