@@ -89,6 +89,7 @@ from robonav.perception.zones import classify_zone
 from robonav.robot.model import COLLISION_GROUP, load_robot
 from robonav.sensing.camera import CAMERA_NAME, CameraIntrinsics
 from robonav.sensing.sim_camera import sim_camera
+from robonav.world.mesh_file import inside_mesh
 from robonav.world.primitives import primitive_from_object, primitive_sdf
 from robonav.world.scenarios import generate_scenario
 from robonav.world.scene import BoxObject, CylinderObject, MeshObject
@@ -160,21 +161,15 @@ def sample_volume(obj, n: int, rng: np.random.Generator) -> np.ndarray:
     return d + p + np.array([0, 0, obj.radius])
 
 
-def _placed_trimesh(obj: MeshObject):
-    import trimesh
-
-    return trimesh.Trimesh(obj.placement.local_vertices, obj.mesh.faces, process=False)
-
-
 def _mesh_volume_samples(obj: MeshObject, n: int, rng: np.random.Generator) -> np.ndarray:
     """``n`` points uniform inside a mesh object (its support frame), by rejection in its box."""
-    mesh = _placed_trimesh(obj)
-    lo, hi = mesh.bounds
+    v, f = obj.placement.local_vertices, obj.mesh.faces
+    lo, hi = v.min(axis=0), v.max(axis=0)
     out, tries = [], 0
-    while sum(len(x) for x in out) < n and tries < 200:
+    while sum(len(x) for x in out) < n and tries < 50:
         tries += 1
-        cand = lo + rng.random((4 * n, 3)) * (hi - lo)
-        out.append(cand[mesh.contains(cand)])
+        cand = lo + rng.random((2 * n, 3)) * (hi - lo)
+        out.append(cand[inside_mesh(cand, v, f)])
     pts = np.concatenate(out)
     return pts[:n] if len(pts) >= n else np.concatenate([pts, sample_surface(obj, n - len(pts), rng)
                                                          - np.asarray(obj.position, dtype=float)])
@@ -568,7 +563,7 @@ def print_summary(res: BenchmarkResult) -> None:
     c.print(t)
     for col in cols:
         kinds = res.summary[col].get("mesh_kinds")
-        if not kinds or col == "all" and len(cols) > 2:
+        if not kinds or (col == "all" and len(cols) == 2):   # "all" repeats a lone scenario
             continue
         kt = Table(title=f"{col}: coverage of each true mesh by the inflated belief (+2 cm), per kind")
         for h in ("kind", "n", "belief vol mean", "belief vol min", "belief surf mean", "belief surf min",

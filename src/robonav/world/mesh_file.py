@@ -167,3 +167,21 @@ def place_vertices(mesh: MeshData, scale, quat_wxyz) -> Placement:
     offset = -np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
     return Placement(linear, offset, v + offset)
 
+
+
+def inside_mesh(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, chunk: int = 2048) -> np.ndarray:
+    """Which ``points`` (N, 3) lie inside the closed mesh (``vertices``, ``faces``; same frame):
+    its generalised winding number (sum of the faces' signed solid angles / 4 pi) is above 1/2."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    tri = np.asarray(vertices, dtype=float)[np.asarray(faces)]          # (M, 3, 3)
+    out = np.zeros(len(pts), dtype=bool)
+    for s in range(0, len(pts), chunk):
+        r = tri[None, :, :, :] - pts[s:s + chunk, None, None, :]      # (n, M, 3, 3)
+        a, b, c = r[..., 0, :], r[..., 1, :], r[..., 2, :]
+        la, lb, lc = (np.linalg.norm(x, axis=-1) for x in (a, b, c))
+        num = np.einsum("...i,...i", a, np.cross(b, c))
+        den = la * lb * lc + np.einsum("...i,...i", a, b) * lc + np.einsum("...i,...i", b, c) * la \
+            + np.einsum("...i,...i", c, a) * lb
+        w = np.arctan2(num, den).sum(axis=1) / (2.0 * math.pi)
+        out[s:s + chunk] = np.abs(w) > 0.5
+    return out
