@@ -19,6 +19,7 @@ from PIL import Image
 
 from robonav.perception.cloud import project
 from robonav.world import workspace as ws
+from robonav.world.primitives import primitive_from_object
 
 ZONE_COLOURS = {"inside": (0.15, 0.45, 0.95), "critical": (0.90, 0.15, 0.15), "outside": (0.45, 0.45, 0.45)}
 
@@ -63,6 +64,9 @@ def _outline_xy(shape: str, position, dims, yaw: float) -> np.ndarray:
 
 
 def _truth_dims(obj):
+    """(dims, yaw) of a true object's outline (a mesh: its axis-aligned bounding box)."""
+    if obj.shape == "mesh":
+        return primitive_from_object(obj).dims, 0.0
     if obj.shape == "box":
         return tuple(obj.size), obj.yaw
     if obj.shape == "cylinder":
@@ -111,7 +115,7 @@ def overlay_figure(perception, scene=None, path: str | Path | None = None):
     if scene is not None:
         for obj in scene.objects:
             dims, yaw = _truth_dims(obj)
-            xy = _outline_xy(obj.shape, obj.position, dims, yaw)
+            xy = _outline_xy("box" if obj.shape == "mesh" else obj.shape, obj.position, dims, yaw)
             ax1.plot(xy[:, 0], xy[:, 1], "k--", lw=1.0)
             ax1.text(obj.position[0], obj.position[1], obj.id, fontsize=6, color="0.25", ha="center", va="center")
     for o in rep.objects:

@@ -9,6 +9,7 @@ import matplotlib
 import numpy as np
 
 from robonav.robot.kinematics import tcp_position
+from robonav.world.primitives import primitive_from_object
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (after the non-interactive backend is chosen)
@@ -48,7 +49,7 @@ def plot_motion(path: str | Path, scene, record: dict, report: dict | None = Non
         ax.add_patch(patches.Rectangle((x - half, zlo), 2 * half, zhi - zlo, fill=true, alpha=0.45 if true else 1.0,
                                        fc="0.55", ec="0.2" if true else "tab:blue", ls="-" if true else "--", lw=1.0))
 
-    objs = [o.model_dump() if hasattr(o, "model_dump") else o for o in (scene.objects if scene is not None else [])]
+    objs = [_drawn(o) for o in (scene.objects if scene is not None else [])]
     for o in objs:
         zlo, zhi, xr = footprint(ax1, o, True)
         side(ax2, o, zlo, zhi, xr, True)
@@ -108,3 +109,13 @@ def plot_motion(path: str | Path, scene, record: dict, report: dict | None = Non
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _drawn(o) -> dict:
+    """A true object as scene-file fields to draw (a mesh object: its axis-aligned bounding box)."""
+    d = o.model_dump() if hasattr(o, "model_dump") else dict(o)
+    if d.get("shape") == "mesh":
+        box = primitive_from_object(o)
+        d = {"shape": "box", "position": d["position"], "size": list(box.dims), "yaw": 0.0, "motion": d.get("motion")}
+    return d
+
