@@ -32,6 +32,7 @@ app = typer.Typer(
 COMMAND_MODULES = (
     "robonav.commands.foundation",
     "robonav.commands.perceive",
+    "robonav.commands.bag",
     "robonav.commands.run",
     "robonav.commands.memory",
     "robonav.commands.bench",

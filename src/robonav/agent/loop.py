@@ -284,7 +284,10 @@ class Episode:
 
 
 class DecisionAgent:
-    """One episode: reach ``goal`` in ``world`` (a SimWorld, reset at the start by the caller)."""
+    """One episode: reach ``goal`` in ``world`` (a SimWorld, reset at the start by the caller).
+
+    ``frames``: recorded frames the env tool perceives instead of the world's camera
+    (:class:`robonav.agent.tools.EnvTool`); the world still executes and monitors the motion."""
 
     def __init__(self, world, goal, backend, *, memory=None, memory_error: str | None = None,
                  detector: str = "geometric", noise: bool = True, seed: int = 0,
@@ -293,7 +296,8 @@ class DecisionAgent:
                  memory_k: int = 3, memory_write: bool = True, scene_name: str = "", log=None,
                  velocity_scale_override: float | None = None, unknown_space: bool = True,
                  max_observes: int = DEFAULT_MAX_OBSERVES, limits: AgentLimits = DEFAULT_AGENT_LIMITS,
-                 tracker: str = "perception", max_waits: int = DEFAULT_MAX_WAITS, wait_s: float = DEFAULT_WAIT_S):
+                 tracker: str = "perception", max_waits: int = DEFAULT_MAX_WAITS, wait_s: float = DEFAULT_WAIT_S,
+                 frames=None):
         if on_llm_failure not in ("rules", "abort"):
             raise ValueError(f"on_llm_failure must be 'rules' or 'abort', got {on_llm_failure!r}")
         self.world, self.backend = world, backend
@@ -317,7 +321,8 @@ class DecisionAgent:
         self.scene_name = scene_name
         self.log = log or (lambda msg: None)
         self.planners, self.limits = PLANNERS, limits
-        self.env = EnvTool(world, detector=detector, noise=noise, seed=self.seed, unknown_space=unknown_space)
+        self.env = EnvTool(world, detector=detector, noise=noise, seed=self.seed, unknown_space=unknown_space,
+                           frames=frames)
         self.mem = MemTool(memory, k=memory_k) if memory is not None else None
         self.plan_tool = PlanTool(world, limits, tracker=tracker)
         self.decider = Decider(backend, self.planners, limits, timeout_s=self.llm_timeout_s,

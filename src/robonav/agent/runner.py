@@ -124,11 +124,19 @@ def validate_config(cfg: RunConfig) -> None:
 
 
 def run_scene(scene, goal, cfg: RunConfig, *, scenario: str | None = None, backend=None, memory=None,
-              memory_error: str | None = None, log=lambda m: None):
+              memory_error: str | None = None, log=lambda m: None, frames=None, frames_source: str | None = None,
+              truth: bool = True):
     """Run one episode on ``scene`` towards ``goal`` (a GoalPose). Returns (record, episode).
 
     ``backend`` / ``memory`` may be passed in to share them across runs (benchmarks); otherwise
     they are made from ``cfg`` (and the backend closed afterwards; a passed-in store stays open).
+
+    ``frames`` (recorded frames, e.g. a bag's; ``frames_source`` names them): perception starts from
+    them instead of the simulated camera, the arm starts at the first frame's joint state, and
+    observe moves are off (a recording cannot look from elsewhere). The motion still runs, is
+    monitored and judged in the simulated world of ``scene``; ``truth=False`` says that scene is
+    not the recorded one (no objects): the record's ``truth`` is then ``"none"`` and its contact /
+    true clearance figures only cover the floor and the robot itself.
     """
     validate_config(cfg)
     own_backend = backend is None
@@ -139,18 +147,20 @@ def run_scene(scene, goal, cfg: RunConfig, *, scenario: str | None = None, backe
         memory, memory_error = open_run_memory(cfg, log)
     try:
         world = SimWorld(scene)
-        world.reset(scene.start_q(load_robot()))
+        world.reset(frames[0].q if frames else scene.start_q(load_robot()))
         agent = DecisionAgent(world, goal, backend, memory=memory, memory_error=memory_error, detector=cfg.detector,
                               noise=cfg.noise, seed=cfg.seed, llm_timeout_s=cfg.llm_timeout_s,
                               step_budget=cfg.max_steps, max_plans=cfg.max_plans, on_llm_failure=cfg.on_llm_failure,
                               scene_analysis=cfg.scene_analysis, memory_k=cfg.memory_k, memory_write=cfg.memory_write,
                               scene_name=scene.name, log=log, velocity_scale_override=cfg.velocity_scale_override,
-                              unknown_space=cfg.unknown_space, max_observes=cfg.max_observes,
-                              tracker=cfg.tracker)
+                              unknown_space=cfg.unknown_space, max_observes=0 if frames else cfg.max_observes,
+                              tracker=cfg.tracker, frames=frames)
         ep = agent.run()
         record = episode_record(ep, scene_name=scene.name, goal_xyz=np.asarray(goal.position, dtype=float),
                                 seed=cfg.seed, scenario=scenario, detector=cfg.detector, redact=agent.redact)
         record["tracker"] = cfg.tracker
+        record["frames_source"] = frames_source or ("recorded frames" if frames else "simulator camera")
+        record["truth"] = "simulator scene" if truth else "none"
         return record, ep
     finally:
         if own_backend:

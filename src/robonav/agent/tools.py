@@ -2,8 +2,9 @@
 
 Tools never call the agent. Each returns what happened plus the JSON-able trace ``output``.
 
-* :class:`EnvTool` -- ``robonav.perception.perceive`` on the simulated camera (perceived
-  objects, never the ground truth; ground truth only via ``detector="oracle"``).
+* :class:`EnvTool` -- ``robonav.perception.perceive`` on the simulated camera, or on recorded
+  frames (a ROS 2 bag, ``robonav.sensing.bag``) (perceived objects, never the ground truth;
+  ground truth only via ``detector="oracle"``).
 * :class:`MemTool` -- ``MemoryStore.query`` (kappa >= threshold) on the latest report.
 * :class:`PlanTool` -- ``robonav.tpem.TPEM.plan_and_execute`` with a ``PlanRequest`` built
   from a checked decision (TPEM re-checks it too).
@@ -18,7 +19,7 @@ import numpy as np
 
 from robonav.agent.decision import Decision
 from robonav.limits import DEFAULT_AGENT_LIMITS, AgentLimits
-from robonav.perception import perceive_world
+from robonav.perception import perceive, perceive_world
 from robonav.perception.scene_map import SceneMap
 from robonav.tpem import TPEM, PlanRequest, TPEMOutcome
 
@@ -46,11 +47,17 @@ class EnvTool:
     unseen space is never planned through; objects seen earlier and hidden now by the arm, or that
     the arm now stands next to, are kept. ``unknown_space=False`` plans on the detections alone
     (an ablation).
+
+    ``frames``: recorded frames (``robonav.sensing.frame.Frame``, e.g. a bag's) to perceive instead
+    of the simulated camera: call i perceives ``frames[i]`` (the last one again once they are used
+    up: a recording is a fixed view of a static scene); each frame with the joint state recorded
+    in it.
     """
 
     def __init__(self, world, detector: str = "geometric", noise: bool = True, seed: int = 0,
-                 unknown_space: bool = True):
+                 unknown_space: bool = True, frames=None):
         self.world, self.detector, self.noise, self.seed = world, detector, noise, int(seed)
+        self.frames = tuple(frames) if frames else None
         self.calls = 0
         self.scene_map = SceneMap() if unknown_space else None
 
@@ -62,9 +69,15 @@ class EnvTool:
 
     def __call__(self, q, goal_xyz):
         t0 = time.perf_counter()
-        p = perceive_world(self.world, np.asarray(q, dtype=float), np.asarray(goal_xyz, dtype=float), detector=self.detector,
-                           seed=self.seed * 1000 + self.calls, noise=self.noise,
-                           occupancy=None if self.scene_map is None else self.scene_map.occupancy)
+        occupancy = None if self.scene_map is None else self.scene_map.occupancy
+        goal = np.asarray(goal_xyz, dtype=float)
+        if self.frames is not None:
+            frame = self.frames[min(self.calls, len(self.frames) - 1)]
+            p = perceive(frame, goal, detector=self.detector, seed=self.seed * 1000 + self.calls, occupancy=occupancy)
+            q = frame.q   # the view was taken with the arm where the recording had it
+        else:
+            p = perceive_world(self.world, np.asarray(q, dtype=float), goal, detector=self.detector,
+                               seed=self.seed * 1000 + self.calls, noise=self.noise, occupancy=occupancy)
         self.calls += 1
         obstacles = self.obstacles(p, q)
         # the one-time start of a fresh simulator's offscreen renderer (a real camera is already

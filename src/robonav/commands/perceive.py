@@ -22,8 +22,13 @@ def register(app: typer.Typer) -> None:
         noise: Annotated[bool, typer.Option("--noise/--no-noise", help="depth sensor noise (on by default)")] = True,
         goal_index: Annotated[int | None, typer.Option("--goal-index", help="goal of the scene (default 0)")] = None,
         goal: Annotated[tuple[float, float, float] | None, typer.Option("--goal", help="goal X Y Z [m] instead of --goal-index")] = None,
+        bag: Annotated[Path | None, typer.Option("--bag", help="perceive a frame of this ROS 2 bag (directory, .mcap or .db3) instead of the simulator's camera; --scene/--scenario then only give the goal and the truth drawn in overlay.png")] = None,
+        bag_frame: Annotated[int, typer.Option("--bag-frame", help="which frame of --bag (0 = the first)")] = 0,
+        bag_tolerance: Annotated[float, typer.Option("--bag-tolerance", help="pairing tolerance of --bag's stamps [s]")] = 0.02,
+        bag_topic: Annotated[list[str] | None, typer.Option("--bag-topic", help="override a topic or frame id of --bag, NAME=VALUE (see robonav record --help)")] = None,
     ) -> None:
-        """Perceive a scene from the fixed RGB-D camera; write scene_report.json, rgb/depth/masks/overlay.png."""
+        """Perceive a scene from the fixed RGB-D camera (or a recorded frame, --bag); write scene_report.json, rgb/depth/masks/overlay.png."""
+        from robonav.commands.bag import check_bag_options, read_bag_frames
         from robonav.commands.common import (
             check_goal_options,
             check_out_dir,
@@ -39,25 +44,39 @@ def register(app: typer.Typer) -> None:
         if detector not in DETECTORS:
             raise InputError(f"--detector: unknown detector {detector!r} (valid: {', '.join(DETECTORS)})")
         files = ("scene_report.json", "rgb.png", "depth.png", "masks.png", "overlay.png")
-        check_scene_options(scene, scenario)
+        topics = check_bag_options(bag, bag_topic, bag_tolerance, detector)
+        if bag is not None and bag_frame < 0:
+            raise InputError(f"--bag-frame must be >= 0, got {bag_frame}")
+        if bag is None or scene is not None or scenario is not None:
+            check_scene_options(scene, scenario)
         check_goal_options(goal_index, list(goal) if goal is not None else None)
+        if bag is not None and scene is None and scenario is None and goal_index is not None:
+            raise InputError("--goal-index needs --scene or --scenario (a bag has no goals); give --goal X Y Z")
         check_out_dir(out, files)
-        sc = scene_from_options(scene, scenario, seed)
+        sc = None if scene is None and scenario is None else scene_from_options(scene, scenario, seed)
         g = None
-        if sc.goals or goal is not None or goal_index is not None:
+        if goal is not None or (sc is not None and (sc.goals or goal_index is not None)):
             g = goal_from_options(sc, goal_index, list(goal) if goal is not None else None)
+        frames = None
+        if bag is not None:
+            frames = read_bag_frames(bag, topics, bag_tolerance, noise, max_frames=bag_frame + 1).frames
+            if bag_frame >= len(frames):
+                raise InputError(f"--bag-frame {bag_frame}: the bag has {len(frames)} frame(s)")
         prepare_out_dir(out, files)
 
-        from robonav.perception import perceive_world
+        from robonav.perception import perceive, perceive_world
         from robonav.perception.pictures import write_pictures
         from robonav.robot import load_robot
         from robonav.world.simulator import SimWorld
 
-        robot = load_robot()
-        world = SimWorld(sc)
-        q = sc.start_q(robot)
-        world.reset(q)
-        p = perceive_world(world, q, g, detector=detector, seed=seed, noise=noise)
+        if frames is not None:
+            p = perceive(frames[bag_frame], g, detector=detector, seed=seed)
+        else:
+            robot = load_robot()
+            world = SimWorld(sc)
+            q = sc.start_q(robot)
+            world.reset(q)
+            p = perceive_world(world, q, g, detector=detector, seed=seed, noise=noise)
         out.mkdir(parents=True, exist_ok=True)
         (out / "scene_report.json").write_text(p.report.to_json() + "\n")
         write_pictures(p, out, scene=sc)

@@ -43,9 +43,15 @@ def register(app: typer.Typer) -> None:
         velocity: Annotated[float | None, typer.Option("--velocity", help="force the velocity scale of every plan (0.05..1.0); default: the agent decides")] = None,
         memory_readonly: Annotated[bool, typer.Option("--memory-readonly", help="query memory but do not store this run")] = False,
         quiet: Annotated[bool, typer.Option("--quiet", "-q", help="only the summary line")] = False,
+        bag: Annotated[Path | None, typer.Option("--bag", help="perception starts from this ROS 2 bag's frames (directory, .mcap or .db3), the arm from its joint state; --scene/--scenario (optional) is then the simulated truth the motion is executed and judged in, else none (an empty world; give --goal)")] = None,
+        bag_tolerance: Annotated[float, typer.Option("--bag-tolerance", help="pairing tolerance of --bag's stamps [s]")] = 0.02,
+        bag_topic: Annotated[list[str] | None, typer.Option("--bag-topic", help="override a topic or frame id of --bag, NAME=VALUE (see robonav record --help)")] = None,
+        trajectory_out: Annotated[Path | None, typer.Option("--trajectory-out", help="also write the executed motion as a trajectory_msgs/JointTrajectory bag (a new directory)")] = None,
+        trajectory_storage: Annotated[str, typer.Option("--trajectory-storage", help="storage of --trajectory-out: mcap | sqlite3")] = "mcap",
     ) -> None:
         """Plan and execute one goal of a scene with the decision agent; write DIR/result.json."""
         from robonav.agent.runner import RunConfig, run_scene, validate_config
+        from robonav.commands.bag import check_bag_options, read_bag_frames
         from robonav.commands.common import (
             check_goal_options,
             check_out_dir,
@@ -57,7 +63,9 @@ def register(app: typer.Typer) -> None:
         from robonav.errors import InputError
         from robonav.record.files import RUN_FILES, write_run_outputs
         from robonav.robot.model import load_robot
+        from robonav.sensing.rosbag_io import check_new_bag_path, check_storage
         from robonav.text import printable
+        from robonav.world.scene import Scene
 
         if seed < 0:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
@@ -68,10 +76,25 @@ def register(app: typer.Typer) -> None:
                         max_plans=max_plans, velocity_scale_override=velocity,
                         unknown_space=unknown_space, tracker=tracker.strip().lower())
         validate_config(cfg)   # the options first: a generated scenario takes seconds
-        check_scene_options(scene_file, scenario)
+        topics = check_bag_options(bag, bag_topic, bag_tolerance, cfg.detector)
+        if trajectory_out is not None:
+            check_storage(trajectory_storage, "--trajectory-storage")
+            check_new_bag_path(trajectory_out, "--trajectory-out")
+        truth = bag is None or scene_file is not None or scenario is not None
+        if truth:
+            check_scene_options(scene_file, scenario)
+        elif goal is None:
+            raise InputError("run --bag without --scene/--scenario needs --goal X Y Z (a bag has no goals)")
         check_goal_options(goal_index, list(goal) if goal is not None else None)
         check_out_dir(out, RUN_FILES)
-        scn = scene_from_options(scene_file, scenario, seed if scenario_seed is None else scenario_seed)
+        if truth:
+            scn = scene_from_options(scene_file, scenario, seed if scenario_seed is None else scenario_seed)
+        else:   # no truth: the motion runs in a world without objects
+            scn = Scene(format="robonav-scene/1", name=f"bag {printable(bag.name, 100) or 'recording'} (no truth)")
+        frames = None
+        if bag is not None:
+            frames = read_bag_frames(bag, topics, bag_tolerance, cfg.noise).frames
+            scn = scn.model_copy(update={"start": [float(v) for v in frames[0].q]})
         g = goal_from_options(scn, goal_index, list(goal) if goal is not None else None)
         scn.start_q(load_robot())   # a start beyond the joint limits is bad input, refused now
         prepare_out_dir(out, RUN_FILES)   # before anything moves: a bad --out is refused, not found out afterwards
@@ -80,8 +103,14 @@ def register(app: typer.Typer) -> None:
             if not quiet or msg.startswith("warning"):
                 typer.echo(printable(msg, 2000), err=True)
 
-        record, ep = run_scene(scn, g, cfg, scenario=scenario.upper() if scenario else None, log=log)
+        record, ep = run_scene(scn, g, cfg, scenario=scenario.upper() if scenario else None, log=log, frames=frames,
+                               frames_source=None if bag is None else f"bag {bag}", truth=truth)
         paths = write_run_outputs(out, scn, record, ep.state.report)
+        if trajectory_out is not None:
+            from robonav.record.trajectory import write_trajectory
+
+            write_trajectory(trajectory_out, ep.executed_t, ep.executed_q, storage=trajectory_storage,
+                             stamp_s=frames[0].stamp_s if frames else 0.0)
         mem = record.get("memory") or {}
         mem_note = ""
         if memory is not None:
@@ -90,7 +119,8 @@ def register(app: typer.Typer) -> None:
         if record["success"]:
             typer.echo(f"success: reached {record['goal']} (error {record['reached_error_m']:.4f} m), "
                        f"{len(record['planner_used'])} plan(s) [{', '.join(record['planner_used'])}], "
-                       f"min clearance {record['min_clearance_m']:.3f} m, {record['fallbacks']} fallback(s){mem_note} "
+                       f"min clearance {record['min_clearance_m']:.3f} m{'' if truth else ' (no truth: a world without objects)'}, "
+                       f"{record['fallbacks']} fallback(s){mem_note} "
                        f"-> {paths['result']}")
             raise typer.Exit(0)
         f = record.get("failure") or {}
