@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 
 import numpy as np
@@ -56,11 +55,12 @@ def test_static_transform_follows_the_ros_optical_convention(tmp_path):
 def test_pairing_respects_the_tolerance(tmp_path):
     """A colour image whose depth is 50 ms away is skipped at 20 ms and paired at 60 ms."""
     frames = [small_frame(0), small_frame(1)]
+    calls = []
 
-    def late_depth(msgs, box=[0]):
-        box[0] += 1
-        if box[0] == 2:
-            d = msgs["/camera/camera/aligned_depth_to_color/image_raw"]
+    def late_depth(msgs):
+        calls.append(1)
+        if len(calls) == 2:
+            d = msgs[BagTopics().depth]
             d.header.stamp = rio.to_ros_time(frames[1].stamp_s + 0.05)
         return msgs
 
@@ -70,18 +70,19 @@ def test_pairing_respects_the_tolerance(tmp_path):
 
 
 def test_topics_and_frame_ids_are_options(tmp_path):
-    topics = BagTopics(rgb="/cam/rgb", depth="/cam/depth", camera_info="/cam/info", joint_states="/arm/joints",
-                       base_frame="world", camera_frame="cam_optical")
-    write_bag(tmp_path / "b", [small_frame()], topics=topics)
+    names = {"rgb": "/cam/rgb", "depth": "/cam/depth", "camera_info": "/cam/info", "joint_states": "/arm/joints",
+             "base_frame": "world", "camera_frame": "cam_optical"}
+    opts = [a for k, v in names.items() for a in ("--bag-topic", f"{k}={v}")]
+    code, _, err = cli("record", "--scenario", "S1", "--out", tmp_path / "b", *opts)
+    assert code == 0, err
     with pytest.raises(Exception, match="no topic /camera/camera/color/image_raw"):
         read_bag(tmp_path / "b")
-    assert len(read_bag(tmp_path / "b", topics).frames) == 1
+    assert len(read_bag(tmp_path / "b", BagTopics(**names)).frames) == 1
     out = tmp_path / "o"
-    code, _, err = cli("perceive", "--bag", tmp_path / "b", "--bag-topic", "rgb=/cam/rgb", "--bag-topic", "depth=/cam/depth",
-                       "--bag-topic", "camera_info=/cam/info", "--bag-topic", "joint_states=/arm/joints",
-                       "--bag-topic", "base_frame=world", "--bag-topic", "camera_frame=cam_optical", "--out", out)
+    code, _, err = cli("perceive", "--bag", tmp_path / "b", *opts, "--goal", "0.4", "0.3", "0.2", "--out", out)
     assert code == 0, err
-    assert json.loads((out / "scene_report.json").read_text())["format"] == "robonav-report/1"
+    rep = json.loads((out / "scene_report.json").read_text())
+    assert rep["format"] == "robonav-report/1" and rep["obstacle_count"] >= 1
 
 
 def _img(msgs, key="rgb"):
@@ -229,4 +230,4 @@ def test_recorded_frames_are_the_live_frames_and_stamped_at_30_hz(tmp_path):
         assert np.array_equal(live.rgb, f.rgb) and np.array_equal(live.depth_m, f.depth_m)
         assert np.allclose(live.T_base_cam, f.T_base_cam, atol=1e-9) and np.allclose(live.q, f.q, atol=0)
         assert f.stamp_s == pytest.approx(live.stamp_s + i / 30.0, abs=1e-9)
-        assert dataclasses.replace(f, stamp_s=0.0).intrinsics == live.intrinsics
+        assert f.intrinsics == live.intrinsics
