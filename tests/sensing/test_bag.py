@@ -73,7 +73,7 @@ def test_topics_and_frame_ids_are_options(tmp_path):
     names = {"rgb": "/cam/rgb", "depth": "/cam/depth", "camera_info": "/cam/info", "joint_states": "/arm/joints",
              "base_frame": "world", "camera_frame": "cam_optical"}
     opts = [a for k, v in names.items() for a in ("--bag-topic", f"{k}={v}")]
-    code, _, err = cli("record", "--scenario", "S1", "--out", tmp_path / "b", *opts)
+    code, _, err = cli("record", "--scenario", "S3", "--seed", "2", "--out", tmp_path / "b", *opts)
     assert code == 0, err
     with pytest.raises(Exception, match="no topic /camera/camera/color/image_raw"):
         read_bag(tmp_path / "b")
@@ -183,7 +183,7 @@ def live_s4(tmp_path_factory):
     return json.loads((out / "scene_report.json").read_text())
 
 
-def _matched(live: dict, bag: dict, tol_m: float) -> None:
+def _matched(live: dict, bag: dict, tol_m: float, size_tol_m: float) -> None:
     lo, bo = live["objects"], bag["objects"]
     assert len(lo) == len(bo) >= 3 and live["obstacle_count"] == bag["obstacle_count"]
     for a in lo:
@@ -192,7 +192,7 @@ def _matched(live: dict, bag: dict, tol_m: float) -> None:
         assert min(d) <= tol_m and a["shape"] == b["shape"] and a["zone"] == b["zone"], (a, b)
         for k in ("size", "radius", "height"):
             if a.get(k) is not None:
-                assert np.allclose(a[k], b[k], atol=tol_m), (k, a, b)
+                assert np.allclose(a[k], b[k], atol=size_tol_m), (k, a, b)
     assert live["safe_to_move"] == bag["safe_to_move"]
 
 
@@ -208,7 +208,7 @@ def test_record_then_perceive_bag_gives_the_live_report(tmp_path, live_s4, stora
     assert code == 0, err
     rep = json.loads((tmp_path / "p" / "scene_report.json").read_text())
     assert rep["noise"] is True and rep["goal"] == live_s4["goal"]
-    _matched(live_s4, rep, tol_m=0.005)
+    _matched(live_s4, rep, tol_m=0.005, size_tol_m=0.010)   # perception draws its random choices anew
 
 
 def test_recorded_frames_are_the_live_frames_and_stamped_at_30_hz(tmp_path):
