@@ -15,21 +15,21 @@ from robonav.robot.model import ARM_JOINTS
 
 
 @pytest.fixture(scope="module")
-def s1_bag(tmp_path_factory):
+def s3_bag(tmp_path_factory):
     bag = tmp_path_factory.mktemp("bags") / "s1"
-    p = robonav("record", "--scenario", "S1", "--seed", "0", "--out", bag)
+    p = robonav("record", "--scenario", "S3", "--seed", "2", "--out", bag)
     assert p.returncode == 0, p.stderr
     return bag
 
 
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
-def test_run_from_a_bag_with_the_scenario_as_truth_writes_the_executed_trajectory(tmp_path, s1_bag, storage):
+def test_run_from_a_bag_with_the_scenario_as_truth_writes_the_executed_trajectory(tmp_path, s3_bag, storage):
     out, traj = tmp_path / "r", tmp_path / "traj"
-    p = robonav("run", "--bag", s1_bag, "--scenario", "S1", "--seed", "0", "--out", out, "--trajectory-out", traj,
+    p = robonav("run", "--bag", s3_bag, "--scenario", "S3", "--seed", "2", "--out", out, "--trajectory-out", traj,
                 "--trajectory-storage", storage)
     assert p.returncode in (0, 1), p.stderr
     rec = load(out)
-    assert rec["frames_source"] == f"bag {s1_bag}" and rec["truth"] == "simulator scene"
+    assert rec["frames_source"] == f"bag {s3_bag}" and rec["truth"] == "simulator scene"
     assert rec["observe_moves"] == 0 and not rec["collided"]
     assert p.returncode == (0 if rec["success"] else 1)
     env = [d for d in rec["decisions"] if d["tool"] == "env"]
@@ -47,13 +47,13 @@ def test_run_from_a_bag_with_the_scenario_as_truth_writes_the_executed_trajector
         assert np.allclose(tr["q"][0], json.loads((out / "result.json").read_text())["executed"]["q"][0], atol=1.5e-6)
 
 
-def test_run_from_a_bag_alone_has_no_truth(tmp_path, s1_bag):
+def test_run_from_a_bag_alone_has_no_truth(tmp_path, s3_bag):
     """Without --scene/--scenario the motion runs in a world without objects, and the record says so."""
     out = tmp_path / "r"
     from robonav.sensing.bag import read_bag
 
-    q0 = read_bag(s1_bag).frames[0].q
-    p = robonav("run", "--bag", s1_bag, "--goal", "0.45", "0.2", "0.3", "--out", out)
+    q0 = read_bag(s3_bag).frames[0].q
+    p = robonav("run", "--bag", s3_bag, "--goal", "0.45", "0.2", "0.3", "--out", out)
     assert p.returncode in (0, 1), p.stderr
     rec = load(out)
     assert rec["truth"] == "none" and rec["frames_source"].startswith("bag ")
