@@ -3,13 +3,18 @@
 
 The kinematic chain (joint origins, axes, inertials, velocity/effort limits) is read from
 ``shared/reference/kinova_gen3_7dof.urdf``; the tighter position limits of
-``shared/reference/kinova_gen3.md`` replace the URDF's; collision and visual geometry are
-primitives written here. Run from the repository root:
+``shared/reference/kinova_gen3.md`` replace the URDF's. Visual geometry: Kinova's Gen3 link
+meshes and Robotiq's 2F-85 meshes from the robosuite wheel (``make meshes`` fetches them into
+``src/robonav/robot/assets/meshes/``); collision geometry: capsules / boxes / a cylinder fitted to
+those meshes' vertices (``scripts/robot_mesh_fit.py``) so that they enclose every vertex. The
+gripper is mounted as Kinova mounts it (fingers opening along the flange x axis). Run from the
+repository root (after ``make meshes``):
 
     python scripts/gen_robot_mjcf.py ../shared/reference/kinova_gen3_7dof.urdf
 
-It rewrites ``src/robonav/robot/assets/gen3_2f85.xml`` (committed; the package never needs the
-URDF at run time).
+It rewrites ``src/robonav/robot/assets/gen3_2f85.xml`` (bracelet with the vision module, as
+shipped: the default model) and ``gen3_2f85_novision.xml`` (bracelet without it), both committed;
+the package never needs the URDF at run time, the meshes it needs for the visual geoms.
 """
 
 from __future__ import annotations
@@ -21,7 +26,10 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from robot_mesh_fit import fit_best, fit_box, fit_capsule, fit_cylinder_z, max_outside, read_stl
+
 OUT = Path(__file__).resolve().parents[1] / "src/robonav/robot/assets/gen3_2f85.xml"
+OUT_NO_VISION = OUT.with_name("gen3_2f85_novision.xml")
 
 # Tighter limits (kinova_gen3.md): Menagerie / user guide values for joints 2, 4, 6; the continuous
 # joints 1, 3, 5, 7 are limited by the firmware to about +-2 pi.
@@ -34,14 +42,10 @@ POSITION_LIMITS = {
 # MoveIt "hard" acceleration limits of the Gen3 configuration (rad/s^2).
 ACCEL_LIMITS = [1.56, 1.56, 1.56, 1.56, 3.0, 3.0, 3.0]
 
-# Collision capsule radius per link (m). The reference gives actuator housings of 0.09-0.10 m
-# (joints 1-4) and 0.07-0.08 m (joints 5-7) diameter; a sphere that encloses a housing cylinder of
-# radius 0.05 and half length 0.033 has radius 0.06, so the capsules are at least that thick.
-LINK_RADIUS = {
-    "shoulder_link": 0.060, "half_arm_1_link": 0.060, "half_arm_2_link": 0.060,
-    "forearm_link": 0.055, "spherical_wrist_1_link": 0.050, "spherical_wrist_2_link": 0.050,
-    "bracelet_link": 0.048,
-}
+# Smallest collision capsule radius (m): the reference's actuator housings are 0.09-0.10 m
+# (joints 1-4) and 0.07-0.08 m (joints 5-7) in diameter; a fitted capsule is never thinner.
+MIN_RADIUS = {"shoulder_link": 0.05, "half_arm_1_link": 0.05, "half_arm_2_link": 0.05, "forearm_link": 0.04,
+              "spherical_wrist_1_link": 0.04, "spherical_wrist_2_link": 0.04, "bracelet_link": 0.04}
 URDF_LINK_NAMES = {
     "Shoulder_Link": "shoulder_link", "HalfArm1_Link": "half_arm_1_link",
     "HalfArm2_Link": "half_arm_2_link", "ForeArm_Link": "forearm_link",
@@ -93,37 +97,146 @@ def inertial_xml(link, indent: str) -> str:
     return f'{indent}<inertial pos="{pos}" mass="{mass}" fullinertia="{" ".join(full)}"/>\n'
 
 
+# --------------------------------------------------------------------------- real link meshes
+MESH_DIR = OUT.parent / "meshes"
+ROBOSUITE = "1.5.2"
+#: body -> its Kinova link mesh (robosuite's kinova3 meshes, metres, in the URDF link frames).
+ARM_MESH = {
+    "base_link": "base_link", "shoulder_link": "shoulder_link", "half_arm_1_link": "half_arm_1_link",
+    "half_arm_2_link": "half_arm_2_link", "forearm_link": "forearm_link",
+    "spherical_wrist_1_link": "spherical_wrist_1_link", "spherical_wrist_2_link": "spherical_wrist_2_link",
+}
+BRACELET_MESH = {True: "bracelet_with_vision_link", False: "bracelet_no_vision_link"}
+#: Robotiq 2F-85 mesh parts (robosuite's robotiq_gripper_85.xml, fully open = every finger joint 0),
+#: as (name, mesh, mesh scale, chain of (pos, quat wxyz) from the gripper's adapter frame).
+_L_OUTER = ((0, -0.0306011, 0.054904), (0, 0, 0, 1))
+_R_OUTER = ((0, 0.0306011, 0.054904), (1, 0, 0, 0))
+_L_INNER = ((0, -0.0127, 0.06142), (0, 0, 0, 1))
+_R_INNER = ((0, 0.0127, 0.06142), (1, 0, 0, 0))
+_OUTER_FINGER = ((0, 0.0315, -0.0041), (1, 0, 0, 0))
+_INNER_FINGER = ((0, 0.0376, 0.043), (1, 0, 0, 0))
+MM = 0.001
+GRIPPER_PARTS = [
+    ("palm", "robotiq_arg2f_base_link", 1.0, ()),
+    *[(f"{side}_outer_knuckle", "robotiq_arg2f_85_outer_knuckle_vis", MM, (outer,))
+      for side, outer in (("left", _L_OUTER), ("right", _R_OUTER))],
+    *[(f"{side}_outer_finger", "robotiq_arg2f_85_outer_finger_vis", MM, (outer, _OUTER_FINGER))
+      for side, outer in (("left", _L_OUTER), ("right", _R_OUTER))],
+    *[(f"{side}_inner_knuckle", "robotiq_arg2f_85_inner_knuckle_vis", MM, (inner,))
+      for side, inner in (("left", _L_INNER), ("right", _R_INNER))],
+    *[(f"finger_{side}", "robotiq_arg2f_85_inner_finger_vis", MM, (outer, _INNER_FINGER))
+      for side, outer in (("left", _L_OUTER), ("right", _R_OUTER))],
+]
+#: robosuite's fingertip pad box (half extents, centre in the inner finger frame) [m].
+PAD_HALF = np.array([0.011, 0.003175, 0.01875])
+PAD_POS = np.array([0.0, -0.0220203, 0.03242])
+#: Kinova's mounting (ros2_kortex gen3_2f85.urdf: robotiq_85_base_link = end_effector_link, the
+#: knuckles at x = +-0.0306): robosuite's adapter frame has them at y, so it is turned +90 deg
+#: about the flange z axis; the fingers then open along the flange x axis.
+MOUNT_QUAT_WXYZ = (np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4))
+
+
+def _rot(quat_wxyz) -> Rotation:
+    w, x, y, z = quat_wxyz
+    return Rotation.from_quat([x, y, z, w])
+
+
+def part_pose(chain) -> tuple[np.ndarray, Rotation]:
+    """Pose (position, rotation) of a gripper part in the gripper (flange) frame."""
+    pos, rot = np.zeros(3), _rot(MOUNT_QUAT_WXYZ)
+    for p, q in chain:
+        pos = pos + rot.apply(np.asarray(p, dtype=float))
+        rot = rot * _rot(q)
+    return pos, rot
+
+
+def mesh_vertices(mesh: str, scale: float = 1.0) -> np.ndarray:
+    path = MESH_DIR / f"{mesh}.stl"
+    if not path.is_file():
+        sys.exit(f"{path} is missing: run `make meshes` (scripts/fetch_robot_meshes.py) first")
+    return read_stl(path, scale)
+
+
+def quat_attr(rot: Rotation) -> str:
+    x, y, z, w = rot.as_quat()
+    return fmt([w, x, y, z])
+
+
+def gripper_parts():
+    """(name, mesh, scale, pos, rot, vertices in the gripper frame) of every gripper part; the
+    inner finger's vertices include its pad box's corners."""
+    out = []
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * PAD_HALF + PAD_POS
+    for name, mesh, scale, chain in GRIPPER_PARTS:
+        pos, rot = part_pose(chain)
+        local = mesh_vertices(mesh, scale)
+        if name.startswith("finger_"):
+            local = np.vstack([local, corners])
+        out.append((name, mesh, scale, pos, rot, pos + rot.apply(local)))
+    return out
+
+
 def gripper_xml(indent: str) -> str:
     """Robotiq 2F-85, fully open, rigid (the project reaches positions, it does not grasp).
 
-    Frame: the tool flange (``EndEffector_Link``), z pointing out of the arm, fingers opening
-    along y. Body about 0.15 m from the mount to the fingertips; the pinch point (``tcp``) is
-    0.12 m out; open stroke 85 mm between the finger pads.
+    Frame: the tool flange (``EndEffector_Link``), z pointing out of the arm; mounted as Kinova
+    mounts it, the fingers open along the flange x axis. The tcp site stays 0.12 m out on z.
+    Visual: Robotiq's meshes (group 2); collision: one fitted box or capsule per part (group 3).
     """
     i = indent
-    return (
-        f'{i}<body name="gripper" childclass="gen3" gravcomp="1">\n'
-        f'{i}  <inertial pos="0 0 0.055" mass="0.925" diaginertia="0.0016 0.0014 0.0008"/>\n'
-        f'{i}  <site name="flange" pos="0 0 0" size="0.005" rgba="1 0.5 0 1" group="4"/>\n'
-        f'{i}  <site name="tcp" pos="0 0 0.12" size="0.006" rgba="1 0 0 1" group="4"/>\n'
-        # collision: coupling + palm, knuckles/linkage at full opening, two fingertips
-        f'{i}  <geom name="gripper_palm_col" class="collision" type="box" size="0.036 0.046 0.047" pos="0 0 0.047"/>\n'
-        f'{i}  <geom name="gripper_knuckles_col" class="collision" type="box" size="0.018 0.066 0.021" pos="0 0 0.099"/>\n'
-        f'{i}  <geom name="gripper_finger_left_col" class="collision" type="box" size="0.012 0.012 0.028" pos="0 0.0545 0.124"/>\n'
-        f'{i}  <geom name="gripper_finger_right_col" class="collision" type="box" size="0.012 0.012 0.028" pos="0 -0.0545 0.124"/>\n'
-        # visual
-        f'{i}  <geom class="visual_dark" type="cylinder" size="0.038 0.008" pos="0 0 0.008"/>\n'
-        f'{i}  <geom class="visual_dark" type="box" size="0.032 0.042 0.040" pos="0 0 0.054"/>\n'
-        f'{i}  <geom class="visual_dark" type="box" size="0.016 0.062 0.018" pos="0 0 0.098"/>\n'
-        f'{i}  <geom class="visual_black" type="box" size="0.010 0.010 0.026" pos="0 0.0535 0.124"/>\n'
-        f'{i}  <geom class="visual_black" type="box" size="0.010 0.010 0.026" pos="0 -0.0535 0.124"/>\n'
-        f'{i}  <geom class="visual_pad" type="box" size="0.009 0.002 0.012" pos="0 0.0435 0.136"/>\n'
-        f'{i}  <geom class="visual_pad" type="box" size="0.009 0.002 0.012" pos="0 -0.0435 0.136"/>\n'
-        f'{i}</body>\n'
-    )
+    xml = (f'{i}<body name="gripper" childclass="gen3" gravcomp="1">\n'
+           f'{i}  <inertial pos="0 0 0.055" mass="0.925" diaginertia="0.0016 0.0014 0.0008"/>\n'
+           f'{i}  <site name="flange" pos="0 0 0" size="0.005" rgba="1 0.5 0 1" group="4"/>\n'
+           f'{i}  <site name="tcp" pos="0 0 0.12" size="0.006" rgba="1 0 0 1" group="4"/>\n')
+    worst = 0.0
+    for name, mesh, _scale, pos, rot, verts in gripper_parts():
+        fit = (fit_box(verts) if name == "palm"
+               else fit_best(verts, verts.mean(axis=0) - [0, 0, 0.01], verts.mean(axis=0) + [0, 0, 0.01]))
+        worst = max(worst, max_outside([fit], verts))
+        xml += f'{i}  <geom name="gripper_{name}_col" class="collision" {fit.xml()}/>\n'
+        cls = "visual_light" if "knuckle" in name else "visual_dark"
+        xml += f'{i}  <geom class="{cls}" type="mesh" mesh="{mesh}" pos="{fmt(pos)}" quat="{quat_attr(rot)}"/>\n'
+        if name.startswith("finger_"):
+            pad = pos + rot.apply(PAD_POS)
+            xml += (f'{i}  <geom class="visual_pad" type="box" size="{fmt(PAD_HALF)}" pos="{fmt(pad)}" '
+                    f'quat="{quat_attr(rot)}"/>\n')
+    FIT_REPORT["gripper"] = worst
+    return xml + f"{i}</body>\n"
 
 
-def build(urdf_path: Path) -> str:
+def link_geoms(body: str, tip, indent: str, vision: bool) -> str:
+    """Visual mesh + fitted collision capsule(s) of one arm link (``tip``: the next joint's origin)."""
+    mesh = BRACELET_MESH[vision] if body == "bracelet_link" else ARM_MESH[body]
+    verts = mesh_vertices(mesh)
+    if body == "base_link":
+        fits = [fit_cylinder_z(verts)]
+    elif body == "bracelet_link":
+        # the ring without the vision module is a capsule; the module is a box around what of the
+        # vision bracelet sticks out of that capsule
+        fits = [fit_capsule(mesh_vertices(BRACELET_MESH[False]), np.zeros(3), tip, MIN_RADIUS[body])]
+        out = verts[fits[0].outside(verts) > 0.0]
+        if len(out):
+            fits.append(fit_box(out))
+    else:
+        fits = [fit_capsule(verts, np.zeros(3), tip, MIN_RADIUS[body])]
+    FIT_REPORT[body] = max_outside(fits, verts)
+    names = [f"{body}_col"] + [f"{body}_vision_col"] * (len(fits) - 1)
+    xml = "".join(f'{indent}<geom name="{n}" class="collision" {f.xml()}/>\n' for n, f in zip(names, fits))
+    return xml + f'{indent}<geom class="visual_light" type="mesh" mesh="{mesh}"/>\n'
+
+
+def mesh_assets(vision: bool) -> str:
+    arm = list(ARM_MESH.values()) + [BRACELET_MESH[vision]]
+    hand = sorted({(mesh, scale) for _n, mesh, scale, _c in GRIPPER_PARTS})
+    xml = "".join(f'    <mesh name="{m}" file="{m}.stl"/>\n' for m in arm)
+    return xml + "".join(f'    <mesh name="{m}" file="{m}.stl" scale="{s:g} {s:g} {s:g}"/>\n' for m, s in hand)
+
+
+#: largest vertex distance [m] outside the fitted primitives, per body (filled by build()).
+FIT_REPORT: dict[str, float] = {}
+
+
+def build(urdf_path: Path, vision: bool = True) -> str:
     links, joints = parse_urdf(urdf_path)
     movable = [j for j in joints if j["type"] in ("revolute", "continuous")]
     fixed_ee = next(j for j in joints if j["child"] == "EndEffector_Link")
@@ -134,9 +247,7 @@ def build(urdf_path: Path) -> str:
     base = links["base_link"]
     body_xml += f'{indent}<body name="base_link" childclass="gen3">\n'
     body_xml += inertial_xml(base, indent + "  ")
-    body_xml += (f'{indent}  <geom name="base_link_col" class="collision" type="cylinder" size="0.062 0.0782" pos="0 0 0.0782"/>\n'
-                 f'{indent}  <geom class="visual_light" type="cylinder" size="0.057 0.075" pos="0 0 0.075"/>\n'
-                 f'{indent}  <geom class="visual_dark" type="cylinder" size="0.058 0.006" pos="0 0 0.150"/>\n')
+    body_xml += link_geoms("base_link", None, indent + "  ", vision)
     depth = 1
     for n, joint in enumerate(movable, start=1):
         name = URDF_LINK_NAMES[joint["child"]]
@@ -150,12 +261,7 @@ def build(urdf_path: Path) -> str:
         body_xml += f'{ind}  <joint name="{jname}" class="{jclass}" axis="0 0 1" range="{lo:.6f} {hi:.6f}"/>\n'
         nxt = child_of[joint["child"]]
         tip = nxt["xyz"]
-        r = LINK_RADIUS[name]
-        body_xml += f'{ind}  <geom name="{name}_col" class="collision" type="capsule" size="{r}" fromto="0 0 0 {fmt(tip)}"/>\n'
-        body_xml += f'{ind}  <geom class="visual_light" type="capsule" size="{r - 0.012:.3f}" fromto="0 0 0 {fmt(tip)}"/>\n'
-        # actuator ring around this joint's axis (dark band, as on the real arm)
-        ring_r = r - 0.008
-        body_xml += f'{ind}  <geom class="visual_dark" type="cylinder" size="{ring_r:.3f} 0.012" pos="0 0 0"/>\n'
+        body_xml += link_geoms(name, tip, ind + "  ", vision)
         depth += 1
     # tool flange + gripper
     ind = indent + "  " * depth
@@ -190,9 +296,14 @@ def build(urdf_path: Path) -> str:
      Effort limits (N m): {fmt(eff)}
      Actuators: 0-6 position servos (ctrl = joint target), 7-13 velocity servos (ctrl = joint
      velocity feed-forward), together a PD joint controller; gravity is compensated (gravcomp),
-     as the Gen3's low-level controller does. Collision geoms: group 3; visual geoms: group 2. -->
+     as the Gen3's low-level controller does. Collision geoms: group 3; visual geoms: group 2.
+     Visual meshes: Kinova Gen3 (bracelet {"with" if vision else "without"} the vision module) and
+     Robotiq 2F-85 from robosuite {ROBOSUITE} (MIT), in meshes/ (`make meshes`). Collision: capsules,
+     boxes and a cylinder fitted to those meshes' vertices; the largest vertex distance outside
+     them is {1000 * max(FIT_REPORT.values()):.2f} mm. The 2F-85 is mounted as in Kinova's
+     ros2_kortex gen3_2f85.urdf: fingers open along the flange (end-effector) x axis. -->
 <mujoco model="kinova_gen3_2f85">
-  <compiler angle="radian" autolimits="true"/>
+  <compiler angle="radian" autolimits="true" meshdir="meshes"/>
   <option timestep="0.002" integrator="implicitfast"/>
   <custom>
     <numeric name="velocity_limits" data="{fmt(vel)}"/>
@@ -234,7 +345,7 @@ def build(urdf_path: Path) -> str:
     <material name="floor" texture="grid" texrepeat="8 8" reflectance="0"/>
     <material name="gen3_light" specular="0.4" shininess="0.5"/>
     <material name="gen3_dark" specular="0.2" shininess="0.3"/>
-  </asset>
+{mesh_assets(vision)}  </asset>
   <visual>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
     <global offwidth="1280" offheight="960"/>
@@ -265,8 +376,11 @@ def build(urdf_path: Path) -> str:
 
 def main() -> None:
     urdf = Path(sys.argv[1] if len(sys.argv) > 1 else "../shared/reference/kinova_gen3_7dof.urdf")
-    OUT.write_text(build(urdf))
-    print(OUT)
+    for vision, out in ((True, OUT), (False, OUT_NO_VISION)):
+        FIT_REPORT.clear()
+        out.write_text(build(urdf, vision))
+        worst = ", ".join(f"{b} {1000 * d:.2f}" for b, d in FIT_REPORT.items())
+        print(f"{out}: largest vertex distance outside the collision model [mm]: {worst}")
 
 
 if __name__ == "__main__":

@@ -76,12 +76,22 @@ def test_collision_envelope_encloses_reference_link_origins(robot):
 def test_gripper_envelope_covers_open_fingers(robot):
     m = robot.model
     gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "gripper")
-    fingers = [g for g in robot.collision_geom_ids if m.geom_bodyid[g] == gid and "finger" in m.geom(g).name]
+    fingers = [g for g in robot.collision_geom_ids if m.geom_bodyid[g] == gid
+               and m.geom(g).name.startswith("gripper_finger_")]  # the inner fingers, with the pads
     assert len(fingers) == 2
-    inner_gap = min(abs(m.geom_pos[g][1]) - m.geom_size[g][1] for g in fingers) * 2
+
+    def corners(g):  # the finger box's corners in the gripper (flange) frame
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, m.geom_quat[g])
+        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+        return m.geom_pos[g] + (signs * m.geom_size[g]) @ R.reshape(3, 3).T
+
+    # mounted as Kinova mounts it: the fingers open along the flange x axis, one on each side
+    assert sorted(np.sign(corners(g)[:, 0]).mean() for g in fingers) == [-1.0, 1.0]
+    inner_gap = min(np.abs(corners(g)[:, 0]).min() for g in fingers) * 2
     assert inner_gap <= 0.085 + 1e-6  # the open stroke lies inside the envelope
-    tip = max(m.geom_pos[g][2] + m.geom_size[g][2] for g in fingers)
-    assert tip >= 0.15 - 1e-6  # body about 0.15 m from the mount to the fingertips
+    tip = max(corners(g)[:, 2].max() for g in fingers)
+    assert 0.14 <= tip <= 0.16  # the real 2F-85: about 0.15 m from the mount to the open fingertips
     assert m.site("tcp").pos == pytest.approx([0, 0, 0.12])
 
 

@@ -215,7 +215,13 @@ def robot_visuals(model: mujoco.MjModel, group: int = VISUAL_GROUP) -> list[Body
         for g in range(model.ngeom):
             if model.geom_bodyid[g] != bid or model.geom_group[g] != group:
                 continue
-            v, f = mujoco_geom_mesh(int(model.geom_type[g]), model.geom_size[g])
+            if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:  # Kinova's / Robotiq's link meshes
+                mid = model.geom_dataid[g]
+                va, vn = model.mesh_vertadr[mid], model.mesh_vertnum[mid]
+                fa, fn = model.mesh_faceadr[mid], model.mesh_facenum[mid]
+                v, f = model.mesh_vert[va:va + vn].copy(), model.mesh_face[fa:fa + fn].copy()
+            else:
+                v, f = mujoco_geom_mesh(int(model.geom_type[g]), model.geom_size[g])
             v = transform_points(v, model.geom_pos[g], model.geom_quat[g])
             rgba = tuple(int(round(255 * c)) for c in model.geom_rgba[g])
             by_colour.setdefault(rgba, []).append((v.astype(np.float32), f))

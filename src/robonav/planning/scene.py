@@ -41,7 +41,8 @@ import mujoco
 import numpy as np
 
 from robonav.planning.margins import SafetyMargins
-from robonav.robot.model import ARM_JOINTS, COLLISION_GROUP, MODEL_PATH, ROBOT_BODIES, RobotModel, load_robot
+from robonav.robot.model import (ARM_JOINTS, COLLISION_GROUP, MODEL_PATH, ROBOT_BODIES, RobotModel, load_robot,
+                                 robot_xml_root)
 from robonav.world.primitives import Primitive
 
 #: Pairs up to this far beyond their requirement are reported with their distance [m]; the
@@ -295,8 +296,7 @@ class PlanningScene:
 
     # ------------------------------------------------------------------ building
     def _build_xml(self, prims: Sequence[Primitive], robot_xml_path) -> str:
-        tree = ET.parse(robot_xml_path)
-        root = tree.getroot()
+        root = robot_xml_root(robot_xml_path, meshes=False)  # collision primitives only
         root.set("model", "robonav_planning_scene")
         for tag in ("actuator", "keyframe", "visual", "sensor", "tendon"):
             for el in root.findall(tag):

@@ -2,7 +2,10 @@
 
 Grasp orientation: by default the tool points down, pitched 20 degrees forward (its z axis is
 ``(sin 20deg, 0, -cos 20deg)`` in the base frame, leaning towards +x), with the fingers opening
-along world y: ``DEFAULT_TOOL_QUAT_WXYZ = (0, cos 10deg, 0, sin 10deg)`` = Ry(-20deg) * Rx(180deg).
+along world y. The 2F-85 is mounted as Kinova mounts it, fingers opening along the flange x axis,
+so the default grasp is turned 90 degrees about the tool axis: ``DEFAULT_TOOL_QUAT_WXYZ`` =
+Ry(-20deg) * Rx(180deg) * Rz(90deg) (the tool x axis along world -y, y along world -x); before the
+real mounting (fingers along the flange y axis) it was Ry(-20deg) * Rx(180deg).
 A straight top-down tool leaves the Gen3 only about 0.70 m of horizontal reach at table height
 (the paper's representative goal (0.36, 0.64, 0.10) is 6 mm out of reach that way); the 20 degree
 lean moves the wrist back and keeps that goal and the whole front workspace reachable.
@@ -23,7 +26,10 @@ import numpy as np
 from robonav.robot.model import ARM_JOINTS, TCP_SITE, RobotModel, load_robot
 
 DEFAULT_TOOL_PITCH_RAD = np.deg2rad(20.0)
-DEFAULT_TOOL_QUAT_WXYZ = np.array([0.0, np.cos(DEFAULT_TOOL_PITCH_RAD / 2), 0.0, np.sin(DEFAULT_TOOL_PITCH_RAD / 2)])
+_PITCHED_DOWN = np.array([0.0, np.cos(DEFAULT_TOOL_PITCH_RAD / 2), 0.0, np.sin(DEFAULT_TOOL_PITCH_RAD / 2)])
+#: Fingers (flange x) along world y: the pitched-down tool turned +90 deg about its own z axis.
+DEFAULT_TOOL_QUAT_WXYZ = np.zeros(4)
+mujoco.mju_mulQuat(DEFAULT_TOOL_QUAT_WXYZ, _PITCHED_DOWN, np.array([np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)]))
 #: IK acceptance: position error [m] and orientation error [rad].
 IK_POSITION_TOL_M = 5e-4
 IK_ORIENTATION_TOL_RAD = 5e-3

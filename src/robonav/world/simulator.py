@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from robonav.robot.model import ARM_JOINTS, MODEL_PATH, ROBOT_BODIES, robot_collision_geoms
+from robonav.robot.model import ARM_JOINTS, MODEL_PATH, ROBOT_BODIES, robot_collision_geoms, robot_xml_root
 from robonav.sensing.camera import mjcf_camera_element
 from robonav.world.scene import BoxObject, CylinderObject, Scene, SphereObject
 
@@ -61,8 +61,7 @@ def body_quat_for_yaw(yaw: float) -> str:
 def build_world_xml(scene: Scene | None, robot_xml_path=MODEL_PATH, with_camera: bool = True,
                     object_margin: float = CLEARANCE_RANGE_M) -> str:
     """MJCF text of robot + floor + camera + the scene's objects (true geometry)."""
-    tree = ET.parse(robot_xml_path)
-    root = tree.getroot()
+    root = robot_xml_root(robot_xml_path)  # with the visual meshes: the camera renders them
     root.set("model", f"robonav_world_{scene.name}" if scene else "robonav_world")
     worldbody = root.find("worldbody")
     if with_camera:

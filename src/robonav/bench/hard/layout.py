@@ -57,29 +57,27 @@ def quat_from_axes(x_axis, y_axis, z_axis) -> tuple[float, float, float, float]:
 
 def horizontal_approach(azimuth_rad: float, pitch_down_rad: float = 0.0, fingers_vertical: bool = False):
     """Tool orientation pointing horizontally along ``azimuth_rad`` (tilted down by ``pitch_down_rad``);
-    fingers open horizontally (default) or vertically (the home configuration's grasp)."""
+    fingers open horizontally (default) or vertically. The fingers open along the tool x axis
+    (the 2F-85 mounted as Kinova mounts it)."""
     c, s = math.cos(azimuth_rad), math.sin(azimuth_rad)
     cp, sp = math.cos(pitch_down_rad), math.sin(pitch_down_rad)
     z = np.array([c * cp, s * cp, -sp])
     side = np.array([-s, c, 0.0])              # horizontal, perpendicular to the approach
     up = np.cross(z, side)                     # perpendicular to both, pointing up
-    if fingers_vertical:
-        y, x = up, np.cross(up, z)
-    else:
-        y, x = side, np.cross(side, z)
-    return quat_from_axes(x, y, z)
+    x = up if fingers_vertical else side
+    return quat_from_axes(x, np.cross(z, x), z)
 
 
 def downward_approach(fingers_azimuth_rad: float, lean_rad: float = 0.0):
     """Tool pointing down, fingers opening along the horizontal direction ``fingers_azimuth_rad``,
-    leaning by ``lean_rad`` in the plane of the fingers (the tool tip towards +fingers)."""
+    leaning by ``lean_rad`` in the plane of the fingers (the tool tip towards +fingers); the
+    fingers open along the tool x axis."""
     c, s = math.cos(fingers_azimuth_rad), math.sin(fingers_azimuth_rad)
     f = np.array([c, s, 0.0])
     cl, sl = math.cos(lean_rad), math.sin(lean_rad)
     z = np.array([0.0, 0.0, -cl]) + sl * f
-    y = cl * f + sl * np.array([0.0, 0.0, 1.0])
-    x = np.cross(y, z)
-    return quat_from_axes(x, y, z)
+    x = cl * f + sl * np.array([0.0, 0.0, 1.0])
+    return quat_from_axes(x, np.cross(z, x), z)
 
 
 @dataclass(frozen=True)

@@ -8,9 +8,14 @@
      Effort limits (N m): 39 39 39 39 9 9 9
      Actuators: 0-6 position servos (ctrl = joint target), 7-13 velocity servos (ctrl = joint
      velocity feed-forward), together a PD joint controller; gravity is compensated (gravcomp),
-     as the Gen3's low-level controller does. Collision geoms: group 3; visual geoms: group 2. -->
+     as the Gen3's low-level controller does. Collision geoms: group 3; visual geoms: group 2.
+     Visual meshes: Kinova Gen3 (bracelet with the vision module) and
+     Robotiq 2F-85 from robosuite 1.5.2 (MIT), in meshes/ (`make meshes`). Collision: capsules,
+     boxes and a cylinder fitted to those meshes' vertices; the largest vertex distance outside
+     them is 0.00 mm. The 2F-85 is mounted as in Kinova's
+     ros2_kortex gen3_2f85.urdf: fingers open along the flange (end-effector) x axis. -->
 <mujoco model="kinova_gen3_2f85">
-  <compiler angle="radian" autolimits="true"/>
+  <compiler angle="radian" autolimits="true" meshdir="meshes"/>
   <option timestep="0.002" integrator="implicitfast"/>
   <custom>
     <numeric name="velocity_limits" data="1.3963 1.3963 1.3963 1.3963 1.2218 1.2218 1.2218"/>
@@ -52,6 +57,19 @@
     <material name="floor" texture="grid" texrepeat="8 8" reflectance="0"/>
     <material name="gen3_light" specular="0.4" shininess="0.5"/>
     <material name="gen3_dark" specular="0.2" shininess="0.3"/>
+    <mesh name="base_link" file="base_link.stl"/>
+    <mesh name="shoulder_link" file="shoulder_link.stl"/>
+    <mesh name="half_arm_1_link" file="half_arm_1_link.stl"/>
+    <mesh name="half_arm_2_link" file="half_arm_2_link.stl"/>
+    <mesh name="forearm_link" file="forearm_link.stl"/>
+    <mesh name="spherical_wrist_1_link" file="spherical_wrist_1_link.stl"/>
+    <mesh name="spherical_wrist_2_link" file="spherical_wrist_2_link.stl"/>
+    <mesh name="bracelet_with_vision_link" file="bracelet_with_vision_link.stl"/>
+    <mesh name="robotiq_arg2f_85_inner_finger_vis" file="robotiq_arg2f_85_inner_finger_vis.stl" scale="0.001 0.001 0.001"/>
+    <mesh name="robotiq_arg2f_85_inner_knuckle_vis" file="robotiq_arg2f_85_inner_knuckle_vis.stl" scale="0.001 0.001 0.001"/>
+    <mesh name="robotiq_arg2f_85_outer_finger_vis" file="robotiq_arg2f_85_outer_finger_vis.stl" scale="0.001 0.001 0.001"/>
+    <mesh name="robotiq_arg2f_85_outer_knuckle_vis" file="robotiq_arg2f_85_outer_knuckle_vis.stl" scale="0.001 0.001 0.001"/>
+    <mesh name="robotiq_arg2f_base_link" file="robotiq_arg2f_base_link.stl" scale="1 1 1"/>
   </asset>
   <visual>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
@@ -63,67 +81,69 @@
     <geom name="floor" type="plane" size="3 3 0.05" material="floor" contype="2" conaffinity="1" group="0"/>
     <body name="base_link" childclass="gen3">
       <inertial pos="-0.000648 -0.000166 0.084487" mass="1.697" fullinertia="0.004622 0.004495 0.002079 9E-06 6E-05 9E-06"/>
-      <geom name="base_link_col" class="collision" type="cylinder" size="0.062 0.0782" pos="0 0 0.0782"/>
-      <geom class="visual_light" type="cylinder" size="0.057 0.075" pos="0 0 0.075"/>
-      <geom class="visual_dark" type="cylinder" size="0.058 0.006" pos="0 0 0.150"/>
+      <geom name="base_link_col" class="collision" type="cylinder" size="0.0544 0.0855" pos="0 0 0.085425" quat="1 0 0 0"/>
+      <geom class="visual_light" type="mesh" mesh="base_link"/>
       <body name="shoulder_link" pos="0 0 0.15643" quat="-3.6732051e-06 1 -5.07434919e-24 -1.38145e-18" gravcomp="1">
         <inertial pos="-2.3E-05 -0.010364 -0.07336" mass="1.3773" fullinertia="0.00457 0.004831 0.001409 1E-06 2E-06 0.000448"/>
         <joint name="joint_1" class="large" axis="0 0 1" range="-6.283185 6.283185"/>
-        <geom name="shoulder_link_col" class="collision" type="capsule" size="0.06" fromto="0 0 0 0 0.005375 -0.12838"/>
-        <geom class="visual_light" type="capsule" size="0.048" fromto="0 0 0 0 0.005375 -0.12838"/>
-        <geom class="visual_dark" type="cylinder" size="0.052 0.012" pos="0 0 0"/>
+        <geom name="shoulder_link_col" class="collision" type="capsule" size="0.0549" fromto="-0.00122433 0.00757021 -0.00212122 0.00128678 -0.00742819 -0.126965"/>
+        <geom class="visual_light" type="mesh" mesh="shoulder_link"/>
         <body name="half_arm_1_link" pos="0 0.005375 -0.12838" quat="0.707105483 0.70710808 -3.17056934e-17 -4.67973292e-17" gravcomp="1">
           <inertial pos="-4.4E-05 -0.09958 -0.013278" mass="1.1636" fullinertia="0.011088 0.001072 0.011255 5E-06 0 -0.000691"/>
           <joint name="joint_2" class="large" axis="0 0 1" range="-2.249700 2.249700"/>
-          <geom name="half_arm_1_link_col" class="collision" type="capsule" size="0.06" fromto="0 0 0 0 -0.21038 -0.006375"/>
-          <geom class="visual_light" type="capsule" size="0.048" fromto="0 0 0 0 -0.21038 -0.006375"/>
-          <geom class="visual_dark" type="cylinder" size="0.052 0.012" pos="0 0 0"/>
+          <geom name="half_arm_1_link_col" class="collision" type="capsule" size="0.0545" fromto="0.00447433 0.000786834 -0.0125652 0.00671462 -0.210546 -0.00690934"/>
+          <geom class="visual_light" type="mesh" mesh="half_arm_1_link"/>
           <body name="half_arm_2_link" pos="0 -0.21038 -0.006375" quat="0.707105483 -0.70710808 1.02962008e-16 -1.02961629e-16" gravcomp="1">
             <inertial pos="-4.4E-05 -0.006641 -0.117892" mass="1.1636" fullinertia="0.010932 0.011127 0.001043 0 -7E-06 0.000606"/>
             <joint name="joint_3" class="large" axis="0 0 1" range="-6.283185 6.283185"/>
-            <geom name="half_arm_2_link_col" class="collision" type="capsule" size="0.06" fromto="0 0 0 0 0.006375 -0.21038"/>
-            <geom class="visual_light" type="capsule" size="0.048" fromto="0 0 0 0 0.006375 -0.21038"/>
-            <geom class="visual_dark" type="cylinder" size="0.052 0.012" pos="0 0 0"/>
+            <geom name="half_arm_2_link_col" class="collision" type="capsule" size="0.0520" fromto="0.000443157 0.00572321 -0.00117452 -8.70582e-07 -0.00448464 -0.215162"/>
+            <geom class="visual_light" type="mesh" mesh="half_arm_2_link"/>
             <body name="forearm_link" pos="0 0.006375 -0.21038" quat="0.707105483 0.70710808 -8.25491245e-17 -3.52052808e-17" gravcomp="1">
               <inertial pos="-1.8E-05 -0.075478 -0.015006" mass="0.9302" fullinertia="0.008147 0.000631 0.008316 -1E-06 0 -0.0005"/>
               <joint name="joint_4" class="large" axis="0 0 1" range="-2.579600 2.579600"/>
-              <geom name="forearm_link_col" class="collision" type="capsule" size="0.055" fromto="0 0 0 0 -0.20843 -0.006375"/>
-              <geom class="visual_light" type="capsule" size="0.043" fromto="0 0 0 0 -0.20843 -0.006375"/>
-              <geom class="visual_dark" type="cylinder" size="0.047 0.012" pos="0 0 0"/>
+              <geom name="forearm_link_col" class="collision" type="capsule" size="0.0474" fromto="-0.000958 0.0216393 -0.0207026 0.00873047 -0.206327 -0.0117445"/>
+              <geom class="visual_light" type="mesh" mesh="forearm_link"/>
               <body name="spherical_wrist_1_link" pos="0 -0.20843 -0.006375" quat="0.707105483 -0.70710808 1.0103485e-16 5.59712228e-17" gravcomp="1">
                 <inertial pos="1E-06 -0.009432 -0.063883" mass="0.6781" fullinertia="0.001596 0.001607 0.000399 0 0 0.000256"/>
                 <joint name="joint_5" class="small" axis="0 0 1" range="-6.283185 6.283185"/>
-                <geom name="spherical_wrist_1_link_col" class="collision" type="capsule" size="0.05" fromto="0 0 0 0 0.00017505 -0.10593"/>
-                <geom class="visual_light" type="capsule" size="0.038" fromto="0 0 0 0 0.00017505 -0.10593"/>
-                <geom class="visual_dark" type="cylinder" size="0.042 0.012" pos="0 0 0"/>
+                <geom name="spherical_wrist_1_link_col" class="collision" type="capsule" size="0.0544" fromto="0.00743167 0.00467162 -0.0370765 0.00117576 0.000791345 -0.107529"/>
+                <geom class="visual_light" type="mesh" mesh="spherical_wrist_1_link"/>
                 <body name="spherical_wrist_2_link" pos="0 0.00017505 -0.10593" quat="0.707105483 0.70710808 -2.90469393e-15 -2.90468326e-15" gravcomp="1">
                   <inertial pos="1E-06 -0.045483 -0.00965" mass="0.6781" fullinertia="0.001641 0.00041 0.001641 0 0 -0.000278"/>
                   <joint name="joint_6" class="small" axis="0 0 1" range="-2.099600 2.099600"/>
-                  <geom name="spherical_wrist_2_link_col" class="collision" type="capsule" size="0.05" fromto="0 0 0 0 -0.10593 -0.00017505"/>
-                  <geom class="visual_light" type="capsule" size="0.038" fromto="0 0 0 0 -0.10593 -0.00017505"/>
-                  <geom class="visual_dark" type="cylinder" size="0.042 0.012" pos="0 0 0"/>
+                  <geom name="spherical_wrist_2_link_col" class="collision" type="capsule" size="0.0409" fromto="0.00326025 0.00582928 -0.0210016 -0.00274762 -0.102596 -0.0010705"/>
+                  <geom class="visual_light" type="mesh" mesh="spherical_wrist_2_link"/>
                   <body name="bracelet_link" pos="0 -0.10593 -0.00017505" quat="0.707105483 -0.70710808 -5.37072615e-17 1.44549317e-17" gravcomp="1">
                     <inertial pos="-0.000281 -0.011402 -0.029798" mass="0.5006" fullinertia="0.000587 0.000369 0.000609 3E-06 3E-06 0.000118"/>
                     <joint name="joint_7" class="small" axis="0 0 1" range="-6.283185 6.283185"/>
-                    <geom name="bracelet_link_col" class="collision" type="capsule" size="0.048" fromto="0 0 0 0 0 -0.061525"/>
-                    <geom class="visual_light" type="capsule" size="0.036" fromto="0 0 0 0 0 -0.061525"/>
-                    <geom class="visual_dark" type="cylinder" size="0.040 0.012" pos="0 0 0"/>
+                    <geom name="bracelet_link_col" class="collision" type="capsule" size="0.0400" fromto="0.000241788 0.00024082 6.44177e-05 3.3936e-09 7.17463e-09 -0.0551177"/>
+                    <geom name="bracelet_link_vision_col" class="collision" type="box" size="0.0455 0.0203 0.0100" pos="0 -0.0544082 -0.0525088" quat="1 0 0 0"/>
+                    <geom class="visual_light" type="mesh" mesh="bracelet_with_vision_link"/>
                     <body name="end_effector_link" pos="0 0 -0.061525" quat="1.61554457e-15 1 8.88041227e-48 -5.49685376e-33" gravcomp="1">
                       <body name="gripper" childclass="gen3" gravcomp="1">
                         <inertial pos="0 0 0.055" mass="0.925" diaginertia="0.0016 0.0014 0.0008"/>
                         <site name="flange" pos="0 0 0" size="0.005" rgba="1 0.5 0 1" group="4"/>
                         <site name="tcp" pos="0 0 0.12" size="0.006" rgba="1 0 0 1" group="4"/>
-                        <geom name="gripper_palm_col" class="collision" type="box" size="0.036 0.046 0.047" pos="0 0 0.047"/>
-                        <geom name="gripper_knuckles_col" class="collision" type="box" size="0.018 0.066 0.021" pos="0 0 0.099"/>
-                        <geom name="gripper_finger_left_col" class="collision" type="box" size="0.012 0.012 0.028" pos="0 0.0545 0.124"/>
-                        <geom name="gripper_finger_right_col" class="collision" type="box" size="0.012 0.012 0.028" pos="0 -0.0545 0.124"/>
-                        <geom class="visual_dark" type="cylinder" size="0.038 0.008" pos="0 0 0.008"/>
-                        <geom class="visual_dark" type="box" size="0.032 0.042 0.040" pos="0 0 0.054"/>
-                        <geom class="visual_dark" type="box" size="0.016 0.062 0.018" pos="0 0 0.098"/>
-                        <geom class="visual_black" type="box" size="0.010 0.010 0.026" pos="0 0.0535 0.124"/>
-                        <geom class="visual_black" type="box" size="0.010 0.010 0.026" pos="0 -0.0535 0.124"/>
-                        <geom class="visual_pad" type="box" size="0.009 0.002 0.012" pos="0 0.0435 0.136"/>
-                        <geom class="visual_pad" type="box" size="0.009 0.002 0.012" pos="0 -0.0435 0.136"/>
+                        <geom name="gripper_palm_col" class="collision" type="box" size="0.0375 0.0375 0.0464" pos="-9.31323e-10 -8.95938e-26 0.0436301" quat="0.92388 0 0 0.382683"/>
+                        <geom class="visual_dark" type="mesh" mesh="robotiq_arg2f_base_link" pos="0 0 0" quat="0.707106781 0 0 0.707106781"/>
+                        <geom name="gripper_left_outer_knuckle_col" class="collision" type="box" size="0.0229 0.0120 0.0113" pos="0.046187 -1.21431e-17 0.0573022" quat="0.999048 0 0.0436194 0"/>
+                        <geom class="visual_light" type="mesh" mesh="robotiq_arg2f_85_outer_knuckle_vis" pos="0.0306011 -6.79480916e-18 0.054904" quat="-0.707106781 0 0 0.707106781"/>
+                        <geom name="gripper_right_outer_knuckle_col" class="collision" type="box" size="0.0113 0.0120 0.0229" pos="-0.046187 1.21431e-17 0.0573022" quat="0.737277 0 0.67559 0"/>
+                        <geom class="visual_light" type="mesh" mesh="robotiq_arg2f_85_outer_knuckle_vis" pos="-0.0306011 6.79480916e-18 0.054904" quat="0.707106781 0 0 0.707106781"/>
+                        <geom name="gripper_left_outer_finger_col" class="collision" type="box" size="0.0062 0.0135 0.0298" pos="0.0651585 -1.47451e-17 0.0743665" quat="0.998135 0 0.0610485 0"/>
+                        <geom class="visual_dark" type="mesh" mesh="robotiq_arg2f_85_outer_finger_vis" pos="0.0621011 -1.37892142e-17 0.050804" quat="-0.707106781 0 0 0.707106781"/>
+                        <geom name="gripper_right_outer_finger_col" class="collision" type="box" size="0.0298 0.0135 0.0062" pos="-0.0651585 1.47451e-17 0.0743665" quat="0.748956 0 0.66262 0"/>
+                        <geom class="visual_dark" type="mesh" mesh="robotiq_arg2f_85_outer_finger_vis" pos="-0.0621011 1.37892142e-17 0.050804" quat="0.707106781 0 0 0.707106781"/>
+                        <geom name="gripper_left_inner_knuckle_col" class="collision" type="box" size="0.0063 0.0195 0.0346" pos="0.031258 -5.20417e-18 0.0831486" quat="0.936672 0 0.350207 0"/>
+                        <geom class="visual_light" type="mesh" mesh="robotiq_arg2f_85_inner_knuckle_vis" pos="0.0127 -2.81996648e-18 0.06142" quat="-0.707106781 0 0 0.707106781"/>
+                        <geom name="gripper_right_inner_knuckle_col" class="collision" type="box" size="0.0346 0.0195 0.0063" pos="-0.031258 5.20417e-18 0.0831486" quat="0.909961 0 0.414693 0"/>
+                        <geom class="visual_light" type="mesh" mesh="robotiq_arg2f_85_inner_knuckle_vis" pos="-0.0127 2.81996648e-18 0.06142" quat="0.707106781 0 0 0.707106781"/>
+                        <geom name="gripper_finger_left_col" class="collision" type="box" size="0.0316 0.0110 0.0129" pos="0.0514131 -1.12757e-17 0.118229" quat="0.843391 0 0.5373 0"/>
+                        <geom class="visual_dark" type="mesh" mesh="robotiq_arg2f_85_inner_finger_vis" pos="0.0682011 -1.51436863e-17 0.097904" quat="-0.707106781 0 0 0.707106781"/>
+                        <geom class="visual_pad" type="box" size="0.011 0.003175 0.01875" pos="0.0461808 -1.02541975e-17 0.130324" quat="-0.707106781 0 0 0.707106781"/>
+                        <geom name="gripper_finger_right_col" class="collision" type="box" size="0.0129 0.0110 0.0316" pos="-0.0514131 1.12757e-17 0.118229" quat="0.976296 0 0.21644 0"/>
+                        <geom class="visual_dark" type="mesh" mesh="robotiq_arg2f_85_inner_finger_vis" pos="-0.0682011 1.51436863e-17 0.097904" quat="0.707106781 0 0 0.707106781"/>
+                        <geom class="visual_pad" type="box" size="0.011 0.003175 0.01875" pos="-0.0461808 1.02541975e-17 0.130324" quat="0.707106781 0 0 0.707106781"/>
                       </body>
                     </body>
                   </body>
