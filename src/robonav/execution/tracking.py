@@ -121,7 +121,9 @@ def make_tracker(kind: str, world, primitives: list[Primitive], *, rate_hz: floa
 
 
 class TrueClearance:
-    """Exact robot-to-true-object distances in a :class:`SimWorld` (its current state)."""
+    """Exact robot-to-true-object distances in a :class:`SimWorld` (its current state), from the
+    robot's collision model: it encloses the real link meshes, so these are lower bounds of the
+    real arm's distances."""
 
     def __init__(self, world, range_m: float = 0.10):
         self.world = world

@@ -188,7 +188,10 @@ class SimWorld:
         return out
 
     def true_clearance(self) -> float:
-        """Smallest robot-to-true-object distance [m] now (``CLEARANCE_RANGE_M`` if none nearer)."""
+        """Smallest robot-to-true-object distance [m] now (``CLEARANCE_RANGE_M`` if none nearer).
+
+        Measured from the robot's collision model, which encloses Kinova's and Robotiq's meshes
+        (tests/robot/test_mesh_enclosure.py): a lower bound of the real arm's clearance."""
         contacts = self.robot_object_contacts()
         return min([c.distance_m for c in contacts], default=CLEARANCE_RANGE_M)
 
