@@ -21,14 +21,25 @@ def s4_query():
     return ps, r.home, goals
 
 
-@pytest.fixture(scope="module")
-def window():
+def window_query(goal):
     r = robot()
     ps = build_planning_scene(window_primitives(), r, SafetyMargins(0.02))
-    goals = [g for g in goal_configs(ps, (0.62, 0.0, 0.25), n_seeds=16, max_solutions=8)
+    goals = [g for g in goal_configs(ps, goal, n_seeds=16, max_solutions=8)
              if not check_segment(ps, r.home, g)]       # only goals the direct motion cannot reach
     assert len(goals) >= 2
     return ps, r.home, goals
+
+
+@pytest.fixture(scope="module")
+def window():
+    return window_query((0.62, 0.0, 0.25))
+
+
+@pytest.fixture(scope="module")
+def low_window():
+    """The window query 7 cm lower (with the real 2F-85 mounting, RRTConnect solves the 0.25 m
+    goal's wrist turn within 20 checks for seed 0)."""
+    return window_query((0.62, 0.0, 0.18))
 
 
 def test_registry_names_and_errors():
@@ -101,7 +112,7 @@ def test_seed_path_is_used_when_valid(s4_query):
     assert again.ok and again.seeded
 
 
-def test_check_budget_makes_a_hard_query_fail_deterministically(window):
-    ps, start, goals = window
+def test_check_budget_makes_a_hard_query_fail_deterministically(low_window):
+    ps, start, goals = low_window
     res = plan(start, goals, ps, time_budget=5.0, seed=0, planner="RRTConnect", max_checks=20, try_direct=False)
     assert res.status == "timeout" and not res.path

@@ -72,11 +72,16 @@ def test_validity_requires_sigma_not_just_no_contact():
     r = robot()
     base = build_planning_scene([], r)
     tcp = base.tcp_position(r.home)
-    # a sphere just below the tool, 1.0 cm clear of the robot at home
-    probe = Primitive(id="ball", label="ball", shape="sphere", position=np.array([tcp[0], tcp[1], 0.0]), dims=(0.05,))
-    d = build_planning_scene([probe], r).distances(r.home)["ball"]
-    lift = d - 0.01
-    ball = Primitive(id="ball", label="ball", shape="sphere", position=np.array([tcp[0], tcp[1], lift]), dims=(0.05,))
+    # a sphere just below the tool, 1.0 cm clear of the robot at home (lifted until it is: the
+    # 2F-85's fitted boxes are turned, so the distance is not linear in the lift)
+    lift = 0.0
+    for _ in range(20):
+        ball = Primitive(id="ball", label="ball", shape="sphere", position=np.array([tcp[0], tcp[1], lift]),
+                         dims=(0.05,))
+        d = build_planning_scene([ball], r).distances(r.home)["ball"]
+        if abs(d - 0.01) < 1e-7:
+            break
+        lift += d - 0.01
     ps = build_planning_scene([ball], r, SafetyMargins(0.005))
     assert ps.distances(r.home)["ball"] == pytest.approx(0.01, abs=1e-6)
     assert not ps.is_valid(r.home)

@@ -64,7 +64,9 @@ def test_blended_trajectory_stays_certified_next_to_a_wall():
     prims = wall_primitives()
     ps = build_planning_scene(prims, r, SafetyMargins(0.02))
     qa = goal_configs(ps, (0.38, 0.0, 0.08))[0]
-    qb = min(goal_configs(ps, (0.62, 0.0, 0.08)), key=lambda q: float(np.linalg.norm(q - qa)))
+    # 9 cm high beyond the wall (8 cm before the real 2F-85 and vision module: their fitted
+    # primitives then come within sigma of the wall's top)
+    qb = min(goal_configs(ps, (0.62, 0.0, 0.09)), key=lambda q: float(np.linalg.norm(q - qa)))
     res = plan(qa, [qb], ps, time_budget=3.0, seed=0)
     assert res.ok and len(res.path) >= 3
     tr = time_parameterize(res.path, r, 1.0, scene=ps)

@@ -17,7 +17,9 @@ def wall():
     prims = wall_primitives()
     ps = build_planning_scene(prims, r, SafetyMargins(0.02))
     qa = goal_configs(ps, (0.38, 0.0, 0.08))[0]
-    qb = min(goal_configs(ps, (0.62, 0.0, 0.08)), key=lambda q: float(np.linalg.norm(q - qa)))
+    # 9 cm high beyond the wall (8 cm before the real 2F-85 and vision module: their fitted
+    # primitives then come within sigma of the wall's top)
+    qb = min(goal_configs(ps, (0.62, 0.0, 0.09)), key=lambda q: float(np.linalg.norm(q - qa)))
     return prims, ps, qa, qb
 
 

@@ -157,11 +157,19 @@ class SimWorld:
 
     # --------------------------------------------------------------- measurement
     def robot_object_contacts(self) -> list[Contact]:
-        """Robot-object pairs within ``CLEARANCE_RANGE_M`` (from the last collision pass), one per
-        geom pair, with the exact signed distance (``mj_geomDistance``): the contact points of
-        MuJoCo's box-box collider can overestimate the distance of near-parallel faces."""
+        """Robot-object pairs within ``CLEARANCE_RANGE_M`` (those of the last collision pass and
+        those whose bounding spheres are that near), one per geom pair, with the exact signed
+        distance (``mj_geomDistance``): the contact points of MuJoCo's box-box collider can
+        overestimate the distance of near-parallel faces, and it reports no margin contact for
+        some pairs of turned boxes (the 2F-85's fitted boxes), so the pass alone can miss a pair."""
         d, m = self.data, self.model
         pairs: dict[tuple[int, int], None] = {}
+        if self.object_geom:
+            rg, og = np.array(self.robot_geoms), np.array(list(self.object_geom.values()))
+            gap = (np.linalg.norm(d.geom_xpos[rg][:, None] - d.geom_xpos[og][None], axis=2)
+                   - m.geom_rbound[rg][:, None] - m.geom_rbound[og][None])
+            for i, j in zip(*np.nonzero(gap < CLEARANCE_RANGE_M)):
+                pairs[(int(rg[i]), int(og[j]))] = None
         for i in range(d.ncon):
             c = d.contact[i]
             g1, g2 = int(c.geom[0]), int(c.geom[1])
