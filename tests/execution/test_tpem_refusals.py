@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from planning_helpers import IndependentClearance, kinematics, robot
-from tpem_helpers import GOAL_RIGHT, fresh, intruder_scene, make_scene, request, truth_prims, wall_scene
+from tpem_helpers import GOAL_RIGHT, WALL_GOAL, fresh, intruder_scene, make_scene, request, truth_prims, wall_scene
 
 from robonav.failures import FAILURE_KINDS
 from robonav.limits import DEFAULT_LIMITS
@@ -87,7 +87,7 @@ def test_no_plan_within_the_check_budget(planner):
     """Behind a wall (no IK solution for seed 3 is reachable by the direct motion) a budget of 20
     collision passes is far too small: no_plan (without the budget the same query is solved, see
     test_tpem_limits)."""
-    out, _ = _refusal(wall_scene(), (0.5, -0.4, 0.15), request(planner, seed=3, max_checks=20), "no_plan")
+    out, _ = _refusal(wall_scene(), WALL_GOAL, request(planner, seed=3, max_checks=20), "no_plan")
     assert planner in out.failure.message
     assert out.plan["status"] == "timeout" and not out.plan["direct"]
     assert out.request["max_checks"] == 20

@@ -46,7 +46,9 @@ def wall_scene(height: float = 0.8) -> Scene:
     return make_scene("wall", [wall], [WALL_GOAL])
 
 
-WALL_GOAL = (0.5, -0.4, 0.15)
+#: 0.65 m out (0.50 before the real 2F-85 mounting: with the default grasp turned about the tool
+#: axis, the direct motion then reached some of that goal's IK solutions around the wall's end)
+WALL_GOAL = (0.65, -0.4, 0.15)
 
 
 def fresh(scene: Scene, q0=None, tracker: str = "perception"):
