@@ -23,11 +23,14 @@ from robonav.world.simulator import SimWorld
 #: pointing +x at z 0.43, elbow at z 0.6 near the base axis); each box is 2.5-3.5 mm from the
 #: robot's collision geometry (measured below) and lies on the way to the goal or beside it
 CASES = {
-    "gripper_side": ([0.55, 0.0903, 0.384], [0.1, 0.1, 0.1], [0.35, 0.45, 0.40]),
-    "under_tool": ([0.58, 0.0, 0.0], [0.1, 0.1, 0.3642], [0.45, -0.10, 0.20]),
-    "elbow_side": ([0.13, -0.122, 0.55], [0.1, 0.1, 0.1], [0.40, -0.45, 0.35]),
-    "base_front": ([0.115, 0.0, 0.0], [0.1, 0.1, 0.1], [0.50, 0.05, 0.12]),
-    "base_side": ([0.0, 0.115, 0.0], [0.1, 0.1, 0.1], [0.30, 0.40, 0.15]),
+    # (re-placed for the collision model fitted to Kinova's / Robotiq's meshes, issue #12: the
+    # open 2F-85 is wider at home, the base and the elbow thinner; before: y 0.0903, height
+    # 0.3642, y -0.122, x 0.115, y 0.115)
+    "gripper_side": ([0.55, 0.1308, 0.384], [0.1, 0.1, 0.1], [0.35, 0.45, 0.40]),
+    "under_tool": ([0.58, 0.0, 0.0], [0.1, 0.1, 0.3777], [0.45, -0.10, 0.20]),
+    "elbow_side": ([0.13, -0.1190, 0.55], [0.1, 0.1, 0.1], [0.40, -0.45, 0.35]),
+    "base_front": ([0.1074, 0.0, 0.0], [0.1, 0.1, 0.1], [0.50, 0.05, 0.12]),
+    "base_side": ([0.0, 0.1074, 0.0], [0.1, 0.1, 0.1], [0.30, 0.40, 0.15]),
 }
 SAFE_REFUSALS = {FailureKind.START_IN_COLLISION.value, FailureKind.UNSAFE_SCENE.value,
                  FailureKind.GOAL_IN_COLLISION.value, FailureKind.NO_PLAN.value,
