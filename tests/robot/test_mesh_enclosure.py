@@ -11,6 +11,7 @@ import copy
 import dataclasses
 import os
 import shutil
+import xml.etree.ElementTree as ET
 
 import mujoco
 import numpy as np
@@ -86,7 +87,6 @@ def test_missing_meshes_name_make_meshes(tmp_path):
         robot_xml_root(tmp_path / MODEL_PATH.name)
     # the collision-only model needs no mesh files (planning uses it)
     root = robot_xml_root(tmp_path / MODEL_PATH.name, meshes=False)
-    import xml.etree.ElementTree as ET
-
     model = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
-    assert model.nmesh == 0 and model.ngeom == load_robot().model.ngeom - len(mesh_geoms(load_robot().model))
+    full = load_robot().model
+    assert model.nmesh == 0 and model.ngeom == full.ngeom - len(mesh_geoms(full))
