@@ -49,6 +49,23 @@ def test_true_clearance_equals_mujoco_signed_distance(robot):
     assert checked > 5
 
 
+def test_true_clearance_sees_the_turned_gripper_boxes(robot, kin):
+    """A box 2 cm from an inner finger's fitted (turned) box: MuJoCo's box-box collider reports no
+    margin contact for that pair, the true clearance still measures it (it once read 5.2 cm)."""
+    box = {"id": "o3", "label": "box", "shape": "box", "position": [0.5658, 0.0589, 0.0],
+           "size": [0.199, 0.159, 0.127], "yaw": 0.0}
+    world = SimWorld(parse_scene(json.dumps({**BOX_SCENE, "objects": [box]})))
+    q = kin.ik(np.array([0.532, 0.196, 0.179]), start=robot.home, n_seeds=8, max_solutions=1,
+               rng=np.random.default_rng(0)).solutions[0]
+    world.data.qpos[world.qadr] = q
+    mujoco.mj_forward(world.model, world.data)
+    d = {world.model.geom(g).name: mujoco.mj_geomDistance(world.model, world.data, g, world.object_geom["o3"], 0.1,
+                                                          np.zeros(6)) for g in world.robot_geoms}
+    nearest = min(d, key=d.get)
+    assert nearest.startswith("gripper_finger_") and d[nearest] < 0.03
+    assert world.true_clearance() == pytest.approx(d[nearest], abs=1e-6)
+
+
 def test_camera_pose_and_depth_recover_box_geometry():
     world = SimWorld(parse_scene(json.dumps(BOX_SCENE)))
     world.reset(np.array([0, -0.35, np.pi, -2.54, 0, -0.87, np.pi / 2]))  # retract: out of the way
