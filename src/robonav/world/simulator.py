@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from robonav.robot.model import ARM_JOINTS, MODEL_PATH, ROBOT_BODIES, robot_collision_geoms
+from robonav.robot.model import ARM_JOINTS, MODEL_PATH, ROBOT_BODIES, robot_collision_geoms, robot_xml_root
 from robonav.sensing.camera import mjcf_camera_element
 from robonav.world.convex import convex_pieces
 from robonav.world.scene import BoxObject, CylinderObject, MeshObject, Scene, SphereObject
@@ -99,8 +99,7 @@ def _add_mesh_object(root, body, obj: MeshObject, rgba: str, collide: dict) -> N
 def build_world_xml(scene: Scene | None, robot_xml_path=MODEL_PATH, with_camera: bool = True,
                     object_margin: float = CLEARANCE_RANGE_M) -> str:
     """MJCF text of robot + floor + camera + the scene's objects (true geometry)."""
-    tree = ET.parse(robot_xml_path)
-    root = tree.getroot()
+    root = robot_xml_root(robot_xml_path)  # with the visual meshes: the camera renders them
     root.set("model", f"robonav_world_{scene.name}" if scene else "robonav_world")
     worldbody = root.find("worldbody")
     if with_camera:
@@ -201,11 +200,20 @@ class SimWorld:
 
     # --------------------------------------------------------------- measurement
     def robot_object_contacts(self) -> list[Contact]:
-        """Robot-object pairs within ``CLEARANCE_RANGE_M`` (from the last collision pass), one per
-        geom pair (a mesh object: one per convex piece), with the exact signed distance (``mj_geomDistance``): the contact points of
-        MuJoCo's box-box collider can overestimate the distance of near-parallel faces."""
+        """Robot-object pairs within ``CLEARANCE_RANGE_M`` (those of the last collision pass and
+        those whose bounding spheres are that near), one per geom pair (a mesh object: one per
+        convex piece), with the exact signed distance (``mj_geomDistance``): the contact points of
+        MuJoCo's box-box collider can overestimate the distance of near-parallel faces, and it
+        reports no margin contact for some pairs of turned boxes (the 2F-85's fitted boxes), so the
+        pass alone can miss a pair."""
         d, m = self.data, self.model
         pairs: dict[tuple[int, int], None] = {}
+        if self.object_geom:
+            rg, og = np.array(self.robot_geoms), np.array(list(self._geom_to_object))
+            gap = (np.linalg.norm(d.geom_xpos[rg][:, None] - d.geom_xpos[og][None], axis=2)
+                   - m.geom_rbound[rg][:, None] - m.geom_rbound[og][None])
+            for i, j in zip(*np.nonzero(gap < CLEARANCE_RANGE_M)):
+                pairs[(int(rg[i]), int(og[j]))] = None
         for i in range(d.ncon):
             c = d.contact[i]
             g1, g2 = int(c.geom[0]), int(c.geom[1])
@@ -232,7 +240,10 @@ class SimWorld:
         return out
 
     def true_clearance(self) -> float:
-        """Smallest robot-to-true-object distance [m] now (``CLEARANCE_RANGE_M`` if none nearer)."""
+        """Smallest robot-to-true-object distance [m] now (``CLEARANCE_RANGE_M`` if none nearer).
+
+        Measured from the robot's collision model, which encloses Kinova's and Robotiq's meshes
+        (tests/robot/test_mesh_enclosure.py): a lower bound of the real arm's clearance."""
         contacts = self.robot_object_contacts()
         return min([c.distance_m for c in contacts], default=CLEARANCE_RANGE_M)
 
