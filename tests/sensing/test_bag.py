@@ -208,7 +208,8 @@ def test_record_then_perceive_bag_gives_the_live_report(tmp_path, live_s4, stora
     assert code == 0, err
     rep = json.loads((tmp_path / "p" / "scene_report.json").read_text())
     assert rep["noise"] is True and rep["goal"] == live_s4["goal"]
-    _matched(live_s4, rep, tol_m=0.005, size_tol_m=0.010)   # perception draws its random choices anew
+    # the same frame and perception's own seeded generator: only 16UC1's 1 mm depth rounding differs
+    _matched(live_s4, rep, tol_m=0.002, size_tol_m=0.002)
 
 
 def test_recorded_frames_are_the_live_frames_and_stamped_at_30_hz(tmp_path):

@@ -11,7 +11,8 @@ The frame's source does not matter: the simulated camera
 joint state the robot reported, used by the self filter and for the tool position;
 ``frame.sensor`` the depth noise model the thresholds scale with (None: ideal depth).
 :func:`perceive_world` captures a frame of a :class:`SimWorld` and perceives it (the simulated
-sensor's noise and perception's random choices drawn from one seeded generator). Region of
+sensor's noise from one seeded generator, perception's random choices from another of the same
+seed, so a recorded frame perceived later gives the live report). Region of
 interest: points within ``ROI_RADIUS_M`` = 1.6 m of the base axis and ``ROI_Z_M`` in height
 (the workspace and its surroundings, where S2's outside obstacles stand).
 """
@@ -194,8 +195,9 @@ def perceive_world(world, q=None, goal=None, *, detector: str = DEFAULT_DETECTOR
                    support_estimator: str = "footprint", occupancy: OccupancyMap | None = None) -> Perception:
     """Capture a frame of ``world`` (a SimWorld, in its current state; ``q`` the joint state to
     report, default the world's) with its simulated camera and perceive it. ``seed`` drives the
-    sensor noise and then every random choice of perception (one generator): same world state, ``q``
-    and seed give the same report. The capture's time is ``timings["capture"]``."""
+    sensor noise (generator ``[seed, 3]``) and, separately, every random choice of perception (as
+    :func:`perceive` with that seed): same world state, ``q`` and seed give the same report, and so
+    does the same frame perceived from a recording. The capture's time is ``timings["capture"]``."""
     if not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError(f"--seed must be a non-negative integer, got {seed!r}")
     qa = None if q is None else _check_q(q)
@@ -207,8 +209,7 @@ def perceive_world(world, q=None, goal=None, *, detector: str = DEFAULT_DETECTOR
     t = time.perf_counter()
     frame = camera.capture(rng, noise=noise, segmentation=det.needs_segmentation, q=qa)
     capture_s = time.perf_counter() - t
-    p = perceive(frame, goal, detector=det, rng=rng, seed=seed, support_estimator=support_estimator,
-                 occupancy=occupancy)
+    p = perceive(frame, goal, detector=det, seed=seed, support_estimator=support_estimator, occupancy=occupancy)
     p.timings["capture"] = capture_s
     p.timings["setup"] = p.timings.get("setup", 0.0) + setup_s
     return p
@@ -217,8 +218,8 @@ def perceive_world(world, q=None, goal=None, *, detector: str = DEFAULT_DETECTOR
 def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 0, rng: np.random.Generator | None = None,
              support_estimator: str = "footprint", occupancy: OccupancyMap | None = None) -> Perception:
     """Perceive the measured ``frame`` (the arm at ``frame.q``) for ``goal`` (3,) [m] (or a GoalPose,
-    or None). ``detector``: a registered name or a detector; ``rng`` (default: seeded from
-    ``seed``) drives every random choice: the same frame and seed give the same report. Bad input
+    or None). ``detector``: a registered name or a detector; ``rng`` (default: the generator
+    ``[seed, 4]``, apart from the sensor's ``[seed, 3]``) drives every random choice: the same frame and seed give the same report. Bad input
     raises ``InputError`` naming it. ``occupancy``: the volumetric map to fuse this frame into
     (earlier views of the same episode; default: a new map of this frame alone); fitted objects
     are bounded by it (:mod:`robonav.perception.bounding`). The self filter's renderer is created
@@ -233,7 +234,7 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
         raise InputError(f"--seed must be a non-negative integer, got {seed!r}")
     det = make_detector(detector) if isinstance(detector, str) else detector
     if rng is None:
-        rng = np.random.default_rng([int(seed), 3])
+        rng = np.random.default_rng([int(seed), 4])
     noise_model = frame.sensor
     noise = noise_model is not None
     timings: dict[str, float] = {}
