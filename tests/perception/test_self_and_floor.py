@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy import ndimage
 from perception_helpers import box, make_scene, perceive_scene
 
+from robonav.perception.selffilter import DILATE_PX
 from robonav.sensing.render import CameraRenderer
 
 
@@ -54,7 +56,16 @@ def test_self_mask_covers_the_robot_only_segmentation(robot):
         assert agree > 0.995
         assert np.all(sm.removed[truth])      # measured at the robot's depth: explained by the model
         behind = np.where(truth, view.depth_m + 0.05, view.depth_m).astype(np.float32)
-        assert self_filter().mask(q, behind).removed[truth].mean() < 0.02
+        # The filter explains a depth anywhere in its neighbourhood's robot depth range: where one
+        # link is seen 5 cm or more in front of another (the real meshes' many inner edges), a
+        # surface 5 cm behind the front one is the other link's depth. Elsewhere it is not the robot.
+        k = 2 * DILATE_PX + 1
+        zr = np.where(truth, view.depth_m, np.nan).astype(np.float64)
+        span = (ndimage.maximum_filter(np.nan_to_num(zr, nan=-np.inf), size=k, mode="nearest")
+                - ndimage.minimum_filter(np.nan_to_num(zr, nan=np.inf), size=k, mode="nearest"))
+        flat = truth & (span < 0.05 - 0.01)
+        assert flat.sum() > 0.8 * truth.sum()
+        assert self_filter().mask(q, behind).removed[flat].mean() < 0.02
         assert not self_filter().mask(q, np.zeros_like(view.depth_m)).removed.any()   # no depth: nothing to explain
 
 
