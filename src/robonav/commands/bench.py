@@ -4,7 +4,8 @@
 [--memory PATH] [--seed N] [--workers K] --out DIR`` runs the trials (resumable) and writes
 ``results.jsonl``, ``summary.json``, ``summary.md`` and the figures. Subcommands: ``memory``
 (with vs without memory), ``llm`` (the paper's LLM comparison), ``planners`` (the planner
-portfolio on S1-S4, see docs/planner-benchmark.md).
+portfolio on S1-S4, see docs/planner-benchmark.md), ``perception-speed`` (perception CPU time
+per frame and stage, :mod:`robonav.bench.perception_speed`).
 """
 
 from __future__ import annotations
@@ -176,6 +177,39 @@ def register(app: typer.Typer) -> None:
         memory_rows_to_jsonl(res["rows"], out / "memory_rows.jsonl")
         (out / "memory_summary.json").write_text(json.dumps(res["summary"], indent=2) + "\n")
         typer.echo(json.dumps(res["summary"], indent=2))
+
+    @bench_app.command("perception-speed")
+    def bench_perception_speed(
+        scenarios: Annotated[str, typer.Option("--scenarios", help="comma-separated scenario names")] = "S4,GAPS",
+        scenes: Annotated[int, typer.Option("--scenes", help="scenes per scenario (seeds SEED..SEED+N-1)")] = 3,
+        views: Annotated[int, typer.Option("--views", help="frames fused per scene (same pose)")] = 2,
+        seed: Annotated[int, typer.Option("--seed", help="first scenario seed")] = 0,
+        out: Annotated[Path | None, typer.Option("--out", help="write perception_speed.json and .md here")] = None,
+    ) -> None:
+        """Perception CPU time per frame, per stage (median, p90): self filter, floor, map fusion (its
+        ray insertion, updates, read-back), segmentation, fitting, bounding, report, belief boxes."""
+        from robonav.bench.runner import parse_scenarios
+
+        names = parse_scenarios(scenarios)
+        if scenes < 1:
+            raise InputError(f"--scenes must be >= 1, got {scenes}")
+        if views < 1:
+            raise InputError(f"--views must be >= 1, got {views}")
+        if seed < 0:
+            raise InputError(f"--seed must be a non-negative integer, got {seed}")
+        if out is not None:
+            from robonav.commands.common import prepare_out_dir
+
+            prepare_out_dir(out, ("perception_speed.json", "perception_speed.md"))
+        from robonav.bench.perception_speed import run, table
+
+        res = run(names, scenes, views=views, first_seed=seed)
+        md = table(res) + f"\n\nload average {res['load_average']:.2f} on {res['cpus']} cores\n"
+        typer.echo(md)
+        if out is not None:
+            (out / "perception_speed.json").write_text(json.dumps(res, indent=1) + "\n")
+            (out / "perception_speed.md").write_text(md)
+            typer.echo(f"wrote {out / 'perception_speed.json'}, {out / 'perception_speed.md'}")
 
     @bench_app.command("llm")
     def bench_llm(

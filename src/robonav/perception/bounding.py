@@ -203,7 +203,8 @@ def _axis_samples(a: float, b: float) -> np.ndarray:
 def _clip_box_from_robot(space: _Space, c: np.ndarray, yaw: float, z0: float, lo: np.ndarray, hi: np.ndarray) -> float:
     """Robot clip of a box (``lo`` / ``hi`` (3,) local bounds, changed in place); returns the
     face move [m] (0 when the box is clear of the robot or would need more than the cap)."""
-    if space.robot is None:
+    if space.robot is None or not space.robot.may_reach(
+            _box_to_base(c, yaw, ((lo + hi) / 2)[None], z0)[0], 0.5 * float(np.linalg.norm(hi - lo))):
         return 0.0
     moved = 0.0
     for _ in range(3):
@@ -235,7 +236,7 @@ def _clip_box_from_robot(space: _Space, c: np.ndarray, yaw: float, z0: float, lo
 def _clip_cylinder_from_robot(space: _Space, c: np.ndarray, z0: float, r: float, bot: float,
                               top: float) -> tuple[float, float, float]:
     """Robot clip of a cylinder (radius ``r``, local ``bot`` .. ``top``): (r, top, face move [m])."""
-    if space.robot is None:
+    if space.robot is None or not space.robot.may_reach((c[0], c[1], z0 + (bot + top) / 2), math.hypot(r, (top - bot) / 2)):
         return r, top, 0.0
     moved = 0.0
     for _ in range(3):

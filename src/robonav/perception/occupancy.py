@@ -66,6 +66,8 @@ CLAMP_MIN = 0.12
 CLAMP_MAX = 0.97
 OCCUPANCY_THRESHOLD = 0.5
 FIRST_RAY_STRIDE = 4
+#: Cast one ray per endpoint cell of the sparse set (see ``insert``).
+RAY_PER_CELL = True
 RAY_STRIDE = 6
 #: Full-resolution points a cell needs in one view to count as an obstacle hit: at least
 #: MIN_HITS (at 640 x 480) and HIT_FRACTION of the pixels a cell facing the camera covers at the
@@ -254,6 +256,15 @@ class OccupancyMap:
         flat, inside = self._cells(end)
         keep = (kind != 3) | ~inside               # unclassified pixels: only as rays that leave the map
         end, kind, flat, inside = end[keep], kind[keep], flat[keep], inside[keep]
+        robot_end = np.setdiff1d(flat[(kind == 2) & inside], hit_cells)
+        if RAY_PER_CELL:
+            # one ray per endpoint cell (the first: obstacle before floor before robot): the other
+            # rays ending in that cell cross nearly the same cells (a subset of their free cells
+            # is lost, never a cell freed that they did not free)
+            ii = np.flatnonzero(inside)
+            _, first = np.unique(flat[ii], return_index=True)
+            sel = np.concatenate([ii[first], np.flatnonzero(~inside)])
+            end, kind, flat, inside = end[sel], kind[sel], flat[sel], inside[sel]
         # endpoints outside the map box: free space only, up to where the ray leaves the box
         leaving = ~inside
         dist = np.linalg.norm(end - origin, axis=1)
@@ -277,7 +288,6 @@ class OccupancyMap:
         if len(rest):
             t.updateNodes(np.ascontiguousarray(self._flat_centres(rest)), True, True)
         # robot rays: their endpoint cell gets a miss instead of the hit the insertion gave it
-        robot_end = np.setdiff1d(flat[(kind == 2) & inside], hit_cells)
         if len(robot_end):
             t.updateNodes(np.ascontiguousarray(self._flat_centres(robot_end)), float(self._miss_log - self._hit_log), True)
         st.freed_robot_cells = self._free_robot_volume(q, hit_cells)
@@ -297,12 +307,9 @@ class OccupancyMap:
         around it (see the module docstring); returns the number of cells updated."""
         vol = RobotVolume(self.robot, q)
         pad = START_FREE_M if self.views == 0 else ROBOT_FREE_M
-        lo, hi = vol.aabb(pad + self.res)
-        i0 = np.clip(np.floor((lo - self.lo) / self.res).astype(int), 0, np.asarray(self.shape))
-        i1 = np.clip(np.ceil((hi - self.lo) / self.res).astype(int), 0, np.asarray(self.shape))
-        if np.any(i1 <= i0):
+        ii = np.argwhere(vol.cells_near(self.lo, self.res, self.shape, pad))
+        if not len(ii):
             return 0
-        ii = np.stack(np.meshgrid(*[np.arange(a, b) for a, b in zip(i0, i1)], indexing="ij"), -1).reshape(-1, 3)
         centres = self.lo + (ii + 0.5) * self.res
         sdf = vol.sdf(centres)
         keep_out = np.isin(np.ravel_multi_index(tuple(ii.T), self.shape), hit_cells)

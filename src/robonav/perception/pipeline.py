@@ -83,7 +83,8 @@ class Perception:
     processing resolution (``processing_depth_m``, ``processing_intrinsics``); ``geometries``:
     per-object fits (same order as ``report.objects``); ``occupancy``: the volumetric map this
     frame was fused into (:mod:`robonav.perception.occupancy`), ``grid`` its labels after this
-    frame; ``timings`` [s].
+    frame; ``timings`` [s] (wall, per stage); ``cpu`` [s]: the same stages' process CPU time
+    (``report`` includes ``bound`` in both; ``robonav bench perception-speed`` reports them).
     """
 
     report: SceneReport
@@ -99,6 +100,7 @@ class Perception:
     occupancy: OccupancyMap | None = None
     grid: OccupancyGrid | None = None
     timings: dict[str, float] = field(default_factory=dict)
+    cpu: dict[str, float] = field(default_factory=dict)
 
     @property
     def masks(self) -> list[np.ndarray]:
@@ -165,9 +167,7 @@ def _visible_fraction(intr: CameraIntrinsics, T_base_cam: np.ndarray, points: np
     # not the floor: is the measured surface at that pixel inside the workspace (an obstacle that
     # stands there), or something outside it (the view is blocked)?
     p = points[vi, ui]
-    covered = np.zeros(len(p), bool)
-    for k in np.flatnonzero(ok & ~floor_seen):
-        covered[k] = ws.point_in_workspace(p[k])
+    covered = (ok & ~floor_seen) & ws.points_in_workspace(p)
     seen[np.flatnonzero(inimg)] = floor_seen | covered
     return float(seen.mean()) if len(seen) else 0.0
 
@@ -237,6 +237,7 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
     noise_model = frame.sensor
     noise = noise_model is not None
     timings: dict[str, float] = {}
+    cpu: dict[str, float] = {}
     t = time.perf_counter()
     intr_p = decimated_intrinsics(frame.intrinsics, DECIMATION)
     self_filter(intr_p)
@@ -244,14 +245,16 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
     t_start = time.perf_counter()
 
     cpu0 = time.process_time()
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     depth = decimate_depth(frame.depth_m, DECIMATION)
     timings["decimate"] = time.perf_counter() - t
-    t = time.perf_counter()
+    cpu["decimate"] = time.process_time() - c
+    t, c = time.perf_counter(), time.process_time()
     sm = self_filter(intr_p).mask(qa, depth, frame.T_base_cam, sensor=noise_model)
     timings["self_filter"] = time.perf_counter() - t
+    cpu["self_filter"] = time.process_time() - c
 
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     T_cam = frame.T_base_cam
     pts = organised_points(depth, intr_p, T_cam)
     valid = depth > 0
@@ -275,9 +278,10 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
     with np.errstate(invalid="ignore"):
         above = usable & (height > floor_thr)
     timings["floor"] = time.perf_counter() - t
+    cpu["floor"] = time.process_time() - c
 
     # the volumetric belief: this frame's rays fused into the map
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     occ = occupancy if occupancy is not None else OccupancyMap()
     with np.errstate(invalid="ignore"):
         solid = above & (height > np.float32(HIT_BAND_FACTOR) * floor_thr)
@@ -285,12 +289,13 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
                       focal_px=intr_p.fx)
     robot_volume = RobotVolume(occ.robot, qa)
     timings["fusion"] = time.perf_counter() - t
+    cpu["fusion"] = time.process_time() - c
 
     def blocked(points: np.ndarray) -> np.ndarray:
         """Points a fitted object cannot extend into: seen free, or inside the robot."""
         return (grid.label_at(points) == FREE) | robot_volume.near(points, 0.0)
 
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     dinp = DetectorInput(rgb=decimate_nearest(frame.rgb, DECIMATION), depth_m=depth, points_base=pts, usable=usable,
                          height_m=height, above_floor=above, floor_threshold_m=floor_thr, self_removed=sm.removed,
                          floor=plane, sigma_m=sigma, intrinsics=intr_p, T_base_cam=T_cam,
@@ -298,8 +303,9 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
                          segmentation_objects=frame.segmentation_objects if det.needs_segmentation else {})
     detections = det.detect(dinp)
     timings["segment"] = time.perf_counter() - t
+    cpu["segment"] = time.process_time() - c
 
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     cam_pos = T_cam[:3, 3]
     sigma_fn = noise_model.sigma_m if noise else (lambda z: np.full(np.shape(z), IDEAL_SIGMA_M))
     fitted = []
@@ -322,13 +328,14 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
                 occl = True
         fitted.append((dtn, idx, geo, occl))
     timings["fit"] = time.perf_counter() - t
+    cpu["fit"] = time.process_time() - c
 
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     tcp = sm.tcp_position
     # deterministic order: by distance of the support point from the base axis
     fitted.sort(key=lambda x: (float(np.hypot(*x[2].support[:2])), float(x[2].support[1])))
     prims, extended = [], []
-    t_bound = time.perf_counter()
+    t_bound, c_bound = time.perf_counter(), time.process_time()
     for dtn, m, geo, occl in fitted:
         f = geo.fit
         pos = geo.support_footprint if support_estimator == "footprint" else geo.support_paper.copy()
@@ -340,6 +347,7 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
         prims.append((b.shape, b.position, b.dims, b.yaw))
         extended.append(b.extended_m)
     timings["bound"] = time.perf_counter() - t_bound
+    cpu["bound"] = time.process_time() - c_bound
     d_robot = robot_obstacle_distances(qa, prims)
     objects, analysis, instance = [], [], np.full(depth.shape, -1, np.int32)
     geometries = []
@@ -383,6 +391,7 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
     min_d = min((o.distance_to_robot_m for o in objects), default=None)
     summary = _summary(objects, counts, min_d, vis, view_blocked, g is not None)
     timings["report"] = time.perf_counter() - t
+    cpu["report"] = time.process_time() - c
     timings["total"] = time.perf_counter() - t_start
     # CPU time of this process (all threads, the software renderer's workers included) for
     # everything after the simulated sensor: less sensitive to other jobs than wall time
@@ -404,7 +413,7 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
     return Perception(report=report, primitives=report_to_primitives(report), frame=frame,
                       instance_mask=upsample_nearest(instance, DECIMATION, full), self_mask=sm, geometries=geometries,
                       floor=plane, robot_mask=upsample_nearest(sm.robot, DECIMATION, full), processing_depth_m=depth,
-                      processing_intrinsics=intr_p, occupancy=occ, grid=grid, timings=timings)
+                      processing_intrinsics=intr_p, occupancy=occ, grid=grid, timings=timings, cpu=cpu)
 
 
 def _reason(shape: str, zr, d_robot: float, occluded: bool) -> str:

@@ -86,7 +86,7 @@ class SceneMap:
             if self.views or perception.occupancy is None:
                 raise ValueError("SceneMap.update: perceive the frame with occupancy=scene_map.occupancy")
             self.occupancy = perception.occupancy          # the first view's own map becomes ours
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         grid = perception.grid
         f = perception.frame
         seen = in_view(grid, f.intrinsics, f.T_base_cam)
@@ -111,6 +111,7 @@ class SceneMap:
                                                        shadow_mask=self.robot_shadow if self.shadows == "robot" else None)
         self.views += 1
         self.timings["belief"] = time.perf_counter() - t0
+        self.timings["belief_cpu"] = time.process_time() - c0
         return self.obstacles
 
     @property

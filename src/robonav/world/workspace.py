@@ -37,9 +37,16 @@ def polar(xy) -> tuple[float, float]:
 
 
 def point_in_workspace(p) -> bool:
-    r, az = polar(p)
-    z = p[2] if len(p) > 2 else 0.0
-    return R_MIN_M <= r <= R_MAX_M and abs(az) <= AZIMUTH_MAX_RAD and 0.0 <= z <= Z_MAX_M
+    return bool(points_in_workspace(np.asarray(p, dtype=float)[None])[0])
+
+
+def points_in_workspace(points: np.ndarray) -> np.ndarray:
+    """(N,) bool: which base-frame points (N, 2) or (N, 3) [m] lie in the workspace (a point
+    without z is at z = 0; NaN is outside)."""
+    p = np.asarray(points, dtype=float).reshape(len(points), -1)
+    r, az = np.hypot(p[:, 0], p[:, 1]), np.arctan2(p[:, 1], p[:, 0])
+    z = p[:, 2] if p.shape[1] > 2 else np.zeros(len(p))
+    return (R_MIN_M <= r) & (r <= R_MAX_M) & (np.abs(az) <= AZIMUTH_MAX_RAD) & (0.0 <= z) & (z <= Z_MAX_M)
 
 
 def point_in_goal_region(p) -> bool:
