@@ -214,6 +214,70 @@ def _robot_zone(grid: OccupancyGrid, robot: RobotVolume) -> np.ndarray:
     return robot.cells_near(grid.lo, grid.resolution_m, grid.shape, FINE_NEAR_ROBOT_M)
 
 
+def _merge_columns(height: np.ndarray, quantum: float, cap: np.ndarray) -> list[tuple[int, int, int, int, float]]:
+    """Rectangles ``(i0, i1, j0, j1, h)`` (exclusive ends) covering every column with
+    ``height > 0``; neighbouring columns merge when their heights differ by at most ``quantum``
+    and the tallest stays within every member's ``cap``, the rectangle taking the tallest (so it
+    only ever over-covers, by less than that)."""
+    nx, ny = height.shape
+    used = np.zeros(height.shape, bool)
+    out = []
+
+    def fits(i0: int, i1: int, j0: int, j1: int) -> bool:
+        block = height[i0:i1, j0:j1]
+        return bool(np.all(block > 0) and block.max() - block.min() <= quantum + 1e-9
+                    and block.max() <= cap[i0:i1, j0:j1].min() + 1e-9)
+
+    for i in range(nx):
+        for j in range(ny):
+            if height[i, j] <= 0 or used[i, j]:
+                continue
+            j2 = j
+            while j2 + 1 < ny and not used[i, j2 + 1] and fits(i, i + 1, j, j2 + 2):
+                j2 += 1
+            i2 = i
+            while i2 + 1 < nx and not used[i2 + 1, j:j2 + 1].any() and fits(i, i2 + 2, j, j2 + 1):
+                i2 += 1
+            used[i:i2 + 1, j:j2 + 1] = True
+            out.append((i, i2 + 1, j, j2 + 1, float(height[i:i2 + 1, j:j2 + 1].max())))
+    return out
+
+
+def _column_boxes(grid: OccupancyGrid, mask: np.ndarray, zone: np.ndarray, k0: int) -> list[Primitive]:
+    """Boxes covering ``mask`` (unknown cells away from the robot) as floor-standing columns of
+    ``UNKNOWN_BLOCK`` x ``UNKNOWN_BLOCK`` cells: a column is unknown from the floor up to its
+    highest unknown cell, heights rounded up to ``HEIGHT_QUANTUM_M``, but never into ``zone`` (the
+    robot's vicinity): unknown cells above it are boxed exactly."""
+    b = UNKNOWN_BLOCK
+    pad = [(0, (-mask.shape[0]) % b), (0, (-mask.shape[1]) % b), (0, 0)]
+    m, f = np.pad(mask, pad), np.pad(zone, pad)
+    sh = (m.shape[0] // b, m.shape[1] // b, m.shape[2])
+    mc = m.reshape(sh[0], b, sh[1], b, sh[2]).any(axis=(1, 3))[:, :, k0:]
+    fc = f.reshape(sh[0], b, sh[1], b, sh[2]).any(axis=(1, 3))[:, :, k0:]
+    nz = mc.shape[2]
+    cap = np.where(fc.any(axis=2), np.argmax(fc, axis=2), nz)            # first layer of the robot's vicinity
+    below = mc & (np.arange(nz)[None, None, :] < cap[:, :, None])
+    top = np.where(below.any(axis=2), nz - np.argmax(below[:, :, ::-1], axis=2), 0)   # layers from the floor
+    res = grid.resolution_m
+    height = np.minimum(np.ceil(top * res / HEIGHT_QUANTUM_M - 1e-9) * HEIGHT_QUANTUM_M,
+                        np.minimum(cap, np.ceil(UNKNOWN_TOP_M / res - 1e-9)) * res)
+    out = []
+    x0, y0, z0 = grid.lo[0], grid.lo[1], grid.lo[2] + k0 * res
+    for i0, i1, j0, j1, h in _merge_columns(height, HEIGHT_QUANTUM_M, cap * res):
+        a = np.array([x0 + i0 * b * res, y0 + j0 * b * res])
+        e = np.array([x0 + i1 * b * res, y0 + j1 * b * res])
+        e = np.minimum(e, grid.hi[:2])
+        c = (a + e) / 2
+        out.append(Primitive(id="u", label=UNKNOWN_LABEL, shape="box", position=np.array([c[0], c[1], z0]),
+                             dims=(float(e[0] - a[0]), float(e[1] - a[1]), float(h)), zone="inside", kind="unknown"))
+    over = mc & ~below                                                    # unknown above the robot's vicinity
+    if over.any():
+        full = np.zeros(mask.shape, bool)
+        full[:, :, k0:] = np.repeat(np.repeat(over, b, axis=0), b, axis=1)[:mask.shape[0], :mask.shape[1]]
+        out += _boxes(grid, full & mask, 1, UNKNOWN_LABEL, "u", k0)
+    return out
+
+
 def _near_robot_boxes(grid: OccupancyGrid, mask: np.ndarray, robot: RobotVolume, k0: int) -> list[Primitive]:
     """Boxes of the sub-cells of ``mask`` that keep ``ROBOT_SHELL_M`` from the robot."""
     n = NEAR_SPLIT

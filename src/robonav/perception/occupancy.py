@@ -336,7 +336,9 @@ class OccupancyMap:
         fine = leaves.depth == TREE_DEPTH
         idx = leaves.keys[fine] - self._key0
         ok = np.all((idx >= 0) & (idx < np.asarray(self.shape)), axis=1)
-        labels[tuple(idx[ok].T)] = lab[fine][ok]
+        ny, nz = self.shape[1], self.shape[2]
+        flat = (idx[:, 0] * ny + idx[:, 1]) * nz + idx[:, 2]         # C-order cell index
+        labels.reshape(-1)[flat[ok]] = lab[fine][ok]
         for k, dep, v in zip(leaves.keys[~fine], leaves.depth[~fine], lab[~fine]):   # pruned leaves (rare)
             half = 1 << (TREE_DEPTH - 1 - int(dep))
             a = np.clip(k - half - self._key0, 0, np.asarray(self.shape))

@@ -47,7 +47,8 @@ SHADOW_POLICIES = ("all", "robot")
 
 class SceneMap:
     """``robot``: the robot model (default: the project's); ``unknown_space=False`` plans around
-    objects and measured occupied space only (an ablation)."""
+    objects and measured occupied space only (an ablation). ``robot_shadow``: the union of the
+    views' cells behind the robot, kept only with ``shadows="robot"`` (None otherwise)."""
 
     def __init__(self, robot=None, unknown_space: bool = True, shadows: str = "all"):
         if shadows not in SHADOW_POLICIES:
@@ -91,8 +92,10 @@ class SceneMap:
         f = perception.frame
         seen = in_view(grid, f.intrinsics, f.T_base_cam)
         self.view_mask = seen if self.view_mask is None else (self.view_mask | seen)
-        rs = robot_shadow(grid, f.intrinsics, f.T_base_cam, perception.self_mask.robot, perception.self_mask.robot_depth_m)
-        self.robot_shadow = rs if self.robot_shadow is None else (self.robot_shadow | rs)
+        if self.shadows == "robot":      # the robot's shadows are only kept for the policy that uses them
+            rs = robot_shadow(grid, f.intrinsics, f.T_base_cam, perception.self_mask.robot,
+                              perception.self_mask.robot_depth_m)
+            self.robot_shadow = rs if self.robot_shadow is None else (self.robot_shadow | rs)
         vol = RobotVolume(self.robot, np.asarray(q, float))
         current = list(perception.primitives)
         kept = []
