@@ -228,15 +228,21 @@ class VisibilityRenderer:
 
 
 # ----------------------------------------------------------------------------- one scene
-def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed: int = 0, robot=None) -> tuple[dict, list[dict]]:
-    """Perceive one scene and compare with its truth: (frame row, object rows)."""
-    robot = robot or load_robot()
+def start_world(scene, robot):
+    """The scene's world with the arm at its start, the renderer warmed up: (world, q, goal or None)."""
     world = SimWorld(scene)
     q = scene.start_q(robot)
     world.reset(q)
     goal = np.array(scene.goal(0).position) if scene.goals else None
     # steady state: the first frame of a new renderer pays one-time GL uploads (not a frame's cost)
     sim_camera(world).renderer.render(world.data, rgb=True, depth=True, segmentation=False)
+    return world, q, goal
+
+
+def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed: int = 0, robot=None) -> tuple[dict, list[dict]]:
+    """Perceive one scene and compare with its truth: (frame row, object rows)."""
+    robot = robot or load_robot()
+    world, q, goal = start_world(scene, robot)
     belief = SceneMap(robot)
     p = belief.perceive_world(world, q, goal, detector=detector, seed=seed, noise=noise)
     vis_r = VisibilityRenderer(world)

@@ -23,11 +23,10 @@ import time
 
 import numpy as np
 
+from robonav.bench.perception_eval import start_world
 from robonav.perception.scene_map import SceneMap
 from robonav.robot.model import load_robot
-from robonav.sensing.sim_camera import sim_camera
 from robonav.world.scenarios import generate_scenario
-from robonav.world.simulator import SimWorld
 
 #: Stages of ``Perception.cpu`` in pipeline order (``report`` there includes ``bound``; here it is the rest).
 STAGES = ("self_filter", "floor", "fusion", "segment", "fit", "bound", "report")
@@ -58,12 +57,7 @@ def run(scenarios: list[str], scenes: int, views: int = 2, first_seed: int = 0, 
     rows = []
     for name in scenarios:
         for seed in range(first_seed, first_seed + scenes):
-            scene = generate_scenario(name, seed)
-            world = SimWorld(scene)
-            q = scene.start_q(robot)
-            world.reset(q)
-            goal = np.array(scene.goal(0).position) if scene.goals else None
-            sim_camera(world).renderer.render(world.data, rgb=True, depth=True, segmentation=False)
+            world, q, goal = start_world(generate_scenario(name, seed), robot)
             sm = SceneMap(robot)
             for v in range(views):
                 p = sm.perceive_world(world, q, goal, seed=seed * 100 + v)

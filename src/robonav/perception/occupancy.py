@@ -27,7 +27,12 @@ the result back as a dense grid over the map box.
     is cast to ``ROBOT_RAY_STOP_M`` in front of the measured robot surface and its endpoint cell
     is then given a miss instead of the hit (MoveIt's self filtering clears the ray and never
     marks the robot occupied), unless an obstacle hit lies in that cell;
-  - rays that leave the map before their endpoint are cast as free space up to where they leave.
+  - rays that leave the map before their endpoint are cast as free space up to where they leave;
+  - optionally (``RAY_PER_CELL``, off by default) only one of the sparse rays that end in the
+    same map cell is cast (the first in the order obstacle, floor, robot): leaving the others
+    out can only leave a cell unknown that they would have freed, never free one; it cuts the
+    rays of a first view by about 40 % but OctoMap's cost is mostly the ~150 000 distinct cells
+    a view updates (about 0.65 us each), so it saved only about 10 % of the map's CPU.
 * **The robot's own volume** at the view's joint state is free: cells whose centre lies within
   ``ROBOT_FREE_M`` of the robot's collision geometry get OctoMap's strongest free value (nothing
   else can be where the robot is), unless they hold obstacle hits. In a map's first view the cells
@@ -66,8 +71,10 @@ CLAMP_MIN = 0.12
 CLAMP_MAX = 0.97
 OCCUPANCY_THRESHOLD = 0.5
 FIRST_RAY_STRIDE = 4
-#: Cast one ray per endpoint cell of the sparse set (see ``insert``).
-RAY_PER_CELL = True
+#: Cast only one ray per endpoint cell of the sparse set (see ``insert``). Off: measured on
+#: S4 + GAPS/SHELF/BEHIND/MANY (15 frames), it saved about 10 % of the map's CPU but left ~350
+#: cells per view unknown that were free, and the unknown boxes rose from 85 to 124 (median).
+RAY_PER_CELL = False
 RAY_STRIDE = 6
 #: Full-resolution points a cell needs in one view to count as an obstacle hit: at least
 #: MIN_HITS (at 640 x 480) and HIT_FRACTION of the pixels a cell facing the camera covers at the
