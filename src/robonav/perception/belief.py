@@ -211,16 +211,7 @@ def _boxes(grid: OccupancyGrid, mask: np.ndarray, block: int, label: str, prefix
 
 def _robot_zone(grid: OccupancyGrid, robot: RobotVolume) -> np.ndarray:
     """Grid-shaped bool: the cells whose centre lies within ``FINE_NEAR_ROBOT_M`` of the robot."""
-    lo, hi = robot.aabb(FINE_NEAR_ROBOT_M + grid.resolution_m)
-    i0 = np.clip(np.floor((lo - grid.lo) / grid.resolution_m).astype(int), 0, np.asarray(grid.shape))
-    i1 = np.clip(np.ceil((hi - grid.lo) / grid.resolution_m).astype(int), 0, np.asarray(grid.shape))
-    zone = np.zeros(grid.shape, bool)
-    if np.any(i1 <= i0):
-        return zone
-    ii = np.stack(np.meshgrid(*[np.arange(a, e) for a, e in zip(i0, i1)], indexing="ij"), -1).reshape(-1, 3)
-    near = robot.near(grid.lo + (ii + 0.5) * grid.resolution_m, FINE_NEAR_ROBOT_M)
-    zone[tuple(ii[near].T)] = True
-    return zone
+    return robot.cells_near(grid.lo, grid.resolution_m, grid.shape, FINE_NEAR_ROBOT_M)
 
 
 def _merge_columns(height: np.ndarray, quantum: float, cap: np.ndarray) -> list[tuple[int, int, int, int, float]]:

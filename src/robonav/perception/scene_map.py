@@ -47,7 +47,8 @@ SHADOW_POLICIES = ("all", "robot")
 
 class SceneMap:
     """``robot``: the robot model (default: the project's); ``unknown_space=False`` plans around
-    objects and measured occupied space only (an ablation)."""
+    objects and measured occupied space only (an ablation). ``robot_shadow``: the union of the
+    views' cells behind the robot, kept only with ``shadows="robot"`` (None otherwise)."""
 
     def __init__(self, robot=None, unknown_space: bool = True, shadows: str = "all"):
         if shadows not in SHADOW_POLICIES:
@@ -86,13 +87,15 @@ class SceneMap:
             if self.views or perception.occupancy is None:
                 raise ValueError("SceneMap.update: perceive the frame with occupancy=scene_map.occupancy")
             self.occupancy = perception.occupancy          # the first view's own map becomes ours
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         grid = perception.grid
         f = perception.frame
         seen = in_view(grid, f.intrinsics, f.T_base_cam)
         self.view_mask = seen if self.view_mask is None else (self.view_mask | seen)
-        rs = robot_shadow(grid, f.intrinsics, f.T_base_cam, perception.self_mask.robot, perception.self_mask.robot_depth_m)
-        self.robot_shadow = rs if self.robot_shadow is None else (self.robot_shadow | rs)
+        if self.shadows == "robot":      # the robot's shadows are only kept for the policy that uses them
+            rs = robot_shadow(grid, f.intrinsics, f.T_base_cam, perception.self_mask.robot,
+                              perception.self_mask.robot_depth_m)
+            self.robot_shadow = rs if self.robot_shadow is None else (self.robot_shadow | rs)
         vol = RobotVolume(self.robot, np.asarray(q, float))
         current = list(perception.primitives)
         kept = []
@@ -111,6 +114,7 @@ class SceneMap:
                                                        shadow_mask=self.robot_shadow if self.shadows == "robot" else None)
         self.views += 1
         self.timings["belief"] = time.perf_counter() - t0
+        self.timings["belief_cpu"] = time.process_time() - c0
         return self.obstacles
 
     @property
