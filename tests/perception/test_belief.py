@@ -21,16 +21,26 @@ def _covered(prims, points, inflation_m: float = 0.0) -> np.ndarray:
     return d <= inflation_m
 
 
+#: A pose of the real-geometry arm (4 cm or more from every object of S3 seed 0) whose forearm and
+#: gripper hide the cup o2 from the camera: no pixel of it is seen (the thinner mesh-fitted arm
+#: no longer hides the cereal box at home that this test used before).
+HIDING_Q = (-0.561, 0.837, 2.949, -2.19, 0.027, 1.51, 1.41)
+
+
 def test_object_hidden_by_the_arm_lies_in_unknown_space(robot):
-    """S3 seed 0: the cereal box right under the arm at home is invisible to the detector; the
+    """S3 seed 0, the arm between the camera and the cup: the cup is invisible to the detector; the
     belief (objects, occupied and unknown boxes, grown by the 2 cm margin floor) covers its whole
-    volume, and the start is valid against it."""
+    volume, and the arm's configuration is valid against it."""
+    from robonav.sensing.render import CameraRenderer
+
     scene = generate_scenario("S3", 0)
     world = SimWorld(scene)
-    world.reset(robot.home)
+    q = np.array(HIDING_Q)
+    world.reset(q)
+    hidden = next(o for o in scene.objects if o.id == "o2")
+    assert not (CameraRenderer(world.model).render(world.data, rgb=False).segmentation == world.object_geom["o2"]).any()
     m = SceneMap(robot)
-    p = m.perceive_world(world, robot.home, scene.goals[0], seed=1)
-    hidden = next(o for o in scene.objects if o.id == "o4")
+    p = m.perceive_world(world, q, scene.goals[0], seed=1)
     assert all(np.linalg.norm(np.asarray(d.position[:2]) - hidden.position[:2]) > 0.06 for d in p.primitives)
     rng = np.random.default_rng(0)
     from robonav.bench.perception_eval import sample_volume
@@ -39,7 +49,7 @@ def test_object_hidden_by_the_arm_lies_in_unknown_space(robot):
     assert _covered(m.obstacles, pts, 0.02).mean() >= 0.995
     assert len(m.obstacles) == len(m.objects) + len(m.occupied) + len(m.unknown)
     ps = build_planning_scene(m.obstacles)
-    assert ps.is_valid(robot.home), ps.violations(robot.home)
+    assert ps.is_valid(q), ps.violations(q)
 
 
 def test_free_space_seen_and_the_robot_volume_free(robot):
