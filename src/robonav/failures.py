@@ -8,7 +8,8 @@ Refusals (nothing executed): ``unreachable_goal``, ``goal_in_collision``, ``star
 ``no_plan``, ``stopped_unsafe``, ``unsafe_scene``, ``llm_unavailable``, ``aborted``,
 ``step_budget_exhausted``. After motion: ``collision`` (a true contact; never expected),
 ``goal_not_reached`` (the motion ended out of tolerance), ``stopped`` (the monitor stopped the arm
-and the episode's plan budget ended before the goal was reached).
+and the episode's plan budget ended before the goal was reached), ``cancelled`` (the operator
+cancelled the run: the arm braked along its path and the agent took no further step).
 """
 
 from __future__ import annotations
@@ -42,6 +43,8 @@ class FailureKind(StrEnum):
     ABORTED = "aborted"
     #: the decision step budget ended with no plan tried
     STEP_BUDGET_EXHAUSTED = "step_budget_exhausted"
+    #: the operator cancelled the run (GUI Cancel): a safe stop, no further step
+    CANCELLED = "cancelled"
 
 
 FAILURE_KINDS = tuple(k.value for k in FailureKind)

@@ -32,6 +32,13 @@ rules policy takes the step. After ``CIRCUIT_AFTER`` consecutive steps in which 
 back at all, the LLM is not asked again in this episode (each later step is a recorded fallback).
 ``on_llm_failure="abort"`` instead ends the episode safely with failure ``llm_unavailable``.
 
+Watching and cancelling (a caller such as the GUI; the agent never calls it otherwise):
+``observer(phase, record, state)`` is called with ``"decided"`` once a step's decision is taken
+(before its tool runs) and ``"finished"`` after the tool ran (the ``StepRecord`` then holds its
+output); ``control`` (:class:`robonav.execution.control.RunControl`) reaches the executor through
+the plan tool. Once ``control.cancel()`` is called the executing arm brakes along its path, the
+loop takes no further step and the episode fails with ``cancelled`` (nothing is written to memory).
+
 Secrets: every string that enters the trace passes :meth:`DecisionAgent.redact`, which replaces
 the backend's API key (if any) by ``***``, and any piece of it that starts or ends the key
 (:func:`robonav.text.redact`). Replies and errors are redacted first, then read and cut: the
@@ -297,7 +304,7 @@ class DecisionAgent:
                  velocity_scale_override: float | None = None, unknown_space: bool = True,
                  max_observes: int = DEFAULT_MAX_OBSERVES, limits: AgentLimits = DEFAULT_AGENT_LIMITS,
                  tracker: str = "perception", max_waits: int = DEFAULT_MAX_WAITS, wait_s: float = DEFAULT_WAIT_S,
-                 frames=None):
+                 frames=None, control=None, observer=None):
         if on_llm_failure not in ("rules", "abort"):
             raise ValueError(f"on_llm_failure must be 'rules' or 'abort', got {on_llm_failure!r}")
         self.world, self.backend = world, backend
@@ -324,7 +331,8 @@ class DecisionAgent:
         self.env = EnvTool(world, detector=detector, noise=noise, seed=self.seed, unknown_space=unknown_space,
                            frames=frames)
         self.mem = MemTool(memory, k=memory_k) if memory is not None else None
-        self.plan_tool = PlanTool(world, limits, tracker=tracker)
+        self.control, self.observer = control, observer
+        self.plan_tool = PlanTool(world, limits, tracker=tracker, control=control)
         self.decider = Decider(backend, self.planners, limits, timeout_s=self.llm_timeout_s,
                                on_llm_failure=on_llm_failure, seed=self.seed, memory_available=self._memory_available)
 
@@ -579,9 +587,13 @@ class DecisionAgent:
         failure: Failure | None = None
         finished = False
         for step in range(self.step_budget):
+            if self._cancelled():
+                failure, finished = self._cancel_failure(st), True
+                break
             rec = StepRecord(step=step, tool="?", backend=getattr(self.backend, "name", "rules"))
             d = self._decide(st, rec)
             rec.tool, rec.reasoning, rec.notes = d.action, self.redact(d.reasoning), list(d.notes)
+            self._observe_step("decided", rec, st)
             self.log(f"step {step}: {d.action}" + (f" {d.planner} v={d.velocity_scale} m={d.safety_margin_m}"
                                                      if d.action == "plan" else "")
                      + (f"  [fallback: {rec.fallback_reason}]" if rec.fallback_reason else ""))
@@ -611,20 +623,38 @@ class DecisionAgent:
                 failure = Failure(FailureKind.COLLISION, "contact with a real object during execution; "
                                                          "the episode stops (no further motion)")
                 finished = True
+            elif self._cancelled():
+                failure, finished = self._cancel_failure(st), True
+            self._observe_step("finished", rec, st)
             if finished:
                 break
         if not finished:
             failure = self._budget_failure(st)
         success = bool(st.reached and failure is None and not any(o.collided for o in st.outcomes))
-        if st.reached and failure is not None and failure.kind != FailureKind.COLLISION:
+        if st.reached and failure is not None and failure.kind not in (FailureKind.COLLISION, FailureKind.CANCELLED):
             success, failure = True, None  # budget ended between reaching and saying done: the simulator decides
         t, q = concatenate_executed(st.outcomes)
         ep = Episode(state=st, success=success, failure=failure, backend=self.backend.describe(), memory=self.memory_info,
                      executed_t=t, executed_q=q, steps=len(st.history), wall_time_s=time.perf_counter() - t_start,
                      first_report=first_report, start_q=start_q, final_tcp_error_m=self._tcp_error())
-        if self.memory is not None and self.memory_write and self.memory_info["available"] and st.attempts:
+        if (self.memory is not None and self.memory_write and self.memory_info["available"] and st.attempts
+                and not self._cancelled()):
             self._store(ep)
         return ep
+
+    def _cancelled(self) -> bool:
+        return self.control is not None and self.control.cancelled
+
+    def _cancel_failure(self, st: AgentState) -> Failure:
+        """The operator's cancel: the stopped motion's own failure (where and how it braked), if any."""
+        last = st.outcomes[-1] if st.outcomes else None
+        if last is not None and last.failure is not None and last.failure.kind == FailureKind.CANCELLED:
+            return last.failure
+        return Failure(FailureKind.CANCELLED, f"cancelled by the operator after {len(st.history)} step(s)")
+
+    def _observe_step(self, phase: str, rec: StepRecord, st: AgentState) -> None:
+        if self.observer is not None:
+            self.observer(phase, rec, st)
 
     def _abort_failure(self, st: AgentState, d: Decision) -> Failure:
         if "llm_unavailable" in d.notes:

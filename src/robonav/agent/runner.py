@@ -125,7 +125,7 @@ def validate_config(cfg: RunConfig) -> None:
 
 def run_scene(scene, goal, cfg: RunConfig, *, scenario: str | None = None, backend=None, memory=None,
               memory_error: str | None = None, log=lambda m: None, frames=None, frames_source: str | None = None,
-              truth: bool = True):
+              truth: bool = True, control=None, observer=None):
     """Run one episode on ``scene`` towards ``goal`` (a GoalPose). Returns (record, episode).
 
     ``backend`` / ``memory`` may be passed in to share them across runs (benchmarks); otherwise
@@ -137,6 +137,9 @@ def run_scene(scene, goal, cfg: RunConfig, *, scenario: str | None = None, backe
     monitored and judged in the simulated world of ``scene``; ``truth=False`` says that scene is
     not the recorded one (no objects): the record's ``truth`` is then ``"none"`` and its contact /
     true clearance figures only cover the floor and the robot itself.
+
+    ``control`` (a :class:`robonav.execution.control.RunControl`) / ``observer`` let a caller watch
+    and cancel the run (:class:`robonav.agent.loop.DecisionAgent`); both default to none.
     """
     validate_config(cfg)
     own_backend = backend is None
@@ -154,7 +157,7 @@ def run_scene(scene, goal, cfg: RunConfig, *, scenario: str | None = None, backe
                               scene_analysis=cfg.scene_analysis, memory_k=cfg.memory_k, memory_write=cfg.memory_write,
                               scene_name=scene.name, log=log, velocity_scale_override=cfg.velocity_scale_override,
                               unknown_space=cfg.unknown_space, max_observes=0 if frames else cfg.max_observes,
-                              tracker=cfg.tracker, frames=frames)
+                              tracker=cfg.tracker, frames=frames, control=control, observer=observer)
         ep = agent.run()
         record = episode_record(ep, scene_name=scene.name, goal_xyz=np.asarray(goal.position, dtype=float),
                                 seed=cfg.seed, scenario=scenario, detector=cfg.detector, redact=agent.redact)

@@ -124,8 +124,8 @@ class PlanCall:
 class PlanTool:
     """a_plan: TPEM on the (perceived) primitives with the decision's parameters."""
 
-    def __init__(self, world, limits: AgentLimits = DEFAULT_AGENT_LIMITS, tracker: str = "perception"):
-        self.tpem = TPEM(world, tracker=tracker)
+    def __init__(self, world, limits: AgentLimits = DEFAULT_AGENT_LIMITS, tracker: str = "perception", control=None):
+        self.tpem = TPEM(world, tracker=tracker, control=control)
         self.limits = limits
 
     def __call__(self, primitives, goal, decision: Decision, seed: int, seed_path=None) -> PlanCall:

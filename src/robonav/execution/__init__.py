@@ -7,9 +7,10 @@
     TrueClearance(world).measure()             exact robot-to-true-object distance
 """
 
+from robonav.execution.control import CANCELLED, RunControl
 from robonav.execution.executor import POSITION_GAIN, ExecutionResult, execute
 from robonav.execution.perception_tracker import PerceptionTracker, TrackerState
 from robonav.execution.tracking import TRACKERS, OracleObstacleTracker, TrueClearance, make_tracker
 
-__all__ = ["execute", "ExecutionResult", "OracleObstacleTracker", "PerceptionTracker", "TrackerState", "TRACKERS",
+__all__ = ["execute", "CANCELLED", "RunControl", "ExecutionResult", "OracleObstacleTracker", "PerceptionTracker", "TrackerState", "TRACKERS",
            "make_tracker", "TrueClearance", "POSITION_GAIN"]

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from robonav.execution.control import CANCELLED, RunControl
 from robonav.execution.tracking import TrueClearance
 from robonav.limits import DEFAULT_LIMITS
 from robonav.planning.scene import PlanningScene
@@ -49,7 +50,7 @@ class ExecutionResult:
             row per control step, the first row the state before the first step.
         completed: the trajectory ran to its end; stopped: a stop was triggered.
         stop_reason: "" or "clearance" (phi < threshold) or "path_invalid" (update invalidated the
-            remaining path); stop_detail: text.
+            remaining path) or "cancelled" (the operator's cancel, ``RunControl``); stop_detail: text.
         collided: any true contact (robot vs real objects or floor); contacts: first few of them.
         min_true_clearance_m: exact smallest robot-to-real-object distance (capped at 0.10 m).
         min_believed_clearance_m: smallest phi (to the inflated believed obstacles) at the monitor.
@@ -137,18 +138,19 @@ class _NoPhantomContacts:
 def execute(world, traj: TimedTrajectory, scene: PlanningScene, tracker=None,
             stop_threshold_m: float = DEFAULT_LIMITS.stop_threshold_m, monitor_period_steps: int = 5,
             position_gain: float = POSITION_GAIN, a_stop: np.ndarray | None = None,
-            settle_s: float = SETTLE_S, revalidate: bool = True) -> ExecutionResult:
+            settle_s: float = SETTLE_S, revalidate: bool = True, control: RunControl | None = None) -> ExecutionResult:
     """Execute ``traj`` (sampled at the world's timestep) in ``world``; see module doc. ``tracker``: a
     ``PerceptionTracker`` / ``OracleObstacleTracker`` (``robonav.execution.tracking.make_tracker``) or None;
     ``revalidate=False``: obstacle updates do not re-check the remaining motion (a hold: a standing
-    arm has nothing to stop)."""
+    arm has nothing to stop); ``control``: the operator's cancel and motion observer
+    (:mod:`robonav.execution.control`; a cancel stops like a monitor stop, braking along the path)."""
     with _NoPhantomContacts(world):
         return _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps, position_gain,
-                        a_stop, settle_s, revalidate)
+                        a_stop, settle_s, revalidate, control)
 
 
 def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps, position_gain, a_stop, settle_s,
-             revalidate=True):
+             revalidate=True, control=None):
     m = world.model
     dt = float(m.opt.timestep)
     if abs(traj.dt_s - dt) > 1e-9:
@@ -189,15 +191,24 @@ def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps
         Q.append(world.q)
         record_truth()
         steps[0] += 1
+        if control is not None:
+            control.motion_step(steps[0], world.t_exec, world.q)
         if track and update_steps is not None and steps[0] % update_steps == 0:
             obstacle_update()
 
     N = len(traj.t)
     k = 0
     stop_at = None
+    if control is not None:
+        control.motion_start(world.t_exec)
     while k < N - 1:
         step_to(traj.q[k + 1], traj.qd[k + 1])
         k += 1
+        if control is not None and control.cancelled:
+            res.stopped, res.stop_reason = True, CANCELLED
+            res.stop_detail = f"cancelled by the operator at t = {world.t_exec:.3f} s"
+            stop_at = k
+            break
         if k % monitor_period_steps == 0:
             phi = scene.clearance(world.q)
             res.n_monitor_checks += 1
@@ -241,6 +252,8 @@ def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps
         hold = traj.q[-1]
     for _ in range(max(0, int(round(settle_s / dt)))):
         step_to(hold, np.zeros(7), track=True)
+    if control is not None:
+        control.motion_step(steps[0], world.t_exec, world.q, last=True)
     res.t = np.asarray(T)
     res.q = np.asarray(Q)
     return res

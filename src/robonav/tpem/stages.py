@@ -23,6 +23,7 @@ from typing import Sequence
 
 import numpy as np
 
+from robonav.execution.control import CANCELLED
 from robonav.execution.executor import ExecutionResult, execute
 from robonav.failures import Failure, FailureKind, OutcomeStatus
 from robonav.limits import DEFAULT_LIMITS, Limits
@@ -229,8 +230,9 @@ class Motion:
 
 
 def run_motion(world, segments: Sequence[Segment], scene: PlanningScene, tracker, *,
-               stop_threshold_m: float, monitor_period_steps: int) -> Motion:
-    """Execute ``segments`` in order in ``world``, each only if the previous one completed."""
+               stop_threshold_m: float, monitor_period_steps: int, control=None) -> Motion:
+    """Execute ``segments`` in order in ``world``, each only if the previous one completed (``control``:
+    the operator's :class:`~robonav.execution.control.RunControl`, or None)."""
     motion = Motion()
     T, Q = [], []
     for seg in segments:
@@ -240,7 +242,7 @@ def run_motion(world, segments: Sequence[Segment], scene: PlanningScene, tracker
         scene.relax(seg.relax)
         try:
             r = execute(world, seg.traj, scene, tracker, stop_threshold_m=stop_threshold_m,
-                        monitor_period_steps=monitor_period_steps, revalidate=seg.revalidate, **kw)
+                        monitor_period_steps=monitor_period_steps, revalidate=seg.revalidate, control=control, **kw)
         finally:
             scene.relax(None)
         motion.results.append(r)
@@ -251,11 +253,22 @@ def run_motion(world, segments: Sequence[Segment], scene: PlanningScene, tracker
     return motion
 
 
+def cancel_failure(motion: Motion) -> Failure | None:
+    """The ``cancelled`` failure of a motion the operator cancelled (None: not cancelled)."""
+    r = next((r for r in motion.results if r.stop_reason == CANCELLED), None)
+    if r is None:
+        return None
+    return Failure(FailureKind.CANCELLED, f"{r.stop_detail}; braked along the path in {r.braking_s:.3f} s")
+
+
 def judge(motion: Motion, reached_error_m: float, limits: Limits = DEFAULT_LIMITS) -> tuple[OutcomeStatus, Failure | None]:
     """How an executed call ended: a contact fails it, a monitor stop is ``stopped``, else the TCP's
     distance to the goal decides (``limits.reach_tolerance_m``)."""
     if motion.collided:
         return OutcomeStatus.FAILED, Failure(FailureKind.COLLISION, f"true contact during execution: {motion.contacts[:3]}")
+    cancelled = cancel_failure(motion)
+    if cancelled is not None:
+        return OutcomeStatus.STOPPED, cancelled
     if motion.stopped:
         return OutcomeStatus.STOPPED, None
     if reached_error_m <= limits.reach_tolerance_m:

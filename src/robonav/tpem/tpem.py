@@ -103,12 +103,14 @@ class TPEM:
 
     def __init__(self, world, robot: RobotModel | None = None, *, monitor_rate_hz: float = 100.0,
                  tracker_rate_hz: float = 10.0, margins: SafetyMargins | None = None, limits: Limits = DEFAULT_LIMITS,
-                 tracker: str = TRACKERS[0]):
+                 tracker: str = TRACKERS[0], control=None):
         if monitor_rate_hz < 50 or tracker_rate_hz < 10:
             raise ValueError("monitor_rate_hz must be >= 50 and tracker_rate_hz >= 10")
         if tracker not in TRACKERS:
             raise ValueError(f"tracker must be one of {TRACKERS}, got {tracker!r}")
         self.tracker_kind = tracker
+        #: the operator's cancel and motion observer (robonav.execution.control.RunControl), or None
+        self.control = control
         self._tracker_state = None
         self.world = world
         self.robot = robot or load_robot()
@@ -182,10 +184,12 @@ class TPEM:
         like = SimpleNamespace(dt_s=dt, v_limit=self.robot.v_max, a_limit=self.robot.a_max, velocity_scale=1.0)
         traj = hold_trajectory(world.q, duration, like)
         motion = run_motion(world, [Segment(traj, settle_s=0.0, revalidate=False)], scene, tracker, stop_threshold_m=-math.inf,
-                            monitor_period_steps=self._monitor_steps(dt))
+                            monitor_period_steps=self._monitor_steps(dt), control=self.control)
         status = OutcomeStatus.FAILED if motion.collided else OutcomeStatus.REACHED
         failure = Failure(FailureKind.COLLISION, f"true contact while holding: {motion.contacts[:3]}") \
             if motion.collided else None
+        if failure is None and cancel_failure(motion) is not None:
+            status, failure = OutcomeStatus.STOPPED, cancel_failure(motion)
         timings = {"total": time.perf_counter() - t_start}
         out = motion_outcome(motion, status, failure, req, planning_time_s=0.0, timings=timings, notes=[], scene=scene,
                              path=[world.q], traj=traj, reached_error_m=0.0, plan={"hold_s": duration})
@@ -252,7 +256,7 @@ class TPEM:
         segments.append(Segment(traj))
         ts = time.perf_counter()
         motion = run_motion(world, segments, scene, tracker, stop_threshold_m=req.stop_threshold_m,
-                            monitor_period_steps=self._monitor_steps(dt))
+                            monitor_period_steps=self._monitor_steps(dt), control=self.control)
         if escape is not None and motion.results[0].completed:
             stats["escape_end_error_rad"] = float(np.max(np.abs(motion.results[0].q[-1] - res.path[0])))
         timings["execute"] = time.perf_counter() - ts
