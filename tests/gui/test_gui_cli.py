@@ -23,6 +23,8 @@ def robonav(*args, timeout=120):
     (["--host", "no-such-host.invalid"], "--host"),
     (["--host", ""], "--host"),
     (["--scene", "/nonexistent/scene.json"], "no such file"),
+    (["--open", "/nonexistent/result.json"], "--open /nonexistent/result.json: no such file"),
+    (["--max-runs", "0"], "--max-runs"),
 ])
 def test_bad_options_exit_2_with_one_line(args, needle):
     p = robonav("gui", *args)
@@ -46,3 +48,20 @@ def test_port_in_use_is_refused():
         port = s.getsockname()[1]
         p = robonav("gui", "--port", str(port))
     assert p.returncode == 2 and f"--port {port}" in p.stderr and "in use" in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("{not json", "not valid JSON"),
+    ('{"format": "robonav-scene/1", "name": "x"}', "format"),
+    ('{"format": "robonav-result/1", "goal": [0.4, 0.1], "executed": {"t": [], "q": []}}', "goal"),
+    ('{"format": "robonav-result/1", "goal": [0.4, 0.1, 0.2], "executed": {"t": [0, 1], "q": [[0, 1]]}}', "executed"),
+    ('{"format": "robonav-result/1", "goal": [0.4, 0.1, 0.2], "executed": {"t": [0], "q": [[0,0,0,0,0,0,0]]}}',
+     "names no scenario"),
+])
+def test_bad_result_file_is_refused_naming_it(tmp_path, text, needle):
+    bad = tmp_path / "result.json"
+    bad.write_text(text)
+    p = robonav("gui", "--open", str(bad))
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert p.returncode == 2 and len(lines) == 1 and str(bad) in lines[0] and needle in lines[0], p.stderr
+    assert "Traceback" not in p.stderr

@@ -60,12 +60,17 @@ def register(app: typer.Typer) -> None:
                                                              help="override the agent's velocity scale (0.05..1)")] = None,
         host: Annotated[str, typer.Option("--host", help="interface to bind; 127.0.0.1 keeps it on this machine")] = "127.0.0.1",
         port: Annotated[int, typer.Option("--port", help="TCP port (0: any free port)")] = 8080,
+        open_: Annotated[Path | None, typer.Option("--open", help="a finished run's result.json to replay "
+                                                   "(its scenario and seed, or --scene)")] = None,
+        max_runs: Annotated[int, typer.Option("--max-runs", help="runs going on at once across all tabs")] = 2,
     ) -> None:
         """Browser GUI: set a goal, watch the agent perceive, decide, plan and execute (viser)."""
         if scene_file is not None and scenario is not None:
             raise InputError("give either --scene FILE or --scenario S1..S5, not both")
         if seed < 0:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
+        if max_runs < 1:
+            raise InputError(f"--max-runs must be >= 1, got {max_runs}")
         if not 0 <= port <= 65535:
             raise InputError(f"--port must be in 0..65535, got {port}")
         if velocity_scale is not None and not (math.isfinite(velocity_scale) and 0.05 <= velocity_scale <= 1.0):
@@ -81,13 +86,23 @@ def register(app: typer.Typer) -> None:
         except ImportError:
             raise InputError("the GUI needs viser: pip install 'robonav[gui]'") from None
         from robonav.gui.app import RoboNavGui, SceneChoice, serve_forever
+        from robonav.gui.episode import load_record, view_from_record
 
+        replay = None
+        if open_ is not None:
+            record = load_record(str(open_))    # a bad file is refused before anything listens
+            if scene_file is None and scenario is None:
+                if not record.get("scenario"):
+                    raise InputError(f"--open {open_}: the record names no scenario (it ran on a scene file "
+                                     f"'{record.get('scene')}'); give that file with --scene")
+                scenario, seed = str(record["scenario"]), int(record.get("seed") or 0)
+            replay = view_from_record(record)
         choice = (SceneChoice(scenario=None, seed=seed, path=str(scene_file)) if scene_file is not None
                   else SceneChoice(scenario=(scenario or "S4").upper(), seed=seed))
         scene = choice.load()          # a bad scene is refused before anything listens
         check_port_free(host, port)
         app_ = RoboNavGui(scene, choice, agent=agent, host=host, port=port, memory=memory,
-                          velocity_scale=velocity_scale).start()
+                          velocity_scale=velocity_scale, max_runs=max_runs, replay=replay).start()
         typer.echo(f"RoboNav-Arm GUI: {app_.url}  (scene {scene.name}, agent {agent}; Ctrl-C to stop)")
         if host in ("0.0.0.0", "::"):
             typer.echo(f"  on this machine: http://127.0.0.1:{app_.port}")

@@ -7,9 +7,21 @@ executed trajectory; the time slider scrubs it), the true objects (moving ones m
 execution clock), the perceived objects and their inflated envelopes (translucent), the point
 cloud, the camera frustum with its image, the planned and executed TCP paths and the goal marker.
 
+Sessions: every browser tab is its own :class:`Session` (viser's per-client scene and GUI
+handles): its own scene, goal, run and playback; the grid and the base frame are the server's.
+At most ``MAX_RUNS`` runs go on at once across the server; beyond it a tab is told so.
+
+Live runs: the agent runs with an observer (each decision as a table row when taken, with the
+LLM's raw reply and the guardrail's corrections; after each perception the perceived objects,
+cloud and camera image; after each plan its path and envelopes) and a
+:class:`~robonav.execution.control.RunControl` (the arm and the moving obstacles as the executor
+steps, paced to real time, and the clearance plot growing). **Cancel** sets its flag: the executor
+brakes along the path and the run record says ``cancelled``. Data flows one way: the run calls the
+GUI's observers, never the reverse.
+
 Threads: viser serves the page on its own thread and runs GUI callbacks in its thread pool. Every
-slow job (loading a scene, an episode) runs on one worker thread, so the page stays responsive and
-MuJoCo's offscreen rendering stays on one thread; a playback thread advances the time slider.
+slow job (loading a scene, an episode) runs on the tab's worker thread, so the page stays
+responsive; the observers run on that thread too. One playback thread advances every tab's time slider.
 Every callback is guarded: an exception is shown in the page (status line + notification) and
 logged to stderr, and the server keeps serving.
 """
@@ -22,7 +34,7 @@ import threading
 import time
 import traceback
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -31,7 +43,8 @@ import numpy as np
 from robonav.errors import InputError
 from robonav.gui import geometry as geo
 from robonav.gui import panels
-from robonav.gui.episode import EpisodeRequest, EpisodeView, agent_names, run_episode
+from robonav.execution.control import RunControl
+from robonav.gui.episode import EpisodeRequest, EpisodeView, agent_names, run_episode, state_layers
 from robonav.robot.kinematics import DEFAULT_TOOL_QUAT_WXYZ
 from robonav.robot.model import load_robot
 from robonav.world import workspace as ws
@@ -57,6 +70,16 @@ ERROR_NOTICE_S = 20.0
 #: when the cloud includes the floor (they would cover the view).
 FLOOR_POINTS_Z_M = 0.008
 CLOUD_RADIUS_M = 1.4
+
+#: Runs going on at once across the server (each tab runs one at a time).
+MAX_RUNS = 2
+#: A live run's execution is paced to this factor of real time (1.0: the arm moves as fast as the
+#: real one would; the simulated motion is the same, only watchable and cancellable by hand).
+LIVE_REALTIME = 1.0
+#: The executor reports the arm every this many control steps (2 ms each: 25 Hz of execution time) ...
+LIVE_MOTION_EVERY_STEPS = 20
+#: ... and the page is updated at most this often [Hz].
+LIVE_GUI_HZ = 15.0
 
 COL_TRUE_OBJECT_ALPHA = 1.0
 COL_PERCEIVED = (40, 110, 230)
@@ -101,28 +124,41 @@ class _Animation:
         return float(self.t[-1]) if len(self.t) else 0.0
 
 
+@dataclass
+class _Live:
+    """A run going on: its decisions so far (JSON step records), its layers, the clearance samples."""
+
+    view: EpisodeView
+    decisions: list = field(default_factory=list)
+    t: list = field(default_factory=list)             # execution clock [s]
+    clearance: list = field(default_factory=list)     # true clearance there [m]
+    shown_at: float = 0.0                             # time.monotonic() of the last page update
+
+
 class RoboNavGui:
-    """The viser app. ``start()`` returns once the server listens; ``stop()`` shuts it down."""
+    """The viser server. ``start()`` returns once it listens; ``stop()`` shuts it down.
+
+    Every browser tab (viser client) gets its own :class:`Session`: its own scene, goal, run and
+    playback, drawn with the client's own scene and GUI handles. At most ``max_runs`` runs go on at
+    once across the server (each an agent episode on its tab's worker thread); a tab that asks for
+    one more is told so and nothing runs. ``replay``: a finished run every tab opens with."""
 
     def __init__(self, scene: Scene, choice: SceneChoice, *, agent: str = "rules", host: str = "127.0.0.1",
                  port: int = 8080, memory: str | None = None, velocity_scale: float | None = None,
-                 episode_fn: Callable[[EpisodeRequest], EpisodeView] = run_episode):
+                 episode_fn: Callable[[EpisodeRequest], EpisodeView] = run_episode, max_runs: int = MAX_RUNS,
+                 replay: EpisodeView | None = None, realtime: float | None = LIVE_REALTIME):
+        if int(max_runs) < 1:
+            raise InputError(f"--max-runs must be >= 1, got {max_runs}")
         self.host, self.port = host, port
         self.agent, self.memory, self.velocity_scale = agent, memory, velocity_scale
         self.episode_fn = episode_fn
-        self._scene, self._choice = scene, choice
+        self.scene, self.choice, self.replay = scene, choice, replay
+        self.max_runs, self.realtime = int(max_runs), realtime
+        self._runs = threading.BoundedSemaphore(self.max_runs)
+        self._sessions: dict[int, Session] = {}
         self._lock = threading.RLock()
-        self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="robonav-gui-worker")
-        self._busy = False
         self._stop = threading.Event()
-        self._playing = False
-        self._anim: _Animation | None = None
-        self._view: EpisodeView | None = None
-        self._run_nodes: list = []
-        self._object_nodes: dict[str, object] = {}
-        self._label_nodes: dict[str, object] = {}
-        self._robot_frames: dict[str, object] = {}
-        self._log_lines: list[str] = []
+        self.robot_visuals = None
         self.server = None
 
     # ------------------------------------------------------------------------------ lifecycle
@@ -131,7 +167,7 @@ class RoboNavGui:
             import viser
         except ImportError as e:  # the optional GUI extra
             raise InputError("the GUI needs viser: pip install 'robonav[gui]'") from e
-        self._viser = viser
+        self.viser = viser
         import contextlib
         import io
 
@@ -143,15 +179,16 @@ class RoboNavGui:
             self.server.stop()
             raise InputError(f"--port {self.port}: already in use on {self.host} (choose another, or 0 for any free port)")
         self.port = bound
-        self.server.gui.configure_theme(control_width="medium", show_share_button=False, show_logo=False,
-                                        brand_color=(30, 100, 200))
         self.server.scene.set_up_direction("+z")
         self.server.initial_camera.position = INITIAL_CAMERA_POSITION
         self.server.initial_camera.look_at = INITIAL_CAMERA_LOOK_AT
-        self._build_controls()
-        self._build_results()
-        self._build_static_scene()
-        self._apply_scene(self._scene, self._choice)
+        sc = self.server.scene      # what every tab sees alike
+        sc.add_grid("/grid", width=2.4, height=2.4, cell_size=0.1, section_size=0.5, position=(0.3, 0.0, 0.0),
+                    plane_color=(245, 245, 245), plane_opacity=0.5)
+        sc.add_frame("/base_frame", axes_length=0.12, axes_radius=0.004)
+        self.robot_visuals = geo.robot_visuals(load_robot().model)
+        self.server.on_client_connect(self._on_connect)
+        self.server.on_client_disconnect(self._on_disconnect)
         threading.Thread(target=self._playback_loop, name="robonav-gui-playback", daemon=True).start()
         return self
 
@@ -162,9 +199,87 @@ class RoboNavGui:
 
     def stop(self) -> None:
         self._stop.set()
-        self._worker.shutdown(wait=False, cancel_futures=True)
+        with self._lock:
+            sessions = list(self._sessions.values())
+        for session in sessions:
+            session.close()
         if self.server is not None:
             self.server.stop()
+
+    def _on_connect(self, client) -> None:
+        session = Session(self, client)
+        with self._lock:
+            self._sessions[client.client_id] = session
+        try:
+            session.start()
+        except Exception as e:  # noqa: BLE001 - shown to that tab; the server keeps serving
+            session._error(e)
+
+    def _on_disconnect(self, client) -> None:
+        with self._lock:
+            session = self._sessions.pop(client.client_id, None)
+        if session is not None:
+            session.close()
+
+    def try_start_run(self) -> bool:
+        """Take one of the server's ``max_runs`` run slots (False: all are taken)."""
+        return self._runs.acquire(blocking=False)
+
+    def end_run(self) -> None:
+        self._runs.release()
+
+    def _playback_loop(self) -> None:
+        last = time.monotonic()
+        while not self._stop.wait(1.0 / PLAYBACK_HZ):
+            now = time.monotonic()
+            dt, last = now - last, now
+            with self._lock:
+                sessions = list(self._sessions.values())
+            for session in sessions:
+                session.playback_tick(dt)
+
+
+class Session:
+    """One browser tab: its controls, panels and 3D scene (the client's own handles), its scene,
+    goal, run and playback. Slow jobs run on the session's own worker thread, one at a time."""
+
+    def __init__(self, app: RoboNavGui, client):
+        self.app, self.client = app, client
+        self._viser = app.viser
+        self.agent, self.memory, self.velocity_scale = app.agent, app.memory, app.velocity_scale
+        self.episode_fn = app.episode_fn
+        self._scene, self._choice = app.scene, app.choice
+        self._lock = threading.RLock()
+        self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"robonav-gui-{client.client_id}")
+        self._busy = False
+        self._playing = False
+        self._anim: _Animation | None = None
+        self._view: EpisodeView | None = None
+        self._control: RunControl | None = None
+        self._live: _Live | None = None
+        self._run_nodes: dict[str, object] = {}
+        self._object_nodes: dict[str, object] = {}
+        self._label_nodes: dict[str, object] = {}
+        self._robot_frames: dict[str, object] = {}
+        self._log_lines: list[str] = []
+
+    def start(self) -> None:
+        self.client.gui.configure_theme(control_width="medium", show_share_button=False, show_logo=False,
+                                        brand_color=(30, 100, 200))
+        self._build_controls()
+        self._build_results()
+        self._build_static_scene()
+        self._apply_scene(self._scene, self._choice)
+        if self.app.replay is not None:
+            self.goal_in.value = tuple(float(v) for v in self.app.replay.record["goal"])
+            self._show_run(self.app.replay)
+            self._status(f"Opened a finished run: {panels.result_headline(self.app.replay.record)[0]}. "
+                         "Use the time slider to scrub.", "ok")
+
+    def close(self) -> None:
+        if self._control is not None:
+            self._control.cancel()        # a tab that goes away stops its arm
+        self._worker.shutdown(wait=False, cancel_futures=True)
 
     # ------------------------------------------------------------------------------- helpers
     def _guard(self, fn: Callable) -> Callable:
@@ -187,7 +302,7 @@ class RoboNavGui:
             msg = e
         print(f"robonav gui: error: {msg}", file=sys.stderr, flush=True)
         self._status(f"Error: {msg}", "error")
-        for client in self.server.get_clients().values():
+        for client in (self.client,):
             try:
                 client.add_notification("Error", msg[:500], color="red", with_close_button=True,
                                         auto_close_seconds=ERROR_NOTICE_S)
@@ -239,7 +354,7 @@ class RoboNavGui:
 
     # --------------------------------------------------------------------------------- layout
     def _build_controls(self) -> None:
-        gui = self.server.gui
+        gui = self.client.gui
         gui.main_panel.dock_left()
         gui.main_panel.set_width(330)
         with gui.add_folder("Scene"):
@@ -269,6 +384,8 @@ class RoboNavGui:
                                          self.velocity_scale if self.velocity_scale is not None else 0.5,
                                          disabled=self.velocity_scale is None)
         self.btn_plan = gui.add_button("Plan & execute", color="green", icon=self._viser.Icon.PLAYER_PLAY)
+        self.btn_cancel = gui.add_button("Cancel", color="red", icon=self._viser.Icon.PLAYER_STOP, disabled=True,
+                                         hint="stop the arm safely (it brakes along its path) and end the run")
         self.btn_reset = gui.add_button("Reset", color="gray", icon=self._viser.Icon.ARROW_BACK_UP)
         self.progress = gui.add_progress_bar(100.0, animated=True, visible=False)
         self.status_html = gui.add_html(panels.status_html("Idle."))
@@ -288,6 +405,7 @@ class RoboNavGui:
         self.btn_load.on_click(self._guard(lambda _: self._on_load()))
         self.btn_plan.on_click(self._guard(lambda _: self._on_plan()))
         self.btn_reset.on_click(self._guard(lambda _: self._on_reset()))
+        self.btn_cancel.on_click(self._guard(lambda _: self._on_cancel()))
         self.btn_pick.on_click(self._guard(lambda _: self._on_pick()))
         self.btn_play.on_click(self._guard(lambda _: self._toggle_play()))
         self.goal_pick.on_update(self._guard(lambda _: self._on_goal_pick()))
@@ -301,7 +419,7 @@ class RoboNavGui:
 
     def _build_results(self) -> None:
         """Right side: the result (verdict, metrics, clearance plot) above the agent's trace and memory."""
-        gui = self.server.gui
+        gui = self.client.gui
         uplot = self._viser.uplot
         top = gui.add_panel()
         top.dock_right()
@@ -330,10 +448,7 @@ class RoboNavGui:
         self.results_panel, self.trace_panel = top, bottom
 
     def _build_static_scene(self) -> None:
-        sc = self.server.scene
-        sc.add_grid("/grid", width=2.4, height=2.4, cell_size=0.1, section_size=0.5, position=(0.3, 0.0, 0.0),
-                    plane_color=(245, 245, 245), plane_opacity=0.5)
-        sc.add_frame("/base_frame", axes_length=0.12, axes_radius=0.004)
+        sc = self.client.scene      # this tab's own nodes (the grid and base frame are the server's)
         f = geo.camera_frustum()
         self.camera_node = sc.add_camera_frustum("/camera", fov=f.fov_rad, aspect=f.aspect, scale=0.12,
                                                  color=(60, 60, 60), position=f.position, wxyz=f.wxyz,
@@ -352,7 +467,7 @@ class RoboNavGui:
         self.workspace_node = sc.add_line_segments("/workspace", np.concatenate(segs), COL_WORKSPACE, thickness=0.003)
         # the robot: one frame per body, its visual geoms merged per colour underneath
 
-        for bv in geo.robot_visuals(load_robot().model):
+        for bv in self.app.robot_visuals:
             frame = sc.add_frame(f"/robot/{bv.name}", show_axes=False)
             for k, (rgb, alpha, (v, fcs)) in enumerate(bv.meshes):
                 sc.add_mesh_simple(f"/robot/{bv.name}/m{k}", v, fcs, color=rgb, opacity=None if alpha >= 1 else alpha,
@@ -373,7 +488,7 @@ class RoboNavGui:
             self._scene, self._choice = scene, choice
             self._world, self._replay, self._start_q = world, replay, start_q
         self._clear_run()
-        sc = self.server.scene
+        sc = self.client.scene
         for node in self._object_nodes.values():
             node.remove()
         self._object_nodes, self._label_nodes = {}, {}
@@ -486,11 +601,12 @@ class RoboNavGui:
         self._status(f"Goal set to ({p[0]:.3f}, {p[1]:.3f}, {z:.3f}) m.", "ok")
 
     # -------------------------------------------------------------------------------- the run
-    def _request(self) -> EpisodeRequest:
+    def _request(self, control: RunControl | None = None, observer: Callable | None = None) -> EpisodeRequest:
         velocity = float(self.vel_in.value) if self.vel_override.value else None
         return EpisodeRequest(scene=self._scene, goal=self._goal(), agent=self.agent_in.value,
                               seed=int(self._choice.seed), velocity_scale=velocity, memory=self.memory,
-                              scenario=None if self._choice.path else self._choice.scenario, log=self._agent_log)
+                              scenario=None if self._choice.path else self._choice.scenario, log=self._agent_log,
+                              control=control, observer=observer)
 
     def _agent_log(self, msg: str) -> None:
         """The agent's progress lines (``robonav run``'s log), shown live in the page."""
@@ -504,24 +620,98 @@ class RoboNavGui:
     def _on_plan(self) -> None:
         choice = self._choice_from_controls()
         goal = self._goal()    # validate now, on the callback, so a bad goal is reported at once
+        if self._busy:
+            self._status("Busy: wait for the current job to finish.", "busy")
+            return
+        if not self.app.try_start_run():
+            msg = (f"The server is running {self.app.max_runs} run(s) already, its limit (--max-runs); "
+                   "press Plan & execute again when one has finished.")
+            self._status(msg, "error")
+            self.client.add_notification("Server busy", msg, color="orange", with_close_button=True,
+                                         auto_close_seconds=ERROR_NOTICE_S)
+            return
 
         def job():
-            if choice != self._choice:    # the scene controls changed since the last load
-                self._apply_scene(choice.load(), choice)
-                self.goal_pick.value = "custom"
-                self.goal_in.value = tuple(goal.position)
-            request = self._request()
-            self._clear_run()
-            with self._lock:
-                self._log_lines = []
-            self._status(f"Running the {request.agent} agent ...", "busy")
-            t0 = time.monotonic()
-            view = self.episode_fn(request)
-            view.wall_time_s = time.monotonic() - t0
-            self._show_run(view)
+            try:
+                if choice != self._choice:    # the scene controls changed since the last load
+                    self._apply_scene(choice.load(), choice)
+                    self.goal_pick.value = "custom"
+                    self.goal_in.value = tuple(goal.position)
+                control = RunControl(on_motion=self._live_motion, motion_every_steps=LIVE_MOTION_EVERY_STEPS,
+                                     realtime=self.app.realtime)
+                request = self._request(control, self._live_step)
+                self._clear_run()
+                with self._lock:
+                    self._log_lines = []
+                    self._live = _Live(view=EpisodeView(record={}, executed_t=np.zeros(0), executed_q=np.zeros((0, 7))))
+                    self._control = control
+                self.btn_cancel.disabled = False
+                self._status(f"Running the {request.agent} agent ...", "busy")
+                t0 = time.monotonic()
+                view = self.episode_fn(request)
+                view.wall_time_s = time.monotonic() - t0
+                with self._lock:
+                    self._live, self._control = None, None
+                self.btn_cancel.disabled = True
+                self._show_run(view)
+            finally:
+                with self._lock:
+                    self._live, self._control = None, None
+                self.btn_cancel.disabled = True
+                self.app.end_run()
 
         self._playing = False
-        self._submit(f"Perceiving, deciding, planning and executing ({self.agent_in.value})", job)
+        if self._submit(f"Perceiving, deciding, planning and executing ({self.agent_in.value})", job) is None:
+            self.app.end_run()
+
+    def _on_cancel(self) -> None:
+        control = self._control
+        if control is None:
+            return
+        control.cancel()
+        self.btn_cancel.disabled = True
+        self._status("Cancelling: the arm brakes along its path, then the run ends.", "busy")
+
+    # ------------------------------------------------------------------- the run, live
+    def _live_step(self, phase: str, rec, st) -> None:
+        """The agent's observer (on the run's thread): a decision taken ("decided") or its tool done
+        ("finished"): the decisions table gets the row; a perception or a plan redraws its layers."""
+        live = self._live
+        if live is None:
+            return
+        row = rec.to_json()
+        with self._lock:
+            if live.decisions and live.decisions[-1].get("step") == row.get("step"):
+                live.decisions[-1] = row
+            else:
+                live.decisions.append(row)
+            rows = list(live.decisions)
+        self.decisions_html.content = panels.decisions_html({"decisions": rows})
+        if phase == "finished" and rec.tool in ("env", "plan", "observe"):
+            view = state_layers(live.view, st, rows)
+            self._draw_layers(view)
+            self._apply_layers()
+
+    def _live_motion(self, t: float, q: np.ndarray) -> None:
+        """The executor's motion observer (on the run's thread): the arm, the moving obstacles and
+        the growing clearance plot, at most ``LIVE_GUI_HZ`` page updates a second."""
+        live = self._live
+        if live is None:
+            return
+        t_true = self._replay.true_clearance(q, t)
+        live.t.append(t)
+        live.clearance.append(t_true)
+        now = time.monotonic()
+        if now - live.shown_at < 1.0 / LIVE_GUI_HZ:
+            return
+        live.shown_at = now
+        self._show_robot_q(q, t)
+        self._move_obstacles(t)
+        ct, cv = np.asarray(live.t), np.asarray(live.clearance)
+        self._set_plot(ct, [cv], [self._viser.uplot.Series(label="true", stroke="#1a7f37", width=2)])
+        self.clearance_note.content = (f'<div id="robonav-live" data-samples="{len(ct)}" data-t="{t:.4f}" '
+                                       f'style="font-size:0.78em;color:#444">Live: t = {t:.2f} s, true clearance '
+                                       f'{t_true * 1000:.1f} mm ({len(ct)} samples).</div>')
 
     def _on_reset(self) -> None:
         self._playing = False
@@ -530,13 +720,22 @@ class RoboNavGui:
         self._move_obstacles(0.0)
         self._status("Reset: the robot is at the start; the last run is cleared.", "info")
 
-    def _clear_run(self) -> None:
-        for node in self._run_nodes:
+    def _remove_nodes(self, prefixes: tuple[str, ...] = ("/",)) -> None:
+        with self._lock:
+            names = [n for n in self._run_nodes if n.startswith(prefixes)]
+            nodes = [self._run_nodes.pop(n) for n in names]
+        for node in nodes:
             try:
                 node.remove()
             except Exception:  # noqa: BLE001 - already gone
                 pass
-        self._run_nodes = []
+
+    def _keep(self, node) -> None:
+        with self._lock:
+            self._run_nodes[node.name] = node
+
+    def _clear_run(self) -> None:
+        self._remove_nodes()
         with self._lock:
             self._anim, self._view = None, None
         self._playing = False
@@ -559,24 +758,23 @@ class RoboNavGui:
         n = len(self.plot.series)
         self.plot.data = (np.array([0.0, 1.0]),) + tuple(np.full(2, np.nan) for _ in range(n - 1))
 
-    def _show_run(self, view: EpisodeView) -> None:
-        """Draw a finished episode and start playing it."""
-        sc = self.server.scene
-        record = view.record
-        nodes = []
-        # perception: perceived objects, their inflated envelopes, the point cloud, the camera image
+    def _draw_layers(self, view: EpisodeView) -> None:
+        """Perceived objects, their inflated envelopes, the point cloud, the camera image and the
+        planned TCP paths of ``view`` (replacing the ones drawn before)."""
+        sc = self.client.scene
+        self._remove_nodes(("/perceived", "/envelopes", "/perception", "/paths/planned"))
         for k, obj in enumerate(view.perceived):
             shape, dims, yaw = geo.object_dims(obj)
             v, f = geo.obstacle_mesh(shape, dims)
             v = geo.transform_points(v, obj["position"], geo.quat_from_yaw(yaw)).astype(np.float32)
-            nodes.append(sc.add_mesh_simple(f"/perceived/p{k}", v, f, color=COL_PERCEIVED, opacity=0.45,
-                                            flat_shading=(shape == "box"), cast_shadow=False))
+            self._keep(sc.add_mesh_simple(f"/perceived/p{k}", v, f, color=COL_PERCEIVED, opacity=0.45,
+                                          flat_shading=(shape == "box"), cast_shadow=False))
         for k, (obj, sigma) in enumerate(view.envelopes):
             shape, dims, yaw = geo.object_dims(obj)
             v, f = geo.obstacle_mesh(shape, dims, inflation_m=float(sigma))
             v = geo.transform_points(v, obj["position"], geo.quat_from_yaw(yaw)).astype(np.float32)
-            nodes.append(sc.add_mesh_simple(f"/envelopes/e{k}", v, f, color=COL_ENVELOPE, opacity=0.18,
-                                            side="double", cast_shadow=False, receive_shadow=False))
+            self._keep(sc.add_mesh_simple(f"/envelopes/e{k}", v, f, color=COL_ENVELOPE, opacity=0.18,
+                                          side="double", cast_shadow=False, receive_shadow=False))
         if view.points is not None and len(view.points):
             pts = np.asarray(view.points, dtype=np.float32)
             keep = np.all(np.isfinite(pts), axis=1)
@@ -591,27 +789,32 @@ class RoboNavGui:
             else:
                 zn = np.clip(pts[:, 2] / 0.4, 0, 1)[:, None]
                 cols = (np.array([40, 90, 220]) * (1 - zn) + np.array([240, 200, 40]) * zn).astype(np.uint8)
-            nodes.append(sc.add_point_cloud("/perception/cloud", pts, cols, point_size=0.0045,
-                                            point_shape="rounded", precision="float32"))
+            self._keep(sc.add_point_cloud("/perception/cloud", pts, cols, point_size=0.0045,
+                                          point_shape="rounded", precision="float32"))
         if view.rgb is not None:
             self.camera_node.image = np.asarray(view.rgb, dtype=np.uint8)
         self.cloud_note.content = (f'<div style="font-size:0.75em;color:#666">{panels.esc(view.cloud_note, 300)}</div>'
                                    if view.cloud_note else "")
-        # planned and executed TCP paths
         for k, path in enumerate(view.planned_paths):
             if path is not None and len(path) >= 2:
                 tcp = self._replay.tcp_positions(geo.densify_joint_path(np.asarray(path, float)))
-                nodes.append(sc.add_line_segments(f"/paths/planned{k}", np.stack([tcp[:-1], tcp[1:]], axis=1),
-                                                  COL_PLANNED, thickness=0.009))
+                self._keep(sc.add_line_segments(f"/paths/planned{k}", np.stack([tcp[:-1], tcp[1:]], axis=1),
+                                                COL_PLANNED, thickness=0.009))
+
+    def _show_run(self, view: EpisodeView) -> None:
+        """Draw a finished episode and start playing it."""
+        sc = self.client.scene
+        record = view.record
+        self._remove_nodes()
+        self._draw_layers(view)
         anim = None
         if len(view.executed_q) >= 2:
             anim = self._animate(view)
             idx = geo.subsample_indices(len(view.executed_q), 800)
             tcp = self._replay.tcp_positions(view.executed_q[idx])
-            nodes.append(sc.add_line_segments("/paths/executed", np.stack([tcp[:-1], tcp[1:]], axis=1),
-                                              COL_EXECUTED, thickness=0.004))
+            self._keep(sc.add_line_segments("/paths/executed", np.stack([tcp[:-1], tcp[1:]], axis=1),
+                                            COL_EXECUTED, thickness=0.004))
         with self._lock:
-            self._run_nodes = nodes
             self._view, self._anim = view, anim
         self._apply_layers()
         # panels
@@ -647,30 +850,38 @@ class RoboNavGui:
         return _Animation(t=t, bodies={k: np.array(v) for k, v in bodies.items()}, obstacles=obstacles,
                           clearance_t=t_all[pidx], clearance_true=clearance)
 
+    def _set_plot(self, t: np.ndarray, ys: list[np.ndarray], series: list) -> None:
+        """The clearance plot: time ``t`` [s] against the curves ``ys`` [m] (one ``series`` each)."""
+        uplot = self._viser.uplot
+        if len(t) < 2:
+            return
+        allv = np.concatenate([np.atleast_1d(np.asarray(d, dtype=float)) for d in ys])
+        allv = allv[np.isfinite(allv)]
+        top = max(float(allv.max()), 0.02) if len(allv) else 0.02
+        bottom = min(float(allv.min()), 0.0) if len(allv) else 0.0
+        pad = 0.05 * (top - bottom)
+        # explicit ranges: uPlot keeps a visible chart's old x range when only its data changes
+        self.plot.scales = {"x": uplot.Scale(time=False, auto=False, range=(float(t[0]), float(t[-1]))),
+                            "y": uplot.Scale(auto=False, range=(bottom - pad, top + pad))}
+        self.plot.series = (uplot.Series(label="t"),) + tuple(series)
+        self.plot.data = (np.asarray(t, dtype=float),) + tuple(np.asarray(d, dtype=float) for d in ys)
+
     def _update_plot(self, view: EpisodeView, anim: _Animation | None) -> None:
         uplot = self._viser.uplot
         if anim is None:
             self.clearance_note.content = '<div style="font-size:0.8em;color:#666">Nothing was executed.</div>'
             return
-        t, true_c = anim.clearance_t, anim.clearance_true
-        series = [uplot.Series(label="t"),
-                  uplot.Series(label="true", stroke="#1a7f37", width=2)]
-        data = [t, true_c]
+        t = anim.clearance_t
+        series = [uplot.Series(label="true", stroke="#1a7f37", width=2)]
+        ys = [anim.clearance_true]
         if view.believed is not None and len(view.believed[0]) >= 2:
             bt, phi = (np.asarray(a, dtype=float) for a in view.believed)
-            data.append(np.interp(t, bt, phi))
+            ys.append(np.interp(t, bt, phi))
             series.append(uplot.Series(label="believed \u03c6", stroke="#0969da", width=1.5))
         if view.delta_m is not None:
-            data.append(np.full(len(t), float(view.delta_m)))
+            ys.append(np.full(len(t), float(view.delta_m)))
             series.append(uplot.Series(label="\u03b4", stroke="#cf222e", width=1.5, dash=(6.0, 4.0)))
-        ys = np.concatenate([np.atleast_1d(d) for d in data[1:]])
-        top, bottom = max(float(np.nanmax(ys)), 0.02), min(float(np.nanmin(ys)), 0.0)
-        pad = 0.05 * (top - bottom)
-        # explicit ranges: uPlot keeps a visible chart's old x range when only its data changes
-        self.plot.scales = {"x": uplot.Scale(time=False, auto=False, range=(float(t[0]), float(t[-1]))),
-                            "y": uplot.Scale(auto=False, range=(bottom - pad, top + pad))}
-        self.plot.series = tuple(series)
-        self.plot.data = tuple(np.asarray(d, dtype=float) for d in data)
+        self._set_plot(t, ys, series)
         rec_min = view.record.get("min_clearance_m")
         note = (f"True clearance: robot to the real objects (MuJoCo signed distance, drawn up to 50 cm). "
                 f"Recorded minimum over every executed step: {panels.fmt_num(rec_min, 'mm', 1000.0, 1)} "
@@ -684,9 +895,9 @@ class RoboNavGui:
         self.clearance_note.content = f'<div id="robonav-clearance" style="font-size:0.78em;color:#444">{note}</div>'
 
     # ------------------------------------------------------------------------------ animation
-    def _show_robot_q(self, q) -> None:
-        poses = self._replay.body_poses(q, 0.0)
-        with self.server.atomic():
+    def _show_robot_q(self, q, t: float = 0.0) -> None:
+        poses = self._replay.body_poses(q, t)
+        with self.client.atomic():
             for name, frame in self._robot_frames.items():
                 if name in poses:
                     frame.position, frame.wxyz = poses[name]
@@ -702,7 +913,7 @@ class RoboNavGui:
         if anim is None:
             return
         i = int(np.clip(np.searchsorted(anim.t, t), 0, len(anim.t) - 1))
-        with self.server.atomic():
+        with self.client.atomic():
             for name, frame in self._robot_frames.items():
                 pose = anim.bodies.get(name)
                 if pose is not None:
@@ -724,14 +935,10 @@ class RoboNavGui:
         self._playing = not self._playing
         self.btn_play.label = "Pause" if self._playing else "Play"
 
-    def _playback_loop(self) -> None:
-        last = time.monotonic()
-        while not self._stop.wait(1.0 / PLAYBACK_HZ):
-            now = time.monotonic()
-            dt, last = now - last, now
-            anim = self._anim
-            if not self._playing or anim is None:
-                continue
+    def playback_tick(self, dt: float) -> None:
+        """Advance this tab's time slider by ``dt`` wall seconds x the speed (the app's playback thread)."""
+        anim = self._anim
+        if self._playing and anim is not None:
             try:
                 speed = float(self.speed_in.value.rstrip("x"))
                 t = float(self.t_slider.value) + dt * speed
@@ -751,7 +958,9 @@ class RoboNavGui:
         on = {k: cb.value for k, cb in self.layers.items()}
         for node in self._object_nodes.values():
             node.visible = on["true objects"]
-        for node in self._run_nodes:
+        with self._lock:
+            run_nodes = list(self._run_nodes.values())
+        for node in run_nodes:
             name = node.name
             if name.startswith("/perceived"):
                 node.visible = on["perceived objects"]

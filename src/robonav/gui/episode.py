@@ -20,8 +20,10 @@ Where the viewer's extra layers come from:
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -29,6 +31,7 @@ import numpy as np
 from robonav.agent.backends import BACKEND_NAMES
 from robonav.agent.runner import RunConfig, run_scene, validate_config
 from robonav.errors import InputError
+from robonav.execution.control import RunControl
 from robonav.limits import DEFAULT_LIMITS
 from robonav.perception.cloud import organised_points
 from robonav.perception.pipeline import FLOOR_BAND_MIN_M, IDEAL_SIGMA_M
@@ -55,6 +58,9 @@ class EpisodeRequest:
     detector: str = "geometric"
     noise: bool = True
     log: Callable[[str], None] | None = None
+    #: watching and cancelling the run live (``run_scene``'s ``control`` / ``observer``), or None
+    control: RunControl | None = None
+    observer: Callable | None = None
 
 
 @dataclass
@@ -114,7 +120,7 @@ def run_episode(request: EpisodeRequest) -> EpisodeView:
     """Run one episode with the agent (``run_scene``, as ``robonav run`` does); return the view."""
     cfg = run_config(request)
     record, ep = run_scene(request.scene, request.goal, cfg, scenario=request.scenario,
-                           log=request.log or (lambda msg: None))
+                           log=request.log or (lambda msg: None), control=request.control, observer=request.observer)
     return view_from_episode(record, ep, request, cfg)
 
 
@@ -203,12 +209,6 @@ def cloud_from_perception(p, hide_floor: bool = True) -> tuple[np.ndarray, np.nd
     return pts[valid].astype(np.float32), cols[valid].astype(np.uint8), f.rgb
 
 
-def _kept_perception(ep):
-    """The latest Perception of the episode (the agent keeps it in its state)."""
-    p = getattr(getattr(ep, "state", None), "perception", None)
-    return p if p is not None and hasattr(p, "frame") else None
-
-
 def _believed(outcomes, executed_t: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """The monitor's believed clearance phi over the executed timeline (TPEMOutcome.clearance_history)."""
     ts, phis, t_end = [], [], None
@@ -234,30 +234,92 @@ def _delta(outcomes) -> float:
     return float(outcomes[0].stop_threshold_m) if outcomes else DEFAULT_LIMITS.stop_threshold_m
 
 
-def view_from_episode(record: dict, ep, request: EpisodeRequest, cfg) -> EpisodeView:
-    st = getattr(ep, "state", None)
+def state_layers(view: EpisodeView, st, decisions: list) -> EpisodeView:
+    """Fill ``view``'s perception and planning layers from the agent's state ``st`` (an
+    ``AgentState``, during the run or after it) and the decisions so far (JSON step records)."""
     outcomes = list(getattr(st, "outcomes", []) or [])
-    view = EpisodeView(record=record, executed_t=np.asarray(ep.executed_t, dtype=float).reshape(-1),
-                       executed_q=np.asarray(ep.executed_q, dtype=float).reshape(-1, 7))
     report = getattr(st, "report", None)
     if report is not None:
         rep = report if isinstance(report, dict) else report.model_dump(mode="json")
         view.perceived = [o for o in rep.get("objects", []) if isinstance(o, dict)]
-    plan_in = _last_plan_input(record)
+    plan_in = _last_plan_input({"decisions": decisions})
     last_sigma = getattr(outcomes[-1], "sigma_m", None) if outcomes else None
     view.envelopes = envelopes(getattr(st, "primitives", None), plan_in.get("safety_margin_m"),
                                last_sigma if isinstance(last_sigma, dict) else None)
+    view.planned_paths = []
     for o in outcomes:
         path = getattr(o, "path", None)
         if path is not None and len(path) >= 2:
             view.planned_paths.append(np.asarray([np.asarray(w, dtype=float) for w in path]))
-    view.believed = _believed(outcomes, view.executed_t)
     view.delta_m = _delta(outcomes)
-    p = _kept_perception(ep)
-    if p is not None:
-        n_env = sum(1 for d in record.get("decisions") or [] if isinstance(d, dict) and d.get("tool") == "env")
+    p = getattr(st, "perception", None)
+    if p is not None and hasattr(p, "frame"):
+        n_env = sum(1 for d in decisions if isinstance(d, dict) and d.get("tool") == "env")
         view.points, view.point_colors, view.rgb = cloud_from_perception(p)
         view.points_include_floor = False
         view.cloud_note = (f"Point cloud and camera image: the agent's last perception (of {n_env}); "
                            "perceived instances coloured, robot pixels removed, floor points hidden.")
     return view
+
+
+def view_from_episode(record: dict, ep, request: EpisodeRequest, cfg) -> EpisodeView:
+    st = getattr(ep, "state", None)
+    view = EpisodeView(record=record, executed_t=np.asarray(ep.executed_t, dtype=float).reshape(-1),
+                       executed_q=np.asarray(ep.executed_q, dtype=float).reshape(-1, 7))
+    state_layers(view, st, record.get("decisions") or [])
+    view.believed = _believed(list(getattr(st, "outcomes", []) or []), view.executed_t)
+    return view
+
+
+# ----------------------------------------------------------------------- a finished run's file
+
+RESULT_FORMAT = "robonav-result/1"
+
+
+#: A result file larger than this is refused unread [bytes].
+MAX_RECORD_BYTES = 256 * 1024 * 1024
+
+
+def _read_json(path: str):
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"--open {path}: no such file")
+    if p.stat().st_size > MAX_RECORD_BYTES:
+        raise InputError(f"--open {path}: {p.stat().st_size} bytes is larger than {MAX_RECORD_BYTES} (not a result file)")
+    try:
+        return json.loads(p.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, RecursionError, ValueError) as e:   # JSONDecodeError is a ValueError
+        raise InputError(f"--open {path}: not valid JSON: {str(e)[:200]}") from None
+
+
+def load_record(path: str) -> dict:
+    """A ``robonav-result/1`` file (``robonav run``'s ``result.json``), checked for what a replay
+    needs: ``goal`` (3 numbers [m], base frame) and ``executed`` (``t`` (N,) [s], ``q`` (N, 7) [rad])."""
+    rec = _read_json(path)
+    if not isinstance(rec, dict) or rec.get("format") != RESULT_FORMAT:
+        got = rec.get("format") if isinstance(rec, dict) else type(rec).__name__
+        raise InputError(f"--open {path}: format: expected {RESULT_FORMAT!r}, got {got!r}")
+    goal = rec.get("goal")
+    if not (isinstance(goal, list) and len(goal) == 3 and all(isinstance(v, (int, float)) and math.isfinite(v)
+                                                             for v in goal)):
+        raise InputError(f"--open {path}: goal: expected 3 finite numbers [m], got {goal!r}")
+    ex = rec.get("executed")
+    try:
+        t = np.asarray(ex["t"], dtype=float).reshape(-1)
+        q = np.asarray(ex["q"], dtype=float).reshape(len(t), 7) if len(t) else np.zeros((0, 7))
+    except (TypeError, KeyError, ValueError):
+        raise InputError(f"--open {path}: executed: expected {{\"t\": [N numbers], \"q\": [N x 7 numbers]}}") from None
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q)) and np.all(np.diff(t) >= 0)):
+        raise InputError(f"--open {path}: executed: t must be finite and non-decreasing, q finite")
+    if not isinstance(rec.get("decisions", []), list):
+        raise InputError(f"--open {path}: decisions: expected a list")
+    return rec
+
+
+def view_from_record(record: dict) -> EpisodeView:
+    """What a finished record shows: its executed motion, decisions and metrics (no perception:
+    the record keeps none; the planned paths are not in it either)."""
+    ex = record["executed"]
+    t = np.asarray(ex["t"], dtype=float).reshape(-1)
+    return EpisodeView(record=record, executed_t=t, executed_q=np.asarray(ex["q"], dtype=float).reshape(len(t), 7),
+                       wall_time_s=record.get("wall_time_s"))

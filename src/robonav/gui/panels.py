@@ -12,6 +12,8 @@ import math
 from typing import Any
 
 MAX_TEXT = 220
+#: The LLM raw reply shown per decision is cut to this many characters (the record keeps more).
+RAW_CHARS = 400
 
 
 def esc(value: Any, limit: int = MAX_TEXT) -> str:
@@ -157,6 +159,8 @@ def decision_rows(record: dict | None) -> list[dict[str, str]]:
             "latency": fmt_num(latency, "s", 1.0, 3) if latency is not None else "",
             "decided_by": esc(decided_by),
             "notes": esc("; ".join(str(n) for n in d.get("notes") or []) if isinstance(d.get("notes"), list) else ""),
+            "raw": esc(str(raw[-1]), RAW_CHARS) if isinstance(raw := d.get("raw"), list) and raw else "",
+            "raw_count": str(len(raw)) if isinstance(raw, list) else "0",
         })
     return rows
 
@@ -176,7 +180,11 @@ def decisions_html(record: dict | None) -> str:
         if r["fallback"]:
             bits.append(f'<span style="color:#bc4c00">fallback: {r["fallback"]}</span>')
         if r["notes"]:
-            bits.append(f'<span style="color:#0969da">{r["notes"]}</span>')
+            bits.append(f'<span style="color:#0969da">corrections: {r["notes"]}</span>')
+        if r["raw"]:
+            n = int(r["raw_count"])
+            bits.append(f'raw reply{f" ({n} attempts, the last)" if n > 1 else ""}: '
+                        f'<code class="robonav-raw" style="font-size:0.95em;white-space:pre-wrap">{r["raw"]}</code>')
         if r["decided_by"] or r["latency"]:
             who = f"by {r['decided_by']}" if r["decided_by"] else ""
             bits.append(f'<span style="color:#666">{" ".join(b for b in (who, r["latency"]) if b)}</span>')

@@ -1,0 +1,158 @@
+"""Browser tests of the operator's console (Playwright + Debian chromium, as tests/gui/test_browser.py):
+a run streams its steps before it ends and Cancel stops the arm (record: cancelled, no contact);
+the server-wide run limit; two tabs run different scenes at once without mixing; ``--open`` replays
+a finished result file."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+import pytest
+import test_browser as tb
+
+pytestmark = pytest.mark.timeout(420)
+chromium_path = tb.chromium_path
+
+
+def _browser(chromium_path, tmp_path_factory):
+    from playwright.sync_api import sync_playwright
+
+    pw = sync_playwright().start()
+    ctx = pw.chromium.launch_persistent_context(str(tmp_path_factory.mktemp("chromium-profile")),
+                                                executable_path=chromium_path, headless=True,
+                                                args=tb.CHROMIUM_ARGS, viewport={"width": 1600, "height": 900})
+    return pw, ctx
+
+
+def _open(ctx, url):
+    pg = ctx.new_page()
+    errors: list[str] = []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.goto(url)
+    pg.get_by_role("button", name="Plan & execute").wait_for(timeout=60_000)
+    pg.locator("#robonav-status", has_text="loaded").wait_for(timeout=60_000)
+    pg.page_errors = errors
+    return pg
+
+
+def _server(*args):
+    gui = tb.GuiProcess(*args, "--port", str(tb.free_port()))
+    gui.wait_ready()
+    return gui
+
+
+def _stop(gui):
+    code = gui.stop()
+    assert code == 0, f"robonav gui exited with {code}:\n{gui.output}"
+
+
+def test_a_streamed_run_shows_its_steps_and_cancel_stops_the_arm(chromium_path, tmp_path_factory):
+    gui = _server("--scenario", "S4", "--seed", "3", "--agent", "rules", "--max-runs", "1")
+    pw, ctx = _browser(chromium_path, tmp_path_factory)
+    try:
+        pg = _open(ctx, gui.url)
+        tb.set_text(pg, "Goal x y z [m]", tb.GOAL)
+        pg.wait_for_timeout(300)
+        pg.get_by_role("button", name="Plan & execute").click()
+        result = pg.locator("#robonav-result")
+        # the decisions appear as they are taken, the perception and the arm while the run goes on
+        pg.locator("#robonav-decisions", has_text="env").wait_for(timeout=120_000)
+        pg.locator("#robonav-decisions", has_text="plan").wait_for(timeout=120_000)
+        assert "Result:" not in result.inner_text()
+        pg.wait_for_function("() => { const e = document.querySelector('#robonav-live');"
+                             " return e && parseInt(e.dataset.samples) >= 10; }", timeout=120_000)
+        live = pg.locator("#robonav-live")
+        n1, t1 = int(live.get_attribute("data-samples")), float(live.get_attribute("data-t"))
+        pg.wait_for_timeout(600)
+        n2, t2 = int(live.get_attribute("data-samples")), float(live.get_attribute("data-t"))
+        assert n2 > n1 and t2 > t1, (n1, n2, t1, t2)       # the arm moves, the plot grows
+        assert "Result:" not in result.inner_text()
+        # a second tab meanwhile: the server's run limit (1 here) says no, clearly
+        other = _open(ctx, gui.url)
+        other.get_by_role("button", name="Plan & execute").click()
+        other.locator("#robonav-status", has_text="its limit").wait_for(timeout=20_000)
+        assert "No run yet" in other.locator("#robonav-result").inner_text()
+        other.close()
+        # Cancel: the arm brakes, the record says cancelled, no contact
+        pg.get_by_role("button", name="Cancel").click()
+        result.filter(has_text="Result:").wait_for(timeout=60_000)
+        text = pg.locator("#robonav-result").inner_text()
+        body = pg.locator("body").inner_text()
+        assert result.get_attribute("data-success") == "false"
+        assert "cancelled" in text, text
+        assert "cancelled by the operator" in body and "braked along the path" in body
+        metrics = pg.locator("#robonav-metrics").inner_text()
+        assert "collided\tno" in metrics.replace("  ", "\t") or "collided no" in " ".join(metrics.split()), metrics
+        duration = float(pg.locator("#robonav-time").get_attribute("data-duration"))
+        assert duration < t2 + 2.0, (duration, t2)       # it stopped soon after the cancel
+        assert not pg.page_errors, pg.page_errors
+    finally:
+        ctx.close()
+        pw.stop()
+        _stop(gui)
+
+
+def test_two_tabs_run_different_scenes_at_once(chromium_path, tmp_path_factory):
+    gui = _server("--scenario", "S1", "--seed", "0", "--agent", "rules", "--max-runs", "2")
+    pw, ctx = _browser(chromium_path, tmp_path_factory)
+    try:
+        a, b = _open(ctx, gui.url), _open(ctx, gui.url)
+        tb.choose(a, "Scenario", "S3")
+        a.get_by_role("button", name="Load scene").click()
+        a.locator("#robonav-status", has_text="loaded").wait_for(timeout=60_000)
+        a.wait_for_timeout(500)
+        assert "S3" in a.locator("body").inner_text()
+        b_info = b.locator("body").inner_text()
+        assert "Loaded" in b_info and "(S1 seed 0)" in b_info and "(S3 seed 0)" not in b_info   # b kept its scene
+        a.get_by_role("button", name="Plan & execute").click()
+        b.get_by_role("button", name="Plan & execute").click()
+        # both run at once: each shows its own live steps before either has finished
+        for pg in (a, b):
+            pg.locator("#robonav-decisions", has_text="env").wait_for(timeout=120_000)
+        for pg in (a, b):
+            pg.locator("#robonav-result", has_text="Result:").wait_for(timeout=240_000)
+        for pg in (a, b):
+            assert pg.locator("#robonav-result").get_attribute("data-success") == "true", pg.locator("body").inner_text()
+        ra, rb = a.locator("#robonav-result").locator("xpath=..").inner_text(), b.locator("#robonav-result").locator("xpath=..").inner_text()
+        assert "S3" in ra and "S3" not in rb, (ra, rb)
+        da, db = a.locator("#robonav-decisions").inner_text(), b.locator("#robonav-decisions").inner_text()
+        assert "0 obstacles" in db and "0 obstacles" not in da, (da, db)   # S1 is empty, S3 is not
+        assert not a.page_errors and not b.page_errors
+    finally:
+        ctx.close()
+        pw.stop()
+        _stop(gui)
+
+
+def test_open_a_result_file_replays_it(chromium_path, tmp_path_factory, tmp_path):
+    out = tmp_path / "run"
+    p = subprocess.run([sys.executable, "-m", "robonav.cli", "run", "--scenario", "S3", "--seed", "0", "--out", str(out)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    record = json.loads((out / "result.json").read_text())
+    span = record["executed"]["t"][-1] - record["executed"]["t"][0]
+    gui = _server("--open", str(out / "result.json"))
+    pw, ctx = _browser(chromium_path, tmp_path_factory)
+    try:
+        pg = ctx.new_page()
+        pg.goto(gui.url)
+        pg.locator("#robonav-result", has_text="Result: SUCCESS").wait_for(timeout=60_000)
+        pg.locator("#robonav-status", has_text="Opened a finished run").wait_for(timeout=30_000)
+        duration = float(pg.locator("#robonav-time").get_attribute("data-duration"))
+        assert duration == pytest.approx(span, abs=0.05)
+        trace = pg.locator("#robonav-decisions").inner_text()
+        assert all(d["tool"] in trace for d in record["decisions"])
+        goal = [float(pg.locator("xpath=//label[normalize-space()='Goal x y z [m]']/ancestor::div[contains(@class,"
+                                 "'mantine-Flex-root')][1]//input[not(@type='hidden')]").nth(i).input_value())
+                for i in range(3)]
+        assert goal == pytest.approx(record["goal"], abs=1e-4)
+        pg.wait_for_timeout(int(span * 1000) + 1500)        # it plays to the end
+        t = float(pg.locator("#robonav-time").get_attribute("data-t"))
+        assert t == pytest.approx(duration, abs=1e-3)
+    finally:
+        ctx.close()
+        pw.stop()
+        _stop(gui)
