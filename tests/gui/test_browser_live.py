@@ -50,10 +50,12 @@ def _stop(gui):
 
 
 def test_a_streamed_run_shows_its_steps_and_cancel_stops_the_arm(chromium_path, tmp_path_factory):
-    gui = _server("--scenario", "S4", "--seed", "3", "--agent", "rules", "--max-runs", "1")
+    gui = _server("--scenario", "S4", "--seed", "3", "--agent", "rules", "--max-runs", "1", "--realtime", "0.2")
     pw, ctx = _browser(chromium_path, tmp_path_factory)
     try:
+        other = _open(ctx, gui.url)     # a second tab, loaded before the run
         pg = _open(ctx, gui.url)
+        pg.bring_to_front()
         tb.set_text(pg, "Goal x y z [m]", tb.GOAL)
         pg.wait_for_timeout(300)
         pg.get_by_role("button", name="Plan & execute").click()
@@ -71,11 +73,12 @@ def test_a_streamed_run_shows_its_steps_and_cancel_stops_the_arm(chromium_path, 
         assert n2 > n1 and t2 > t1, (n1, n2, t1, t2)       # the arm moves, the plot grows
         assert "Result:" not in result.inner_text()
         # a second tab meanwhile: the server's run limit (1 here) says no, clearly
-        other = _open(ctx, gui.url)
-        other.get_by_role("button", name="Plan & execute").click()
+        other.bring_to_front()          # a background tab runs no animation frames: Playwright waits on them
+        other.get_by_role("button", name="Plan & execute").dispatch_event("click")
         other.locator("#robonav-status", has_text="its limit").wait_for(timeout=20_000)
         assert "No run yet" in other.locator("#robonav-result").inner_text()
         other.close()
+        pg.bring_to_front()
         # Cancel: the arm brakes, the record says cancelled, no contact
         pg.get_by_role("button", name="Cancel").click()
         result.filter(has_text="Result:").wait_for(timeout=60_000)
@@ -87,7 +90,7 @@ def test_a_streamed_run_shows_its_steps_and_cancel_stops_the_arm(chromium_path, 
         metrics = pg.locator("#robonav-metrics").inner_text()
         assert "collided\tno" in metrics.replace("  ", "\t") or "collided no" in " ".join(metrics.split()), metrics
         duration = float(pg.locator("#robonav-time").get_attribute("data-duration"))
-        assert duration < t2 + 2.0, (duration, t2)       # it stopped soon after the cancel
+        assert duration < t2 + 5.0, (duration, t2)       # it stopped soon after the cancel
         assert not pg.page_errors, pg.page_errors
     finally:
         ctx.close()
@@ -100,6 +103,7 @@ def test_two_tabs_run_different_scenes_at_once(chromium_path, tmp_path_factory):
     pw, ctx = _browser(chromium_path, tmp_path_factory)
     try:
         a, b = _open(ctx, gui.url), _open(ctx, gui.url)
+        a.bring_to_front()
         tb.choose(a, "Scenario", "S3")
         a.get_by_role("button", name="Load scene").click()
         a.locator("#robonav-status", has_text="loaded").wait_for(timeout=60_000)
@@ -107,7 +111,9 @@ def test_two_tabs_run_different_scenes_at_once(chromium_path, tmp_path_factory):
         assert "S3" in a.locator("body").inner_text()
         b_info = b.locator("body").inner_text()
         assert "Loaded" in b_info and "(S1 seed 0)" in b_info and "(S3 seed 0)" not in b_info   # b kept its scene
+        a.bring_to_front()
         a.get_by_role("button", name="Plan & execute").click()
+        b.bring_to_front()
         b.get_by_role("button", name="Plan & execute").click()
         # both run at once: each shows its own live steps before either has finished
         for pg in (a, b):

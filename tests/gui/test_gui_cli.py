@@ -25,6 +25,7 @@ def robonav(*args, timeout=120):
     (["--scene", "/nonexistent/scene.json"], "no such file"),
     (["--open", "/nonexistent/result.json"], "--open /nonexistent/result.json: no such file"),
     (["--max-runs", "0"], "--max-runs"),
+    (["--realtime", "0"], "--realtime"),
 ])
 def test_bad_options_exit_2_with_one_line(args, needle):
     p = robonav("gui", *args)

@@ -63,12 +63,16 @@ def register(app: typer.Typer) -> None:
         open_: Annotated[Path | None, typer.Option("--open", help="a finished run's result.json to replay "
                                                    "(its scenario and seed, or --scene)")] = None,
         max_runs: Annotated[int, typer.Option("--max-runs", help="runs going on at once across all tabs")] = 2,
+        realtime: Annotated[float, typer.Option("--realtime", help="pace live execution to this factor of real "
+                                                "time (1: as fast as the real arm; 0.25: four times slower)")] = 1.0,
     ) -> None:
         """Browser GUI: set a goal, watch the agent perceive, decide, plan and execute (viser)."""
         if scene_file is not None and scenario is not None:
             raise InputError("give either --scene FILE or --scenario S1..S5, not both")
         if seed < 0:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
+        if not (math.isfinite(realtime) and 0.01 <= realtime <= 100.0):
+            raise InputError(f"--realtime must be in [0.01, 100], got {realtime}")
         if max_runs < 1:
             raise InputError(f"--max-runs must be >= 1, got {max_runs}")
         if not 0 <= port <= 65535:
@@ -102,7 +106,8 @@ def register(app: typer.Typer) -> None:
         scene = choice.load()          # a bad scene is refused before anything listens
         check_port_free(host, port)
         app_ = RoboNavGui(scene, choice, agent=agent, host=host, port=port, memory=memory,
-                          velocity_scale=velocity_scale, max_runs=max_runs, replay=replay).start()
+                          velocity_scale=velocity_scale, max_runs=max_runs, replay=replay,
+                          realtime=realtime).start()
         typer.echo(f"RoboNav-Arm GUI: {app_.url}  (scene {scene.name}, agent {agent}; Ctrl-C to stop)")
         if host in ("0.0.0.0", "::"):
             typer.echo(f"  on this machine: http://127.0.0.1:{app_.port}")
