@@ -103,3 +103,19 @@ def test_oracle_uses_segmentation_but_geometry_from_noisy_depth(robot, detector)
     assert o.label == "cereal box" and o.source == "oracle"
     p_noiseless, _ = perceive_scene(make_scene([b]), robot, seed=4, detector=detector, noise=False)
     assert o.position != p_noiseless.report.objects[0].position  # noise reaches the geometry
+
+
+def test_each_thread_has_its_own_self_filter_renderer():
+    """A renderer's EGL context belongs to the thread that renders: runs on two threads at once (the
+    GUI's tabs) must not share one (sharing fails with EGL_BAD_ACCESS)."""
+    import threading
+
+    from robonav.perception.selffilter import self_filter
+
+    here = self_filter()
+    assert self_filter() is here
+    other = []
+    t = threading.Thread(target=lambda: other.append(self_filter()))
+    t.start()
+    t.join()
+    assert other and other[0] is not here and other[0].renderer is not here.renderer

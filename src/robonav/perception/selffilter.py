@@ -25,6 +25,7 @@ report: the TCP position and the robot's collision geoms at ``q``.
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass
 
@@ -128,12 +129,17 @@ class SelfFilter:
                         tcp_position=self.world.data.site_xpos[self._tcp].copy(), render_s=render_s)
 
 
-_FILTERS: dict[CameraIntrinsics, SelfFilter] = {}
+#: Per thread: resolution -> its self filter. A renderer's EGL context is current in the thread
+#: that renders with it, so runs on several threads at once (the GUI's tabs) each need their own.
+_FILTERS = threading.local()
 
 
 def self_filter(intrinsics: CameraIntrinsics = CameraIntrinsics()) -> SelfFilter:
-    """The process-wide self filter for a resolution (created on first use: a renderer costs ~0.4 s)."""
-    f = _FILTERS.get(intrinsics)
+    """This thread's self filter for a resolution (created on first use: a renderer costs ~0.4 s)."""
+    filters = getattr(_FILTERS, "by_intrinsics", None)
+    if filters is None:
+        filters = _FILTERS.by_intrinsics = {}
+    f = filters.get(intrinsics)
     if f is None:
-        f = _FILTERS[intrinsics] = SelfFilter(intrinsics)
+        f = filters[intrinsics] = SelfFilter(intrinsics)
     return f
