@@ -123,7 +123,7 @@ def test_two_tabs_run_different_scenes_at_once(chromium_path, tmp_path_factory):
         for pg in (a, b):
             assert pg.locator("#robonav-result").get_attribute("data-success") == "true", pg.locator("body").inner_text()
         ra, rb = a.locator("#robonav-result").locator("xpath=..").inner_text(), b.locator("#robonav-result").locator("xpath=..").inner_text()
-        assert "S3" in ra and "S3" not in rb, (ra, rb)
+        assert "s3_seed0" in ra and "s1_seed0" in rb and "s1_seed0" not in ra and "s3_seed0" not in rb, (ra, rb)
         da, db = a.locator("#robonav-decisions").inner_text(), b.locator("#robonav-decisions").inner_text()
         assert "0 obstacles" in db and "0 obstacles" not in da, (da, db)   # S1 is empty, S3 is not
         assert not a.page_errors and not b.page_errors
