@@ -79,3 +79,19 @@ def test_without_cancel_the_run_is_unchanged():
     record, _, seen, _ = _run(cancel_after=None)
     assert record["success"] is True and record.get("failure") is None
     assert seen
+
+
+def test_a_cancelled_hold_is_recorded_as_stopped_cancelled():
+    """The operator's cancel also ends a ``wait`` hold (TPEM.hold): stopped, kind cancelled, no contact."""
+    from tpem_helpers import fresh, truth_prims
+
+    sc = generate_scenario("S1", 0)
+    world, tpem = fresh(sc, tracker="oracle")
+    control = RunControl(motion_every_steps=10)
+    control.on_motion = lambda t, q: control.cancel()
+    tpem.control = control
+    out = tpem.hold(truth_prims(sc, world), 2.0)
+    assert out.status == "stopped", (out.status, out.stop_reason, out.stop_detail)
+    assert out.failure is not None and out.failure.kind == "cancelled", out.failure
+    assert not out.collided
+    assert out.executed_t[-1] < 1.0, out.executed_t[-1]

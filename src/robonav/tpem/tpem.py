@@ -41,7 +41,7 @@ from robonav.robot.kinematics import Kinematics
 from robonav.robot.model import RobotModel, load_robot
 from robonav.tpem.outcome import TPEMOutcome
 from robonav.tpem.request import PlanRequest, sanitize_request
-from robonav.tpem.stages import (Motion, Refused, Segment, certify, goal_configs, judge, plan_path, plan_stats, retime,
+from robonav.tpem.stages import (Motion, Refused, Segment, cancel_failure, certify, goal_configs, judge, plan_path, plan_stats, retime,
                                  run_motion, start_state, wait_for_passage)
 from robonav.world.primitives import Primitive
 from robonav.world.scene import GoalPose
