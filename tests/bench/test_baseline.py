@@ -84,7 +84,7 @@ def _thin_wall_case():
     left finger's path halfway between two of the discrete validator's checked states."""
     import mujoco
 
-    qa = np.array([0.0, 0.9, 0.0, 0.6, 0.0, 0.6, 1.57])
+    qa = np.array([0.0, 0.9, 0.0, 0.6, 0.0, 0.6, 0.0])   # wrist turned so the finger's thin side leads (2F-85 mounted as Kinova mounts it)
     qb = qa.copy()
     qb[0] += 0.8
     empty = build_baseline_scene([])
