@@ -84,7 +84,8 @@ def _thin_wall_case():
     left finger's path halfway between two of the discrete validator's checked states."""
     import mujoco
 
-    qa = np.array([0.0, 0.9, 0.0, 0.6, 0.0, 0.6, 0.0])   # wrist turned so the finger's thin side leads (2F-85 mounted as Kinova mounts it)
+    # joint 7 at 0: the finger's thin side leads (the 2F-85 is mounted as Kinova mounts it)
+    qa = np.array([0.0, 0.9, 0.0, 0.6, 0.0, 0.6, 0.0])
     qb = qa.copy()
     qb[0] += 0.8
     empty = build_baseline_scene([])
