@@ -148,3 +148,29 @@ def test_densify_and_subsample():
     assert np.allclose(d[0], path[0]) and np.allclose(d[-1], path[-1])
     idx = geo.subsample_indices(1000, 37)
     assert idx[0] == 0 and idx[-1] == 999 and len(idx) <= 37
+
+
+def test_link_meshes_are_simplified_for_the_viewer_within_one_cell():
+    """The viewer's robot link meshes: far fewer triangles, every kept vertex within one cell
+    diagonal of the original mesh's vertices, the bounding box kept to one cell."""
+    import mujoco
+    from scipy.spatial import cKDTree
+
+    from robonav.gui.geometry import VIEW_MESH_CELL_M, cluster_decimate
+    from robonav.world.simulator import SimWorld
+
+    m = SimWorld(None).model
+    meshes = [g for g in range(m.ngeom) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH and m.geom_group[g] == 2]
+    assert meshes
+    before = after = 0
+    for g in meshes:
+        mid = m.geom_dataid[g]
+        v = m.mesh_vert[m.mesh_vertadr[mid]:m.mesh_vertadr[mid] + m.mesh_vertnum[mid]].astype(float)
+        f = m.mesh_face[m.mesh_faceadr[mid]:m.mesh_faceadr[mid] + m.mesh_facenum[mid]]
+        dv, df = cluster_decimate(v, f)
+        before, after = before + len(f), after + len(df)
+        assert len(df) > 0 and df.max() < len(dv)
+        assert cKDTree(v).query(dv)[0].max() <= VIEW_MESH_CELL_M * np.sqrt(3)
+        assert np.all(np.abs(dv.min(0) - v.min(0)) <= VIEW_MESH_CELL_M)
+        assert np.all(np.abs(dv.max(0) - v.max(0)) <= VIEW_MESH_CELL_M)
+    assert after < 0.3 * before

@@ -204,8 +204,32 @@ class BodyVisual:
     meshes: list[tuple[tuple[int, int, int], float, Mesh]] = field(default_factory=list)  # (rgb, alpha, mesh)
 
 
+#: Vertex-clustering cell of the robot's link meshes in the viewer [m]: Kinova's and Robotiq's
+#: meshes have about 120,000 triangles, too many for a browser's software WebGL to redraw while
+#: the arm moves; an 8 mm cell (about 20,000 left) keeps the silhouette. The collision model is
+#: not affected.
+VIEW_MESH_CELL_M = 0.008
+
+
+def cluster_decimate(vertices: np.ndarray, faces: np.ndarray, cell_m: float = VIEW_MESH_CELL_M) -> Mesh:
+    """Vertex-clustering simplification: vertices in one ``cell_m`` cube merge into their mean;
+    triangles that collapse (two corners in one cell) or repeat are dropped. For display only."""
+    v = np.asarray(vertices, dtype=float)
+    _, inv = np.unique(np.floor(v / cell_m).astype(np.int64), axis=0, return_inverse=True)
+    inv = inv.ravel()
+    n = int(inv.max()) + 1
+    merged = np.zeros((n, 3))
+    np.add.at(merged, inv, v)
+    merged /= np.bincount(inv, minlength=n)[:, None]
+    f = inv[np.asarray(faces)]
+    f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])]
+    _, keep = np.unique(np.sort(f, axis=1), axis=0, return_index=True)
+    return merged, f[np.sort(keep)]
+
+
 def robot_visuals(model: mujoco.MjModel, group: int = VISUAL_GROUP) -> list[BodyVisual]:
-    """Visual geoms (``group``) of the robot's bodies, as meshes in each body's frame."""
+    """Visual geoms (``group``) of the robot's bodies, as meshes in each body's frame (link meshes
+    simplified for the viewer by :func:`cluster_decimate`)."""
     out = []
     for name in ROBOT_BODIES:
         bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
@@ -219,7 +243,7 @@ def robot_visuals(model: mujoco.MjModel, group: int = VISUAL_GROUP) -> list[Body
                 mid = model.geom_dataid[g]
                 va, vn = model.mesh_vertadr[mid], model.mesh_vertnum[mid]
                 fa, fn = model.mesh_faceadr[mid], model.mesh_facenum[mid]
-                v, f = model.mesh_vert[va:va + vn].copy(), model.mesh_face[fa:fa + fn].copy()
+                v, f = cluster_decimate(model.mesh_vert[va:va + vn], model.mesh_face[fa:fa + fn])
             else:
                 v, f = mujoco_geom_mesh(int(model.geom_type[g]), model.geom_size[g])
             v = transform_points(v, model.geom_pos[g], model.geom_quat[g])
