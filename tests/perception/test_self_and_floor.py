@@ -126,7 +126,17 @@ def test_each_thread_has_its_own_self_filter_renderer():
     here = self_filter()
     assert self_filter() is here
     other = []
-    t = threading.Thread(target=lambda: other.append(self_filter()))
+
+    def in_thread():
+        f = self_filter()
+        other.append(f is not here and f.renderer is not here.renderer)
+        # release the EGL context in the thread it is current in: freed later from the main
+        # thread, it would unbind the main thread's renderer (EGL_BAD_ACCESS in later tests)
+        f.renderer.close()
+
+    t = threading.Thread(target=in_thread)
     t.start()
     t.join()
-    assert other and other[0] is not here and other[0].renderer is not here.renderer
+    assert other == [True]
+    q = np.zeros(7)
+    assert here.mask(q, np.zeros((480, 640), np.float32)).robot.any()   # this thread's renderer still renders
