@@ -148,3 +148,74 @@ def test_densify_and_subsample():
     assert np.allclose(d[0], path[0]) and np.allclose(d[-1], path[-1])
     idx = geo.subsample_indices(1000, 37)
     assert idx[0] == 0 and idx[-1] == 999 and len(idx) <= 37
+
+
+# ------------------------------------------------------------------------ surface picking
+
+def test_ray_hits_a_box_top_from_above_with_an_upward_normal():
+    mesh = geo.object_world_mesh("box", (0.2, 0.1, 0.3), (0.5, 0.0, 0.0), yaw=0.4)
+    hit = geo.pick_surface((0.5, 0.01, 1.0), (0.0, 0.0, -2.0), {"b": mesh})
+    assert hit is not None and hit.target == "b"
+    np.testing.assert_allclose(hit.point, (0.5, 0.01, 0.3), atol=1e-6)
+    np.testing.assert_allclose(hit.normal, (0, 0, 1), atol=1e-6)
+    assert hit.distance_m == pytest.approx(0.7, abs=1e-6)
+    np.testing.assert_allclose(hit.goal(0.03), (0.5, 0.01, 0.33), atol=1e-6)
+
+
+def test_ray_hits_a_box_side_with_the_side_normal_and_the_nearest_object_wins():
+    near = geo.object_world_mesh("box", (0.2, 0.2, 0.2), (0.5, 0.0, 0.0))
+    far = geo.object_world_mesh("box", (0.2, 0.2, 0.2), (0.9, 0.0, 0.0))
+    hit = geo.pick_surface((0.0, 0.0, 0.1), (1.0, 0.0, 0.0), {"far": far, "near": near})
+    assert hit.target == "near"
+    np.testing.assert_allclose(hit.point, (0.4, 0.0, 0.1), atol=1e-6)
+    np.testing.assert_allclose(hit.normal, (-1, 0, 0), atol=1e-6)
+
+
+def test_ray_hits_sphere_and_cylinder_surfaces_within_chord_error():
+    s = geo.object_world_mesh("sphere", (0.05,), (0.4, 0.2, 0.0))
+    hit = geo.pick_surface((0.4, 0.2, 1.0), (0, 0, -1), {"s": s}, floor_z=None)
+    assert hit.point[2] == pytest.approx(0.10, abs=1e-3) and hit.normal[2] > 0.99
+    c = geo.object_world_mesh("cylinder", (0.04, 0.2), (0.4, -0.2, 0.0))
+    hit = geo.pick_surface((0.0, -0.2, 0.1), (1, 0, 0), {"c": c})
+    assert hit.point[0] == pytest.approx(0.36, abs=1e-3) and hit.normal[0] < -0.99
+    # the goal stands off the surface: outside the object by the standoff
+    assert geo.point_obstacle_distance(hit.goal(0.03), "cylinder", (0.04, 0.2), (0.4, -0.2, 0.0)) == pytest.approx(0.03, abs=1e-3)
+
+
+def test_ray_falls_through_to_the_floor_or_meets_nothing():
+    box = geo.object_world_mesh("box", (0.1, 0.1, 0.1), (0.5, 0.0, 0.0))
+    hit = geo.pick_surface((0.2, 0.3, 0.5), (0.1, 0.1, -0.5), {"b": box})
+    assert hit.target == "floor"
+    np.testing.assert_allclose(hit.point, (0.3, 0.4, 0.0), atol=1e-9)
+    np.testing.assert_allclose(hit.normal, (0, 0, 1))
+    assert geo.pick_surface((0.2, 0.3, 0.5), (0.0, 0.0, 1.0), {"b": box}) is None        # up into the sky
+    assert geo.pick_surface((0.5, 0.0, 0.5), (0.0, 0.0, -1.0), {}, floor_z=None) is None
+    assert geo.pick_surface((0.5, 0.0, -0.5), (0.0, 0.0, -1.0), {}) is None               # below the floor
+    with pytest.raises(ValueError):
+        geo.pick_surface((0, 0, 1), (0, 0, 0), {"b": box})
+
+
+def test_ray_from_inside_hits_the_far_wall_facing_the_viewer():
+    box = geo.object_world_mesh("box", (0.2, 0.2, 0.2), (0.0, 0.0, 0.0))
+    s, n = geo.ray_mesh((0, 0, 0.1), (1, 0, 0), box)
+    assert s == pytest.approx(0.1) and n[0] == pytest.approx(-1.0)
+
+
+@pytest.mark.parametrize("point, expected", [
+    ((0.5, 0.0, 0.5), 0.2),          # above the top face
+    ((0.5, 0.0, 0.15), -0.05),       # inside: the nearest face is a long side, 5 cm away
+    ((0.8, 0.0, 0.1), 0.2),          # beside it
+    ((0.7, 0.1, 0.4), math.hypot(0.1, 0.05, 0.1)),   # off a corner
+])
+def test_point_box_signed_distance(point, expected):
+    assert geo.point_obstacle_distance(point, "box", (0.2, 0.1, 0.3), (0.5, 0.0, 0.0)) == pytest.approx(expected)
+
+
+def test_point_distance_turns_with_the_box_yaw_and_covers_sphere_and_cylinder():
+    # a 0.4 x 0.1 box turned 90 deg: its long side along y
+    assert geo.point_obstacle_distance((0.0, 0.3, 0.05), "box", (0.4, 0.1, 0.1), (0, 0, 0), yaw=math.pi / 2) == pytest.approx(0.1)
+    assert geo.point_obstacle_distance((0.0, 0.0, 0.3), "sphere", (0.1,), (0, 0, 0)) == pytest.approx(0.1)
+    assert geo.point_obstacle_distance((0.0, 0.0, 0.1), "sphere", (0.1,), (0, 0, 0)) == pytest.approx(-0.1)
+    assert geo.point_obstacle_distance((0.3, 0.0, 0.1), "cylinder", (0.1, 0.2), (0, 0, 0)) == pytest.approx(0.2)
+    with pytest.raises(ValueError):
+        geo.point_obstacle_distance((0, 0, 0), "cone", (1,), (0, 0, 0))

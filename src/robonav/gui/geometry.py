@@ -303,3 +303,116 @@ def subsample_indices(n: int, max_samples: int) -> np.ndarray:
     if n <= max_samples:
         return np.arange(n)
     return np.unique(np.round(np.linspace(0, n - 1, max_samples)).astype(int))
+
+
+# ------------------------------------------------------------------------ picking a surface
+
+#: A goal picked on a surface stands off it by this much along the surface normal [m] (the TCP
+#: never targets a point on an object's skin).
+PICK_STANDOFF_M = 0.03
+
+
+@dataclass(frozen=True)
+class SurfaceHit:
+    """Where a view ray first meets a shown surface (base frame, metres): the point, the unit
+    normal of the surface there (facing the viewer), the distance along the ray and what was hit
+    (an object id, or ``"floor"``)."""
+
+    point: np.ndarray
+    normal: np.ndarray
+    distance_m: float
+    target: str
+
+    def goal(self, standoff_m: float = PICK_STANDOFF_M) -> np.ndarray:
+        """The goal position for this hit: ``standoff_m`` off the surface along its normal."""
+        return self.point + float(standoff_m) * self.normal
+
+
+def _unit_ray(origin, direction) -> tuple[np.ndarray, np.ndarray]:
+    o = np.asarray(origin, dtype=float).reshape(3)
+    d = np.asarray(direction, dtype=float).reshape(3)
+    n = float(np.linalg.norm(d))
+    if not (np.all(np.isfinite(o)) and math.isfinite(n) and n > 1e-12):
+        raise ValueError(f"a ray needs a finite origin and a non-zero direction, got {o}, {d}")
+    return o, d / n
+
+
+def ray_mesh(origin, direction, mesh: Mesh, eps: float = 1e-12) -> tuple[float, np.ndarray] | None:
+    """First hit of the ray ``origin + s * direction`` (s > 0, ``direction`` any length; s in
+    metres along the unit direction) with the triangles of ``mesh``: (s, unit face normal facing
+    the ray's origin), or None. Möller-Trumbore over all faces at once; both sides count."""
+    o, d = _unit_ray(origin, direction)
+    v, f = np.asarray(mesh[0], dtype=float), np.asarray(mesh[1], dtype=np.int64)
+    if len(f) == 0:
+        return None
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    e1, e2 = b - a, c - a
+    p = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    ok = np.abs(det) > eps
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    tv = o - a
+    u = np.einsum("ij,ij->i", tv, p) * inv
+    qv = np.cross(tv, e1)
+    w = (qv @ d) * inv
+    s = np.einsum("ij,ij->i", e2, qv) * inv
+    hit = ok & (u >= 0) & (w >= 0) & (u + w <= 1) & (s > 1e-9)
+    if not hit.any():
+        return None
+    k = int(np.flatnonzero(hit)[np.argmin(s[hit])])
+    n = np.cross(e1[k], e2[k])
+    n /= np.linalg.norm(n)
+    if n @ d > 0:
+        n = -n
+    return float(s[k]), n
+
+
+def ray_floor(origin, direction, floor_z: float = 0.0) -> float | None:
+    """Distance s > 0 [m] along the unit ray to the plane z = ``floor_z`` from above, or None
+    (the ray points away from it, runs parallel, or starts below it)."""
+    o, d = _unit_ray(origin, direction)
+    if o[2] <= floor_z or d[2] >= -1e-12:
+        return None
+    return float((floor_z - o[2]) / d[2])
+
+
+def pick_surface(origin, direction, meshes: dict[str, Mesh], floor_z: float | None = 0.0) -> SurfaceHit | None:
+    """The nearest surface a click's ray meets: any of ``meshes`` ({id: world-frame mesh}, the
+    objects as shown) or the floor at ``floor_z`` (None: no floor); None if it meets nothing."""
+    o, d = _unit_ray(origin, direction)
+    best: SurfaceHit | None = None
+    for target, mesh in meshes.items():
+        h = ray_mesh(o, d, mesh)
+        if h is not None and (best is None or h[0] < best.distance_m):
+            best = SurfaceHit(o + h[0] * d, h[1], h[0], str(target))
+    if floor_z is not None:
+        s = ray_floor(o, d, floor_z)
+        if s is not None and (best is None or s < best.distance_m):
+            best = SurfaceHit(o + s * d, np.array([0.0, 0.0, 1.0]), s, "floor")
+    return best
+
+
+def object_world_mesh(shape: str, dims, position, yaw: float = 0.0) -> Mesh:
+    """An obstacle's mesh as the viewer shows it, in the base frame (support point ``position``)."""
+    v, f = obstacle_mesh(shape, dims)
+    return transform_points(v, position, quat_from_yaw(yaw)).astype(np.float32), f
+
+
+def point_obstacle_distance(point, shape: str, dims, position, yaw: float = 0.0) -> float:
+    """Signed distance [m] from ``point`` (base frame) to an obstacle's surface (negative inside):
+    exact for the box (full extents ``dims``, support point ``position``, turned by ``yaw`` about z),
+    the upright cylinder (radius, height) and the sphere (radius,), in Primitive conventions."""
+    p = np.asarray(point, dtype=float) - np.asarray(position, dtype=float)
+    if shape == "sphere":
+        (r,) = dims
+        return float(np.linalg.norm(p - [0.0, 0.0, r]) - r)
+    if shape == "box":
+        c, s = math.cos(yaw), math.sin(yaw)
+        local = np.array([c * p[0] + s * p[1], -s * p[0] + c * p[1], p[2] - dims[2] / 2])
+        q = np.abs(local) - np.asarray(dims, dtype=float) / 2
+        return float(np.linalg.norm(np.maximum(q, 0.0)) + min(float(q.max()), 0.0))
+    if shape == "cylinder":
+        r, h = dims
+        q = np.array([math.hypot(p[0], p[1]) - r, abs(p[2] - h / 2) - h / 2])
+        return float(np.linalg.norm(np.maximum(q, 0.0)) + min(float(q.max()), 0.0))
+    raise ValueError(f"unknown shape '{shape}' (valid: box, cylinder, sphere)")
