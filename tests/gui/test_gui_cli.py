@@ -66,3 +66,52 @@ def test_bad_result_file_is_refused_naming_it(tmp_path, text, needle):
     lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
     assert p.returncode == 2 and len(lines) == 1 and str(bad) in lines[0] and needle in lines[0], p.stderr
     assert "Traceback" not in p.stderr
+
+
+def _trial_line(i: int, goal=(0.4, 0.1, 0.2)) -> str:
+    import json
+    return json.dumps({"format": "robonav-result/1", "scenario": "S1", "scene_seed": 0, "seed": 0, "trial": i,
+                       "configuration": "rules", "goal": list(goal),
+                       "executed": {"t": [0.0, 0.1], "q": [[0.0] * 7, [0.01] * 7]}, "decisions": []})
+
+
+@pytest.fixture
+def results_jsonl(tmp_path):
+    f = tmp_path / "results.jsonl"
+    # two good trials, a bad one, and a torn last line (skipped, as robonav bench skips it)
+    f.write_text(_trial_line(0) + "\n" + _trial_line(1, (0.5, 0.0, 0.3)) + "\n" + _trial_line(2, (0.4, 0.1)) + "\n"
+                 + _trial_line(3)[:40])
+    return f
+
+
+def test_open_record_picks_the_bench_trial_by_option_or_hash(results_jsonl):
+    from robonav.gui.episode import open_record
+
+    assert open_record(str(results_jsonl), 1)["goal"] == [0.5, 0.0, 0.3]
+    assert open_record(f"{results_jsonl}#0")["trial"] == 0
+    assert open_record(f"{results_jsonl}#1")["trial"] == 1
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--trial", "3"], "--trial 3: {f} has 3 trial record(s) (valid: 0..2)"),
+    (["--trial", "-1"], "--trial -1"),
+    ([], "give --trial N"),
+    (["#7"], "--trial 7"),
+    (["#x"], "must be an integer"),
+    (["--trial", "2"], "{f}#2: goal"),
+])
+def test_bad_bench_trial_exits_2_naming_it(results_jsonl, args, needle):
+    f = str(results_jsonl)
+    if args and args[0].startswith("#"):
+        cmd = ["--open", f + args[0]]
+    else:
+        cmd = ["--open", f, *args]
+    p = robonav("gui", *cmd)
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert p.returncode == 2 and len(lines) == 1 and needle.format(f=f) in lines[0], p.stderr
+    assert "Traceback" not in p.stderr
+
+
+def test_trial_without_open_is_refused():
+    p = robonav("gui", "--trial", "1")
+    assert p.returncode == 2 and "--trial 1" in p.stderr and "--open" in p.stderr, p.stderr

@@ -61,7 +61,10 @@ def register(app: typer.Typer) -> None:
         host: Annotated[str, typer.Option("--host", help="interface to bind; 127.0.0.1 keeps it on this machine")] = "127.0.0.1",
         port: Annotated[int, typer.Option("--port", help="TCP port (0: any free port)")] = 8080,
         open_: Annotated[Path | None, typer.Option("--open", help="a finished run's result.json to replay "
-                                                   "(its scenario and seed, or --scene)")] = None,
+                                                   "(its scenario and seed, or --scene), or a bench "
+                                                   "results.jsonl with --trial N (or FILE#N)")] = None,
+        trial: Annotated[int | None, typer.Option("--trial", help="with --open results.jsonl: the trial record "
+                                                  "to replay (0-based, in file order)")] = None,
         max_runs: Annotated[int, typer.Option("--max-runs", help="runs going on at once across all tabs")] = 2,
         realtime: Annotated[float, typer.Option("--realtime", help="pace live execution to this factor of real "
                                                 "time (1: as fast as the real arm; 0.25: four times slower)")] = 1.0,
@@ -73,6 +76,8 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--seed must be a non-negative integer, got {seed}")
         if not (math.isfinite(realtime) and 0.01 <= realtime <= 100.0):
             raise InputError(f"--realtime must be in [0.01, 100], got {realtime}")
+        if trial is not None and open_ is None:
+            raise InputError(f"--trial {trial}: give the bench results file with --open FILE")
         if max_runs < 1:
             raise InputError(f"--max-runs must be >= 1, got {max_runs}")
         if not 0 <= port <= 65535:
@@ -90,16 +95,17 @@ def register(app: typer.Typer) -> None:
         except ImportError:
             raise InputError("the GUI needs viser: pip install 'robonav[gui]'") from None
         from robonav.gui.app import RoboNavGui, SceneChoice, serve_forever
-        from robonav.gui.episode import load_record, view_from_record
+        from robonav.gui.episode import open_record, view_from_record
 
         replay = None
         if open_ is not None:
-            record = load_record(str(open_))    # a bad file is refused before anything listens
+            record = open_record(str(open_), trial)    # a bad file is refused before anything listens
             if scene_file is None and scenario is None:
                 if not record.get("scenario"):
                     raise InputError(f"--open {open_}: the record names no scenario (it ran on a scene file "
                                      f"'{record.get('scene')}'); give that file with --scene")
-                scenario, seed = str(record["scenario"]), int(record.get("seed") or 0)
+                # a bench trial's scene is its scenario at scene_seed (its run seed may differ)
+                scenario, seed = str(record["scenario"]), int(record.get("scene_seed", record.get("seed")) or 0)
             replay = view_from_record(record)
         choice = (SceneChoice(scenario=None, seed=seed, path=str(scene_file)) if scene_file is not None
                   else SceneChoice(scenario=(scenario or "S4").upper(), seed=seed))

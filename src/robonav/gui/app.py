@@ -43,6 +43,7 @@ import numpy as np
 from robonav.errors import InputError
 from robonav.gui import geometry as geo
 from robonav.gui import panels
+from robonav.gui.goalcheck import GoalChecker, check_text
 from robonav.execution.control import RunControl
 from robonav.gui.episode import EpisodeRequest, EpisodeView, agent_names, run_episode, state_layers
 from robonav.robot.kinematics import DEFAULT_TOOL_QUAT_WXYZ
@@ -88,6 +89,14 @@ COL_PLANNED = (255, 120, 0)
 COL_EXECUTED = (20, 170, 80)
 COL_GOAL = (220, 30, 60)
 COL_WORKSPACE = (120, 120, 200)
+COL_OCCUPIED = (200, 40, 40)
+COL_UNKNOWN = (150, 150, 160)
+COL_MOVING_PATH = (160, 60, 200)
+#: A moving obstacle's path is drawn over this much execution time [s] from the start.
+MOVING_PATH_S = 20.0
+#: The layer checkboxes (all on but the labels).
+LAYERS = ("true objects", "perceived objects", "inflated envelopes", "occupancy belief", "moving paths",
+          "point cloud", "camera", "camera image", "planned path", "executed path", "workspace")
 
 
 @dataclass(frozen=True)
@@ -262,6 +271,11 @@ class Session:
         self._label_nodes: dict[str, object] = {}
         self._robot_frames: dict[str, object] = {}
         self._log_lines: list[str] = []
+        self._pick_meshes: dict[str, geo.Mesh] = {}
+        self._checker: GoalChecker | None = None
+        self._check_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"robonav-goal-{client.client_id}")
+        self._rgb: np.ndarray | None = None
+        self._moving_nodes: list = []
 
     def start(self) -> None:
         self.client.gui.configure_theme(control_width="medium", show_share_button=False, show_logo=False,
@@ -280,6 +294,7 @@ class Session:
         if self._control is not None:
             self._control.cancel()        # a tab that goes away stops its arm
         self._worker.shutdown(wait=False, cancel_futures=True)
+        self._check_pool.shutdown(wait=False, cancel_futures=True)
 
     # ------------------------------------------------------------------------------- helpers
     def _guard(self, fn: Callable) -> Callable:
@@ -372,8 +387,10 @@ class Session:
             self.goal_in = gui.add_vector3("Goal x y z [m]", (0.36, 0.64, 0.10), step=0.005,
                                            hint="TCP target in the base frame")
             self.btn_pick = gui.add_button("Pick goal in 3D", icon=self._viser.Icon.POINTER,
-                                           hint="then click in the 3D view: sets x, y on the plane at the goal's z")
+                                           hint="then click a surface in the 3D view (an object, the floor): the "
+                                                f"goal goes {geo.PICK_STANDOFF_M * 100:.0f} cm off it along its normal")
             self.goal_note = gui.add_html("")
+            self.goal_check_html = gui.add_html("")
         with gui.add_folder("Agent"):
             names = agent_names()
             self.agent_in = gui.add_dropdown("Agent", names, initial_value=self.agent if self.agent in names else names[0])
@@ -396,9 +413,7 @@ class Session:
             self.loop_in = gui.add_checkbox("Loop", False)
             self.time_note = gui.add_html("")
         with gui.add_folder("Layers", expand_by_default=False):
-            self.layers = {name: gui.add_checkbox(name, True) for name in (
-                "true objects", "perceived objects", "inflated envelopes", "point cloud", "camera",
-                "planned path", "executed path", "workspace")}
+            self.layers = {name: gui.add_checkbox(name, True) for name in LAYERS}
             self.layers["object labels"] = gui.add_checkbox("object labels", False)
             self.cloud_note = gui.add_html("")
 
@@ -492,9 +507,14 @@ class Session:
         for node in self._object_nodes.values():
             node.remove()
         self._object_nodes, self._label_nodes = {}, {}
+        for node in self._moving_nodes:
+            node.remove()
+        self._moving_nodes = []
+        pick_meshes = {}
         for i, obj in enumerate(scene.objects):
             shape, dims, yaw = geo.object_dims(obj)
             v, f = geo.obstacle_mesh(shape, dims)
+            pick_meshes[obj.id] = geo.object_world_mesh(shape, dims, obj.position, yaw)
             rgb = tuple(int(255 * c) for c in object_colour(obj.label, i))
             frame = sc.add_frame(f"/objects/{obj.id}", show_axes=False, position=np.asarray(obj.position, float),
                                  wxyz=geo.quat_from_yaw(yaw))
@@ -505,6 +525,13 @@ class Session:
                                                      position=(0.0, 0.0, top + 0.02),
                                                      visible=self.layers["object labels"].value)
             self._object_nodes[obj.id] = frame
+            if obj.moving:      # where it goes over the first MOVING_PATH_S of execution
+                pts = np.array([obj.position_at(float(t)) for t in np.linspace(0.0, MOVING_PATH_S, 61)])
+                pts[:, 2] += 0.003
+                self._moving_nodes.append(sc.add_line_segments(f"/moving/{obj.id}", np.stack([pts[:-1], pts[1:]], axis=1),
+                                                               COL_MOVING_PATH, thickness=0.004))
+        with self._lock:
+            self._pick_meshes, self._checker = pick_meshes, None
         self._show_robot_q(start_q)
         goals = [scene.goal(i) for i in range(len(scene.goals))]
         options = ["custom"] + [f"{i}: ({g.position[0]:.3f}, {g.position[1]:.3f}, {g.position[2]:.3f})"
@@ -577,28 +604,71 @@ class Session:
         else:
             self.goal_note.content = ('<div style="font-size:0.78em;color:#bc4c00">Outside the goal region the '
                                       'scenarios use (r 0.30-0.75 m, z 0.05-0.40 m, in front): the agent may refuse it.</div>')
+        self._check_goal()
+
+    def _check_goal(self) -> None:
+        """Show the goal's reachability and clearance (on the tab's goal-check thread; the latest goal wins)."""
+        try:
+            goal = self._goal()
+        except InputError as e:
+            self.goal_check_html.content = panels.status_html(str(e), "error")
+            return
+        self.goal_check_html.content = ('<div id="robonav-goalcheck" data-state="checking" '
+                                        'style="font-size:0.78em;color:#666">Checking the goal ...</div>')
+
+        def job():
+            if not np.allclose(self._goal().position, goal.position):
+                return              # a newer goal is queued
+            with self._lock:
+                checker, scene, start_q, seed = self._checker, self._scene, self._start_q, self._choice.seed
+            if checker is None or checker.scene is not scene:
+                checker = GoalChecker(scene, start_q, seed)
+                with self._lock:
+                    if self._scene is scene:
+                        self._checker = checker
+            c = checker.check(goal)
+            if not np.allclose(self._goal().position, goal.position):
+                return
+            colour = "#1a7f37" if c.valid and (c.clearance_m is None or c.clearance_m > 0) else "#bc4c00"
+            clear = "" if c.clearance_m is None else f'{c.clearance_m:.4f}'
+            self.goal_check_html.content = (
+                f'<div id="robonav-goalcheck" data-state="done" data-reachable="{int(c.reachable)}" '
+                f'data-valid="{c.valid}" data-clearance="{clear}" style="font-size:0.78em;color:{colour}">'
+                f'Goal {panels.esc(check_text(c), 400)}</div>')
+
+        def guarded():
+            try:
+                job()
+            except Exception as e:  # noqa: BLE001 - shown to the user
+                self._error(e)
+
+        self._check_pool.submit(guarded)
 
     def _on_pick(self) -> None:
         self._pick_active = not self._pick_active
         self.btn_pick.label = "Click in the 3D view (cancel)" if self._pick_active else "Pick goal in 3D"
         if self._pick_active:
-            self._status("Click in the 3D view to set the goal's x, y (on the plane at its current z).", "busy")
+            self._status("Click a surface in the 3D view (an object or the floor) to put the goal just off it.", "busy")
 
     def _on_scene_click(self, event) -> None:
+        """A click in pick mode: the goal goes ``PICK_STANDOFF_M`` off the first surface the click's
+        ray meets (a true object as shown, or the floor), along that surface's normal."""
         if not self._pick_active:
             return
-        origin = np.asarray(event.ray_origin, dtype=float)
-        direction = np.asarray(event.ray_direction, dtype=float)
-        z = float(self.goal_in.value[2])
-        if abs(direction[2]) < 1e-9 or (z - origin[2]) / direction[2] <= 0:
-            self._status(f"That ray does not meet the plane z = {z:.3f} m; click lower in the view.", "error")
+        with self._lock:
+            meshes = dict(self._pick_meshes) if self.layers["true objects"].value else {}
+        hit = geo.pick_surface(event.ray_origin, event.ray_direction, meshes, floor_z=0.0)
+        if hit is None:
+            self._status("That click meets no surface (no object, not the floor); click on one.", "error")
             return
-        p = origin + direction * (z - origin[2]) / direction[2]
+        p = hit.goal()
         self._pick_active = False
         self.btn_pick.label = "Pick goal in 3D"
         self.goal_pick.value = "custom"
-        self.goal_in.value = (round(float(p[0]), 4), round(float(p[1]), 4), z)
-        self._status(f"Goal set to ({p[0]:.3f}, {p[1]:.3f}, {z:.3f}) m.", "ok")
+        self.goal_in.value = tuple(round(float(v), 4) for v in p)
+        what = "the floor" if hit.target == "floor" else f"object {hit.target}"
+        self._status(f"Goal set {geo.PICK_STANDOFF_M * 100:.0f} cm off {what} at ({hit.point[0]:.3f}, "
+                     f"{hit.point[1]:.3f}, {hit.point[2]:.3f}) m: ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m.", "ok")
 
     # -------------------------------------------------------------------------------- the run
     def _request(self, control: RunControl | None = None, observer: Callable | None = None) -> EpisodeRequest:
@@ -762,7 +832,7 @@ class Session:
         """Perceived objects, their inflated envelopes, the point cloud, the camera image and the
         planned TCP paths of ``view`` (replacing the ones drawn before)."""
         sc = self.client.scene
-        self._remove_nodes(("/perceived", "/envelopes", "/perception", "/paths/planned"))
+        self._remove_nodes(("/perceived", "/envelopes", "/belief", "/perception", "/paths/planned"))
         for k, obj in enumerate(view.perceived):
             shape, dims, yaw = geo.object_dims(obj)
             v, f = geo.obstacle_mesh(shape, dims)
@@ -791,8 +861,17 @@ class Session:
                 cols = (np.array([40, 90, 220]) * (1 - zn) + np.array([240, 200, 40]) * zn).astype(np.uint8)
             self._keep(sc.add_point_cloud("/perception/cloud", pts, cols, point_size=0.0045,
                                           point_shape="rounded", precision="float32"))
+        for k, (kind, box) in enumerate(view.belief):
+            shape, dims, yaw = geo.object_dims(box)
+            v, f = geo.object_world_mesh(shape, dims, box["position"], yaw)
+            occupied = kind == "occupied"
+            self._keep(sc.add_mesh_simple(f"/belief/{kind}{k}", v, f, color=COL_OCCUPIED if occupied else COL_UNKNOWN,
+                                          opacity=0.45 if occupied else 0.22, flat_shading=True, side="double",
+                                          cast_shadow=False, receive_shadow=False))
         if view.rgb is not None:
-            self.camera_node.image = np.asarray(view.rgb, dtype=np.uint8)
+            self._rgb = np.asarray(view.rgb, dtype=np.uint8)
+            if self.layers["camera image"].value:
+                self.camera_node.image = self._rgb
         self.cloud_note.content = (f'<div style="font-size:0.75em;color:#666">{panels.esc(view.cloud_note, 300)}</div>'
                                    if view.cloud_note else "")
         for k, path in enumerate(view.planned_paths):
@@ -966,6 +1045,8 @@ class Session:
                 node.visible = on["perceived objects"]
             elif name.startswith("/envelopes"):
                 node.visible = on["inflated envelopes"]
+            elif name.startswith("/belief"):
+                node.visible = on["occupancy belief"]
             elif name.startswith("/perception"):
                 node.visible = on["point cloud"]
             elif name.startswith("/paths/planned"):
@@ -973,6 +1054,10 @@ class Session:
             elif name.startswith("/paths/executed"):
                 node.visible = on["executed path"]
         self.camera_node.visible = on["camera"]
+        if self._rgb is not None and (self.camera_node.image is not None) != on["camera image"]:
+            self.camera_node.image = self._rgb if on["camera image"] else None
+        for node in self._moving_nodes:
+            node.visible = on["moving paths"]
         self.workspace_node.visible = on["workspace"]
         for node in self._label_nodes.values():
             node.visible = on["object labels"]

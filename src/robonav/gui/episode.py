@@ -89,6 +89,9 @@ class EpisodeView:
     points_include_floor: bool = True
     cloud_note: str = ""
     wall_time_s: float | None = None
+    #: the occupancy belief after the latest perception: (kind "occupied" | "unknown", box as a
+    #: scene-file dict) for each box of the fused scene map (``perception.scene_map``)
+    belief: list[tuple[str, dict]] = field(default_factory=list)
 
 
 # ------------------------------------------------------------------------------ the agent's API
@@ -169,6 +172,15 @@ def envelopes(primitives, d_safe_m: float | None, sigma_by_id: dict | None = Non
     return out
 
 
+#: The kinds of planning obstacle the occupancy belief adds to the detections (``Primitive.kind``).
+BELIEF_KINDS = ("occupied", "unknown")
+
+
+def belief_boxes(primitives) -> list[tuple[str, dict]]:
+    """(kind, box dict) of the belief's occupied / unknown boxes among the planning obstacles."""
+    return [(p.kind, _obj_dict(p)) for p in (primitives or []) if getattr(p, "kind", "object") in BELIEF_KINDS]
+
+
 def _at_resolution(mask: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     """A per-pixel mask at the frame's resolution (nearest upsampling of a decimated one)."""
     if mask.shape == tuple(shape):
@@ -246,6 +258,7 @@ def state_layers(view: EpisodeView, st, decisions: list) -> EpisodeView:
     last_sigma = getattr(outcomes[-1], "sigma_m", None) if outcomes else None
     view.envelopes = envelopes(getattr(st, "primitives", None), plan_in.get("safety_margin_m"),
                                last_sigma if isinstance(last_sigma, dict) else None)
+    view.belief = belief_boxes(getattr(st, "primitives", None))
     view.planned_paths = []
     for o in outcomes:
         path = getattr(o, "path", None)
@@ -295,7 +308,50 @@ def _read_json(path: str):
 def load_record(path: str) -> dict:
     """A ``robonav-result/1`` file (``robonav run``'s ``result.json``), checked for what a replay
     needs: ``goal`` (3 numbers [m], base frame) and ``executed`` (``t`` (N,) [s], ``q`` (N, 7) [rad])."""
-    rec = _read_json(path)
+    return check_record(_read_json(path), path)
+
+
+def split_trial(path: str, trial: int | None) -> tuple[str, int | None]:
+    """``FILE#N`` -> (FILE, N) when no ``--trial`` is given (``#`` inside an existing file's name is kept)."""
+    if trial is None and "#" in path and not Path(path).exists():
+        head, _, tail = path.rpartition("#")
+        try:
+            return head, int(tail)
+        except ValueError:
+            raise InputError(f"--open {path}: the trial after '#' must be an integer, got {tail!r}") from None
+    return path, trial
+
+
+def load_trial(path: str, trial: int | None) -> dict:
+    """Record ``trial`` (0-based, in file order, unreadable lines skipped as ``robonav bench`` does)
+    of a bench ``results.jsonl``; checked as :func:`load_record` checks a result file."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"--open {path}: no such file")
+    if trial is None:
+        raise InputError(f"--open {path}: a bench results file holds many trials: give --trial N (or {path}#N)")
+    if p.stat().st_size > MAX_RECORD_BYTES:
+        raise InputError(f"--open {path}: {p.stat().st_size} bytes is larger than {MAX_RECORD_BYTES}")
+    from robonav.bench.runner import load_results
+
+    records = load_results(p)
+    if not 0 <= int(trial) < len(records):
+        valid = f"0..{len(records) - 1}" if records else "none: it holds no readable record"
+        raise InputError(f"--trial {trial}: {path} has {len(records)} trial record(s) (valid: {valid})")
+    return check_record(records[int(trial)], f"{path}#{trial}")
+
+
+def open_record(path: str, trial: int | None = None) -> dict:
+    """What ``robonav gui --open`` replays: a ``result.json``, or trial N of a ``results.jsonl``
+    (``--trial N`` or ``FILE#N``)."""
+    path, trial = split_trial(str(path), trial)
+    if trial is not None or path.endswith(".jsonl"):
+        return load_trial(path, trial)
+    return load_record(path)
+
+
+def check_record(rec, path: str) -> dict:
+    """``rec`` checked for a replay (see :func:`load_record`); errors name ``path`` and the field."""
     if not isinstance(rec, dict) or rec.get("format") != RESULT_FORMAT:
         got = rec.get("format") if isinstance(rec, dict) else type(rec).__name__
         raise InputError(f"--open {path}: format: expected {RESULT_FORMAT!r}, got {got!r}")
