@@ -256,15 +256,14 @@ def test_an_error_shows_in_the_page_and_the_server_keeps_serving(page, gui_serve
 
 
 def test_pick_the_goal_by_clicking_in_the_scene(page):
-    z_before = float(row_inputs(page, "Goal x y z [m]").nth(2).input_value())
     page.get_by_role("button", name="Pick goal in 3D").click()
     page.get_by_role("button", name="Click in the 3D view (cancel)").wait_for(timeout=10_000)
     canvas = page.locator("canvas[data-engine^='three.js']").first
     box = canvas.bounding_box()
     canvas.click(position={"x": box["width"] / 2, "y": box["height"] * 0.6})
-    page.locator("#robonav-status", has_text="Goal set to").wait_for(timeout=20_000)
+    page.locator("#robonav-status", has_text="Goal set 3 cm off").wait_for(timeout=20_000)
     x, y, z = (float(row_inputs(page, "Goal x y z [m]").nth(i).input_value()) for i in range(3))
-    assert z == pytest.approx(z_before, abs=1e-6)          # picking moves the goal in its plane
+    assert z >= 0.03 - 2e-4                                  # off the clicked surface (the floor at the least)
     assert -0.5 < x < 1.5 and -1.0 < y < 1.0, (x, y)         # where the view looks at the table
     assert row_inputs(page, "Scene goal").first.input_value() == "custom"
 

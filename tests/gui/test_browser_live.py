@@ -5,10 +5,13 @@ a finished result file."""
 
 from __future__ import annotations
 
+import io
 import json
+import re
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import test_browser as tb
 
@@ -157,6 +160,98 @@ def test_open_a_result_file_replays_it(chromium_path, tmp_path_factory, tmp_path
         pg.wait_for_timeout(int(span * 1000) + 1500)        # it plays to the end
         t = float(pg.locator("#robonav-time").get_attribute("data-t"))
         assert t == pytest.approx(duration, abs=1e-3)
+    finally:
+        ctx.close()
+        pw.stop()
+        _stop(gui)
+
+
+def _canvas_pixels(pg) -> np.ndarray:
+    from PIL import Image
+
+    png = pg.locator("canvas[data-engine^='three.js']").first.screenshot()
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
+
+
+def _changed(a: np.ndarray, b: np.ndarray) -> float:
+    """Fraction of pixels whose colour differs by more than 24 levels in some channel."""
+    return float(np.mean(np.max(np.abs(a - b), axis=2) > 24))
+
+
+def test_a_surface_picked_goal_its_check_and_the_layer_toggles(chromium_path, tmp_path_factory):
+    """Clicks put the goal 3 cm off the clicked surface (an object or the floor) along its normal;
+    the page then shows its reachability and its clearance to the nearest object; after a run, the
+    true objects, the occupancy belief and the envelopes each leave the view when unchecked and come
+    back when checked again."""
+    from robonav.gui import geometry as geo
+    from robonav.world.scenarios import generate_scenario
+
+    scene = generate_scenario("S4", 3)
+    objects = {o.id: geo.object_dims(o) + (o.position,) for o in scene.objects}
+    gui = _server("--scenario", "S4", "--seed", "3", "--agent", "rules", "--realtime", "4")
+    pw, ctx = _browser(chromium_path, tmp_path_factory)
+    try:
+        pg = _open(ctx, gui.url)
+        tb.close_notifications(pg)
+        canvas = pg.locator("canvas[data-engine^='three.js']").first
+        box = canvas.bounding_box()
+        targets = []
+        for fx, fy in ((0.5, 0.5), (0.46, 0.56), (0.54, 0.46), (0.5, 0.8), (0.42, 0.6), (0.58, 0.6)):
+            pg.get_by_role("button", name="Pick goal in 3D").click()
+            pg.locator("#robonav-status", has_text="Click a surface").wait_for(timeout=10_000)
+            canvas.click(position={"x": box["width"] * fx, "y": box["height"] * fy})
+            text = pg.locator("#robonav-status", has_text="Goal set").inner_text(timeout=20_000)
+            m = re.search(r"off (the floor|object (\S+)) at", text)
+            assert m, text
+            goal = np.array([float(tb.row_inputs(pg, "Goal x y z [m]").nth(i).input_value()) for i in range(3)])
+            if m.group(2) is None:
+                assert goal[2] == pytest.approx(geo.PICK_STANDOFF_M, abs=2e-4), text
+                targets.append("floor")
+            else:
+                shape, dims, yaw, pos = objects[m.group(2)]
+                d = geo.point_obstacle_distance(goal, shape, dims, pos, yaw)
+                assert d == pytest.approx(geo.PICK_STANDOFF_M, abs=1.5e-3), (text, d)
+                targets.append(m.group(2))
+            nearest = min(geo.point_obstacle_distance(goal, s, dm, p, y) for s, dm, y, p in objects.values())
+            check = pg.locator("#robonav-goalcheck[data-state='done']")
+            check.wait_for(timeout=60_000)
+            assert float(check.get_attribute("data-clearance")) == pytest.approx(nearest, abs=1e-3)
+            assert check.get_attribute("data-reachable") in ("0", "1")
+            assert "IK solution" in check.inner_text(), check.inner_text()
+        assert any(t != "floor" for t in targets), f"no click met an object: {targets}"
+        print(f"picked surfaces: {targets}")
+
+        # a run, then the layers
+        tb.set_text(pg, "Goal x y z [m]", tb.GOAL)
+        check = pg.locator("#robonav-goalcheck[data-state='done']", has_text="reachable: ")
+        check.wait_for(timeout=60_000)
+        assert check.get_attribute("data-reachable") == "1" and int(check.get_attribute("data-valid")) > 0
+        pg.get_by_role("button", name="Plan & execute").click()
+        pg.locator("#robonav-result", has_text="Result: SUCCESS").wait_for(timeout=300_000)
+        pg.wait_for_function(
+            "() => { const e = document.querySelector('#robonav-time');"
+            " return e && Math.abs(parseFloat(e.dataset.t) - parseFloat(e.dataset.duration)) < 1e-3; }", timeout=120_000)
+        tb.close_notifications(pg)
+        pg.get_by_text("Layers", exact=True).click()
+        note = pg.locator("#robonav-layers")
+        note.wait_for(timeout=10_000)
+        assert int(note.get_attribute("data-occupied")) + int(note.get_attribute("data-unknown")) > 0, note.inner_text()
+        pg.mouse.move(5, 5)
+        pg.wait_for_timeout(1000)
+        for layer in ("true objects", "occupancy belief", "inflated envelopes", "camera image", "moving paths"):
+            before = _canvas_pixels(pg)
+            cb = tb.row_inputs(pg, layer).first
+            cb.click()
+            pg.wait_for_timeout(1200)
+            off = _canvas_pixels(pg)
+            cb.click()
+            pg.wait_for_timeout(1200)
+            again = _canvas_pixels(pg)
+            print(f"layer {layer}: {100 * _changed(before, off):.2f} % of the view changed when off")
+            if layer in ("true objects", "occupancy belief", "inflated envelopes"):
+                assert _changed(before, off) > 0.002, layer
+            assert _changed(before, again) < 0.001, layer
+        assert not pg.page_errors, pg.page_errors
     finally:
         ctx.close()
         pw.stop()

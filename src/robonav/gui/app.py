@@ -416,6 +416,7 @@ class Session:
             self.layers = {name: gui.add_checkbox(name, True) for name in LAYERS}
             self.layers["object labels"] = gui.add_checkbox("object labels", False)
             self.cloud_note = gui.add_html("")
+            self.layers_note = gui.add_html("")
 
         self.btn_load.on_click(self._guard(lambda _: self._on_load()))
         self.btn_plan.on_click(self._guard(lambda _: self._on_plan()))
@@ -819,6 +820,7 @@ class Session:
         self.memory_html.content = panels.memory_html(None)
         self.clearance_note.content = '<div style="font-size:0.8em;color:#666">No run yet.</div>'
         self.cloud_note.content = ""
+        self.layers_note.content = ""
         self._clear_plot()
         # every episode starts from the scene's start (as robonav run does): show the robot there
         self._show_robot_q(self._start_q)
@@ -868,6 +870,12 @@ class Session:
             self._keep(sc.add_mesh_simple(f"/belief/{kind}{k}", v, f, color=COL_OCCUPIED if occupied else COL_UNKNOWN,
                                           opacity=0.45 if occupied else 0.22, flat_shading=True, side="double",
                                           cast_shadow=False, receive_shadow=False))
+        n_occ = sum(kind == "occupied" for kind, _ in view.belief)
+        self.layers_note.content = (f'<div id="robonav-layers" data-occupied="{n_occ}" '
+                                    f'data-unknown="{len(view.belief) - n_occ}" data-perceived="{len(view.perceived)}" '
+                                    f'style="font-size:0.75em;color:#666">Occupancy belief: {n_occ} occupied box(es) '
+                                    f'(red), {len(view.belief) - n_occ} unknown (grey); {len(view.perceived)} '
+                                    'perceived objects.</div>')
         if view.rgb is not None:
             self._rgb = np.asarray(view.rgb, dtype=np.uint8)
             if self.layers["camera image"].value:
