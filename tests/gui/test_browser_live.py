@@ -169,7 +169,8 @@ def test_open_a_result_file_replays_it(chromium_path, tmp_path_factory, tmp_path
 def _canvas_pixels(pg) -> np.ndarray:
     from PIL import Image
 
-    png = pg.locator("canvas[data-engine^='three.js']").first.screenshot()
+    box = pg.locator("canvas[data-engine^='three.js']").first.bounding_box()
+    png = pg.screenshot(clip=box)
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
 
 
@@ -232,7 +233,6 @@ def test_a_surface_picked_goal_its_check_and_the_layer_toggles(chromium_path, tm
             "() => { const e = document.querySelector('#robonav-time');"
             " return e && Math.abs(parseFloat(e.dataset.t) - parseFloat(e.dataset.duration)) < 1e-3; }", timeout=120_000)
         tb.close_notifications(pg)
-        pg.get_by_text("Layers", exact=True).click()
         note = pg.locator("#robonav-layers")
         note.wait_for(timeout=10_000)
         assert int(note.get_attribute("data-occupied")) + int(note.get_attribute("data-unknown")) > 0, note.inner_text()

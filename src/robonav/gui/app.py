@@ -412,7 +412,7 @@ class Session:
             self.speed_in = gui.add_dropdown("Speed", SPEEDS, initial_value="1x")
             self.loop_in = gui.add_checkbox("Loop", False)
             self.time_note = gui.add_html("")
-        with gui.add_folder("Layers", expand_by_default=False):
+        with gui.add_folder("Layers"):      # open: the operator toggles them while watching
             self.layers = {name: gui.add_checkbox(name, True) for name in LAYERS}
             self.layers["object labels"] = gui.add_checkbox("object labels", False)
             self.cloud_note = gui.add_html("")
