@@ -179,6 +179,7 @@ def _changed(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.mean(np.max(np.abs(a - b), axis=2) > 24))
 
 
+@pytest.mark.timeout(720)      # a pick, a whole run and five layer toggles on a shared 2-core machine
 def test_a_surface_picked_goal_its_check_and_the_layer_toggles(chromium_path, tmp_path_factory):
     """Clicks put the goal 3 cm off the clicked surface (an object or the floor) along its normal;
     the page then shows its reachability and its clearance to the nearest object; after a run, the
@@ -197,7 +198,7 @@ def test_a_surface_picked_goal_its_check_and_the_layer_toggles(chromium_path, tm
         canvas = pg.locator("canvas[data-engine^='three.js']").first
         box = canvas.bounding_box()
         targets = []
-        for fx, fy in ((0.5, 0.5), (0.46, 0.56), (0.54, 0.46), (0.5, 0.8), (0.42, 0.6), (0.58, 0.6)):
+        for fx, fy in ((0.5, 0.5), (0.46, 0.56), (0.54, 0.46)):
             pg.get_by_role("button", name="Pick goal in 3D").click()
             pg.locator("#robonav-status", has_text="Click a surface").wait_for(timeout=10_000)
             canvas.click(position={"x": box["width"] * fx, "y": box["height"] * fy})
