@@ -85,10 +85,11 @@ def test_a_streamed_run_shows_its_steps_and_cancel_stops_the_arm(chromium_path, 
         pg.get_by_role("button", name="Cancel").click()
         result.filter(has_text="Result:").wait_for(timeout=60_000)
         text = pg.locator("#robonav-result").inner_text()
-        body = pg.locator("body").inner_text()
         assert result.get_attribute("data-success") == "false"
         assert "cancelled" in text, text
-        assert "cancelled by the operator" in body and "braked along the path" in body
+        # the agent log and the decisions table may be drawn a page update after the result
+        pg.wait_for_function("() => document.body.innerText.includes('cancelled by the operator')"
+                             " && document.body.innerText.includes('braked along the path')", timeout=30_000)
         metrics = pg.locator("#robonav-metrics").inner_text()
         assert "collided\tno" in metrics.replace("  ", "\t") or "collided no" in " ".join(metrics.split()), metrics
         duration = float(pg.locator("#robonav-time").get_attribute("data-duration"))
