@@ -34,9 +34,14 @@ def test_observe_move_finds_the_box_hidden_under_the_arm_and_reaches_the_goal(ro
     assert rec["success"] and not rec["collided"] and rec["min_clearance_m"] > 0.02
     assert "observe" in tools and rec["observe_moves"] == tools.count("observe") <= 2
     envs = [d for d in rec["decisions"] if d["tool"] == "env"]
-    assert not envs[0]["output"]["objects"]  # hidden in the first view
-    assert any(abs(o["position"][0] - 0.45) < 0.06 and abs(o["position"][1]) < 0.12
-               for o in envs[-1]["output"]["objects"])  # seen after the viewpoint move(s)
+
+    def recovered(o):   # the box itself, not a glimpse of its edge past the arm
+        return abs(o["position"][0] - 0.45) < 0.04 and abs(o["position"][1]) < 0.04
+
+    # hidden in the first view: the mesh-fitted arm is thinner than the old capsules, and a
+    # sliver of the box's near edge shows past it (a small primitive 6 cm off), not the box
+    assert not any(recovered(o) for o in envs[0]["output"]["objects"]), envs[0]["output"]["objects"]
+    assert any(recovered(o) for o in envs[-1]["output"]["objects"])  # seen after the viewpoint move(s)
     assert envs[-1]["output"]["unknown_space"]["unknown_area_m2"] < envs[0]["output"]["unknown_space"]["unknown_area_m2"]
     first_plan = next(d for d in rec["decisions"] if d["tool"] == "plan")
     assert first_plan["output"]["failure"]["kind"] in ("goal_in_collision", "no_plan")
