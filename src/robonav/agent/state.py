@@ -155,6 +155,11 @@ class AgentState:
         """The arm moved to a viewpoint (and the scene was seen anew) after the latest plan."""
         return self.observed_at is not None and self.observed_at >= len(self.attempts)
 
+    @property
+    def waited_since_failure(self) -> bool:
+        """The arm held for a moving obstacle (and time passed) after the latest plan."""
+        return self.waited_at is not None and self.waited_at >= len(self.attempts) > 0
+
     def start_retried(self, floor_m: float) -> bool:
         """The latest two plans were refused ``start_in_collision``, the latest at the margin
         floor ``floor_m``: the re-perception in between did not free the start."""

@@ -15,7 +15,8 @@ model keeps its full-resolution metric noise per pixel, no averaging credit) and
    (the robot covered it, or a static primitive was found to move) the static-scene test decides;
 3. **clusters** the foreground (8-connected components of at least ``MIN_CLUSTER_PX`` pixels);
 4. **associates** clusters with tracks (nearest predicted measurement, gate ``GATE_M`` + 3 sigma);
-   a cluster next to a static perceived primitive makes that primitive a moving one (it leaves the
+   a cluster next to a static perceived object (never a box of the belief: unknown or occupied
+   space does not move) makes that primitive a moving one (it leaves the
    static scene, its background pixels are forgotten and the frame is segmented again, so the
    cluster is the whole visible object); a cluster next to nothing starts a new track, reported once
    it has been seen ``CONFIRM_HITS`` times, as one of the reserved ``SLOTS`` (vertical cylinders of
@@ -47,7 +48,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import ndimage
 
-from robonav.perception.cloud import organised_points
+from robonav.perception.cloud import organised_points, project
 from robonav.perception.decimate import decimated_intrinsics
 from robonav.perception.selffilter import self_filter
 from robonav.sensing.camera import CameraIntrinsics
@@ -80,10 +81,25 @@ VEL0_STD = 0.15
 LINK_POS_STD_M = 0.10
 #: a track not seen for this long whose prediction left the region of interest is dropped [s]
 DROP_AFTER_S = 0.5
+#: a track whose predicted volume the camera sees through (depth beyond its inside) in this many
+#: consecutive frames is dropped: the object is not where the filter says (lost, not hidden)
+ABSENT_FRAMES = 3
+#: a kept track is tied to a newly perceived object within this distance of its estimate [m]
+RELINK_M = 0.15
+#: ... or its 3-sigma radius plus how far it may have gone unseen, at most this [m]
+RELINK_MAX_M = 0.5
+#: ... and of a footprint radius and top height within this factor of the track's object
+SIZE_RATIO = 2.0
+#: ... judged on at least this many of its inside points visible (not robot, valid depth) ...
+ABSENT_MIN_POINTS = 5
+#: ... of which at least this share see through it
+ABSENT_SHARE = 0.8
 #: reserved primitives for objects perception never reported: (radius [m], height [m]) each
 SLOTS = ((0.15, 0.5), (0.15, 0.5), (0.35, 2.0), (0.35, 2.0))
 PARK_M = np.array([50.0, 50.0, 0.0])
 SLOT_PREFIX = "track:new"
+#: ids of objects a scene map kept from an earlier view (not measured in the latest one)
+KEPT_PREFIX = "k"
 
 
 def fit_translation(prim: Primitive, points: np.ndarray, xy0: np.ndarray, iters: int = 6,
@@ -127,6 +143,29 @@ def _Q(dt: float, accel_std: float) -> np.ndarray:
     return q * np.array([[a, 0, b, 0], [0, a, 0, b], [b, 0, c, 0], [0, b, 0, c]])
 
 
+def _footprint(p: Primitive) -> tuple[float, float]:
+    """(footprint radius, top height) [m] of a primitive standing at its support point."""
+    r = float(np.hypot(p.dims[0], p.dims[1])) / 2 if p.shape == "box" else float(p.dims[0])
+    return r, float(p.position[2]) + p.height
+
+
+def _take_size(tr: "Track", p: Primitive) -> None:
+    """The track keeps the largest size of the objects it moved (so a lost link keeps a true size)."""
+    r, top = _footprint(p)
+    tr.radius_m = max(tr.radius_m, r + 0.02)
+    tr.height_m = max(tr.height_m, top + 0.02)
+
+
+def _size_matches(tr: "Track", p: Primitive) -> bool:
+    """``p`` is within a factor ``SIZE_RATIO`` of the track's object in footprint radius and top
+    height (any size when the track has none yet)."""
+    if tr.radius_m <= 0.02 or tr.height_m <= 0.02:
+        return True
+    r, top = _footprint(p)
+    rr, tt = r / (tr.radius_m - 0.02 + 1e-9), top / (tr.height_m - 0.02 + 1e-9)
+    return 1 / SIZE_RATIO <= rr <= SIZE_RATIO and 1 / SIZE_RATIO <= tt <= SIZE_RATIO
+
+
 @dataclass(eq=False)
 class Track:
     """One tracked object. ``x`` (4,): position (x, y) [m] and velocity [m/s] on the floor plane at
@@ -144,12 +183,24 @@ class Track:
     slot: int | None = None
     radius_m: float = 0.0
     height_m: float = 0.0
+    #: consecutive frames that saw through the track's predicted volume
+    absent: int = 0
+    #: speed [m/s] the track had when it was held at rest (unseen): how far the object may have gone
+    lost_speed: float = 0.0
+
+    def relink_gate_m(self, t: float) -> float:
+        """How far [m] from the estimate a newly perceived object may be to be this track's: ``RELINK_M``,
+        its 3-sigma radius, or (held at rest, unseen) how far it could have gone since, at most ``RELINK_MAX_M``."""
+        gone = self.lost_speed * max(0.0, t - self.last_seen)
+        return min(RELINK_MAX_M, max(RELINK_M, 3.0 * float(np.sqrt(max(self.P[0, 0], self.P[1, 1]))) + gone))
 
     def predict(self, t: float, accel_std: float = ACCEL_STD) -> None:
         """Constant-velocity prediction to ``t`` [s]; a track unseen for ``MAX_COAST_S`` is held at
         rest where it was predicted, its uncertainty no longer growing (else it grows without bound)."""
         dt = t - self.t
         if dt > 0 and t - self.last_seen > MAX_COAST_S:
+            if self.x[2:].any():
+                self.lost_speed = float(np.hypot(self.x[2], self.x[3]))
             self.x[2:] = 0.0
             self.t = t
             return
@@ -196,6 +247,8 @@ class TrackerState:
     errors: list[dict] = field(default_factory=list)
     first_seen: dict[str, float] = field(default_factory=dict)
     slot_overflow: int = 0
+    #: tracks dropped as absent (seen through): time [s], track id
+    dropped: list[dict] = field(default_factory=list)
 
 
 _RENDERERS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
@@ -238,9 +291,12 @@ class PerceptionTracker:
                            track_std_m=0.0) for sid, dims in zip(self.slot_ids, SLOTS)]
         self.base.update({s.id: s for s in slots})
         self.order = [p.id for p in primitives] + self.slot_ids
+        #: ids of this call's primitives whose track was lost and whose perceived place is seen empty
+        self.lost: set[str] = set()
         self._relink(primitives)
-        if self.state.background is None:
-            self._process(initial=True)
+        # a frame now: the first (the background), or one that brings the kept tracks up to date
+        # before this call plans (a refusal runs no motion, so no update, otherwise)
+        self._process(initial=self.state.background is None)
         self.primitives = self._output()
 
     # ------------------------------------------------------------------ interface
@@ -255,8 +311,9 @@ class PerceptionTracker:
 
     @property
     def links(self) -> dict[str, int]:
-        """Ids of the primitives the tracker moves (linked perceived ones and the slots) -> track id (0: parked)."""
-        out = {sid: 0 for sid in self.slot_ids}
+        """Ids of the primitives the tracker moves (linked perceived ones, the slots, the lost ones) -> track id
+        (0: parked)."""
+        out = {sid: 0 for sid in [*self.slot_ids, *self.lost]}
         for tr in self.state.tracks:
             if tr.link is not None:
                 out[tr.link] = tr.tid
@@ -283,27 +340,46 @@ class PerceptionTracker:
         i, j = self._since
         return {"kind": self.kind, "frames": len(st.processing_s) - i, "tracks": len(st.tracks),
                 "processing_ms": [round(1e3 * v, 2) for v in st.processing_s[i:]],
-                "errors": list(st.errors[j:]), "first_seen_s": dict(st.first_seen), "slot_overflow": st.slot_overflow}
+                "errors": list(st.errors[j:]), "first_seen_s": dict(st.first_seen), "slot_overflow": st.slot_overflow,
+                "dropped_absent": len(st.dropped)}
 
     # ------------------------------------------------------------------ internals
     def _relink(self, primitives: list[Primitive]) -> None:
-        """Tie the kept tracks to this call's perceived primitives (nearest centroid within 0.15 m)."""
-        taken: set[str] = set()
-        for tr in self.state.tracks:
+        """Tie the kept tracks to this call's perceived objects: nearest pairs first, each within the
+        track's gate (:meth:`Track.relink_gate_m`) of its estimate, and of a
+        size like the track's object (:func:`_size_matches`: a fragment or a bigger object is
+        another object). One measured in this call's view updates the track."""
+        tracks = self.state.tracks
+        for tr in tracks:
             tr.link = None
+        pairs = []
+        for tr in tracks:
             est = self._estimate_xy(tr)
-            best, best_d = None, 0.15
+            gate = tr.relink_gate_m(float(self.world.t_exec))
             for p in primitives:
+                if p.kind != "object" or not _size_matches(tr, p):   # a belief box is no object to move
+                    continue
                 d = float(np.linalg.norm(p.centroid[:2] - est))
-                if p.id not in taken and d < best_d:
-                    best, best_d = p, d
-            if best is not None:
-                taken.add(best.id)
-                tr.link, tr.slot = best.id, None
+                if d < gate:
+                    pairs.append((d, tr.tid, tr, p))
+        taken: set[str] = set()
+        done: set[int] = set()
+        for _, tid, tr, p in sorted(pairs, key=lambda x: (x[0], x[1])):
+            if tid in done or p.id in taken:
+                continue
+            done.add(tid)
+            taken.add(p.id)
+            tr.link, tr.slot = p.id, None
+            _take_size(tr, p)
+            if p.points > 0 and not p.id.startswith(KEPT_PREFIX):
+                # measured in this call's view: a measurement of the track (the arm may have hidden
+                # it from the tracker's frames; the fresh fit ends the coasting)
+                tr.predict(float(self.world.t_exec))
+                tr.update(np.asarray(p.position, dtype=float)[:2], meas_std=max(MEAS_STD_M, p.uncertainty_m))
         self._assign_slots()
 
     def _static(self) -> list[Primitive]:
-        moving = {tr.link for tr in self.state.tracks if tr.link is not None}
+        moving = {tr.link for tr in self.state.tracks if tr.link is not None} | self.lost
         return [p for pid, p in self.base.items() if pid not in moving and not pid.startswith(SLOT_PREFIX)]
 
     def _foreground(self, pts: np.ndarray, depth: np.ndarray, valid: np.ndarray, static: list[Primitive]):
@@ -366,6 +442,7 @@ class PerceptionTracker:
             else:
                 tr.update(P[:, :2].mean(axis=0))
                 self._fit_slot(tr, P)
+        self._drop_absent(set(assigned), depth, depth > 0, t)
         for c in free:
             if len(c) >= 2 * MIN_CLUSTER_PX:
                 z = c[:, :2].mean(axis=0)
@@ -384,6 +461,62 @@ class PerceptionTracker:
         bg[up] = depth[up]
         st.processing_s.append(time.process_time() - t0)
         self._score(t)
+
+    def _volume(self, tr: Track) -> Primitive:
+        """The track's object at its filtered position now (a slot track: its fitted cylinder)."""
+        if tr.link is not None:
+            base = self.base[tr.link]
+            return replace(base, position=np.array([tr.x[0], tr.x[1], float(base.position[2])]))
+        xy = self._estimate_xy(tr)
+        return Primitive(id="track", label="tracked object", shape="cylinder", position=np.array([xy[0], xy[1], 0.0]),
+                         dims=(max(tr.radius_m - 0.02, 0.02), max(tr.height_m - 0.02, 0.02)))
+
+    def _seen_through(self, prim: Primitive, depth: np.ndarray, valid: np.ndarray) -> bool:
+        """The camera sees beyond ``ABSENT_SHARE`` of ``prim``'s inside points (27 points well inside
+        it; at least ``ABSENT_MIN_POINTS`` of them with a depth): nothing is there. ``valid``: pixels
+        with a depth, the robot's included (a ray that passed the point and hit the arm behind it saw
+        through; the arm in front of it hides it: not beyond)."""
+        c = prim.centroid
+        if prim.shape == "box":
+            e = np.array([0.3 * min(prim.dims[0], prim.dims[1])] * 2 + [0.3 * prim.dims[2]])
+        elif prim.shape == "cylinder":
+            e = np.array([0.35 * prim.dims[0]] * 2 + [0.3 * prim.dims[1]])
+        else:
+            e = np.full(3, 0.35 * prim.dims[0])
+        g = np.array([(a, b, d) for a in (-1, 0, 1) for b in (-1, 0, 1) for d in (-1, 0, 1)], dtype=float)
+        u, v, z = project(c + g * e, self.intr, self._T)
+        h, w = depth.shape
+        ok = (z > 0.05) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
+        ui, vi, z = u[ok].astype(int), v[ok].astype(int), z[ok]
+        seen = valid[vi, ui]
+        if int(seen.sum()) < ABSENT_MIN_POINTS:
+            return False
+        zm = depth[vi, ui][seen]
+        beyond = zm > z[seen] + np.maximum(BG_MIN_M, 3.0 * self.sigma(z[seen]))
+        return float(beyond.mean()) >= ABSENT_SHARE
+
+    def _drop_absent(self, assigned: set, depth: np.ndarray, valid: np.ndarray, t: float) -> None:
+        """Count, for each confirmed track no cluster measured now, the frames that saw through its
+        volume; drop it after ``ABSENT_FRAMES``. A dropped linked track's object leaves planning
+        (parked) only if its place in this call's perception is seen empty too; else it is back
+        where it was perceived (static)."""
+        st = self.state
+        keep = []
+        for tr in st.tracks:
+            if tr in assigned or tr.hits < CONFIRM_HITS:
+                tr.absent = 0
+            elif self._seen_through(self._volume(tr), depth, valid):
+                tr.absent += 1
+            else:
+                tr.absent = 0
+            # a track already held at rest (unseen for MAX_COAST_S) goes at the first such frame
+            if tr.absent < (1 if t - tr.last_seen > MAX_COAST_S else ABSENT_FRAMES):
+                keep.append(tr)
+                continue
+            st.dropped.append({"t": round(t, 3), "track": tr.tid})
+            if tr.link is not None and self._seen_through(self.base[tr.link], depth, valid):
+                self.lost.add(tr.link)
+        st.tracks = keep
 
     def _associate(self, clusters: list[np.ndarray]):
         tracks = self.state.tracks
@@ -409,6 +542,8 @@ class PerceptionTracker:
         for c in free:
             best, best_d = None, LINK_DIST_M
             for p in self._static():
+                if p.kind != "object":      # unknown / occupied space does not move: the cluster is a new object
+                    continue
                 d = float(np.min(p.signed_distance(c)))
                 if d < best_d:
                     best, best_d = p, d
@@ -426,6 +561,7 @@ class PerceptionTracker:
             tr = Track(st.next_id, np.array([z[0], z[1], 0.0, 0.0]),
                        np.diag([LINK_POS_STD_M ** 2] * 2 + [VEL0_STD ** 2] * 2), t, hits=CONFIRM_HITS, last_seen=t,
                        link=best.id)
+            _take_size(tr, best)
             st.next_id += 1
             st.tracks.append(tr)
             linked = True
@@ -484,7 +620,7 @@ class PerceptionTracker:
     def _output(self) -> list[Primitive]:
         H = self.horizon_s
         by_id = dict(self.base)
-        for sid in self.slot_ids:
+        for sid in [*self.slot_ids, *self.lost]:
             by_id[sid] = replace(by_id[sid], position=PARK_M.copy(), velocity=np.zeros(3), track_std_m=0.0)
         for tr in self.state.tracks:
             tr.predict(float(self.world.t_exec))

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Sequence
 
@@ -50,6 +51,20 @@ from robonav.world.scene import GoalPose
 ESCAPE_SETTLE_S = 0.05
 #: a track faster than this counts as a moving obstacle [m/s]
 MOVING_SPEED_MPS = 0.02
+#: where a moving obstacle is put while the path is planned around the static scene alone [m]
+SET_ASIDE_M = np.array([50.0, 50.0, 0.0])
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """What the planning stages of one call produced: an escape out of an inflation zone (or None),
+    the path, its timed trajectory and certificate, and a hold before it (or None)."""
+
+    escape: object
+    res: object
+    traj: object
+    cert: object
+    wait: object
 
 
 def refusal_outcome(world, failure: Failure, request: PlanRequest, *, planning_time_s: float, timings: dict,
@@ -197,25 +212,25 @@ class TPEM:
         self._stopped_q = world.q.copy() if self._stopped_q is not None else None
         return out
 
-    def _plan_and_execute(self, scene, tracker, q0, pos, quat, req: PlanRequest, notes, timings, t_start, was_stopped,
-                          stats) -> TPEMOutcome:
+    def _plan(self, scene, tracker, q0, pos, quat, req: PlanRequest, timings, was_stopped, stats) -> _Plan:
+        """Start, goal, path, timing and certification on ``scene`` as it stands (raises Refused)."""
         world = self.world
         ts = time.perf_counter()
         try:
             escape = start_state(scene, q0, req.seed, was_stopped=was_stopped)
         finally:
-            timings["start"] = time.perf_counter() - ts
+            timings["start"] = timings.get("start", 0.0) + time.perf_counter() - ts
         q_plan = escape.q_end if escape is not None else q0
 
         ts = time.perf_counter()
         try:
             goals = goal_configs(self.kin, scene, pos, quat, q_plan, req.seed)
         finally:
-            timings["ik"] = time.perf_counter() - ts
+            timings["ik"] = timings.get("ik", 0.0) + time.perf_counter() - ts
 
         res = plan_path(q_plan, goals.valid, scene, planner=req.planner, time_budget_s=req.time_budget_s, seed=req.seed,
                         seed_path=req.seed_path, max_checks=req.max_checks)
-        timings["plan"] = res.planning_time_s
+        timings["plan"] = timings.get("plan", 0.0) + res.planning_time_s
         stats.update(plan_stats(res))
 
         ts = time.perf_counter()
@@ -223,12 +238,12 @@ class TPEM:
         try:
             traj = retime(res.path, self.robot, req.velocity_scale, dt, scene, stats=stats)
         finally:
-            timings["timing"] = time.perf_counter() - ts
+            timings["timing"] = timings.get("timing", 0.0) + time.perf_counter() - ts
         ts = time.perf_counter()
         try:
             cert = certify(scene, traj, tracker, world.t_exec, stats=stats)
         finally:
-            timings["validate_trajectory"] = time.perf_counter() - ts
+            timings["validate_trajectory"] = timings.get("validate_trajectory", 0.0) + time.perf_counter() - ts
         stats["trajectory_states_checked"] = cert.n_states
         stats["predicted_conflict"] = not cert.prediction_ok
         wait = None
@@ -237,8 +252,46 @@ class TPEM:
             # still meanwhile and starting later are both certified under the prediction
             ts = time.perf_counter()
             wait = wait_for_passage(scene, tracker, traj, q0, world.t_exec, self.limits)
-            timings["wait_search"] = time.perf_counter() - ts
+            timings["wait_search"] = timings.get("wait_search", 0.0) + time.perf_counter() - ts
             stats["wait_s"] = None if wait is None else wait.duration_s
+        return _Plan(escape, res, traj, cert, wait)
+
+    def _scheduled(self, scene, tracker, q0, pos, quat, req: PlanRequest, timings, was_stopped, stats) -> _Plan | None:
+        """The path planned around the static scene alone (the moving obstacles set aside), kept
+        only if its timed trajectory -- after a hold, if needed -- is certified under the movers'
+        predicted motion: a goal or a way that a mover only crosses is judged by what will be there
+        when the arm gets there. None when there is no mover or no such plan."""
+        idx = {o.id: i for i, o in enumerate(scene.obstacles)}
+        movers = {idx[p.id]: np.asarray(p.position, dtype=float) for p in tracker.tracked()
+                  if p.id in idx and p.speed > MOVING_SPEED_MPS}
+        if not movers:
+            return None
+        own: dict = {}
+        scene.set_obstacle_positions({i: SET_ASIDE_M for i in movers})
+        try:
+            # start, goal and path against the static scene; certification moves the movers back
+            # to their predicted positions (and leaves them where they are now)
+            plan = self._plan(scene, tracker, q0, pos, quat, req, timings, was_stopped, own)
+        except Refused as r:
+            stats["scheduled"] = {"ok": False, "refused": r.failure.kind.value}
+            return None
+        finally:
+            scene.set_obstacle_positions(movers)
+        if not (plan.cert.prediction_ok or plan.wait is not None):
+            stats["scheduled"] = {"ok": False, "refused": "predicted_conflict"}
+            return None
+        stats.update(own)
+        stats["scheduled"] = {"ok": True, "movers": len(movers)}
+        return plan
+
+    def _plan_and_execute(self, scene, tracker, q0, pos, quat, req: PlanRequest, notes, timings, t_start, was_stopped,
+                          stats) -> TPEMOutcome:
+        world = self.world
+        plan = self._scheduled(scene, tracker, q0, pos, quat, req, timings, was_stopped, stats)
+        if plan is None:
+            plan = self._plan(scene, tracker, q0, pos, quat, req, timings, was_stopped, stats)
+        escape, res, traj, wait = plan.escape, plan.res, plan.traj, plan.wait
+        dt = float(world.model.opt.timestep)
         planning_time = time.perf_counter() - t_start
 
         # --- execute (escape first, if the start was inside an inflation zone)

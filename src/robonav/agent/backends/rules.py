@@ -139,6 +139,8 @@ class RulesBackend:
             return True
         if (ctx.observe_useful and ctx.observe_left > 0) or getattr(state, "observed_since_failure", False):
             return False  # a new view may free the goal (observe next, or just made)
+        if getattr(state, "waited_since_failure", False):
+            return False  # a moving obstacle had time to pass: the scene is new
         if last.kind == "start_in_collision":
             return state.start_retried(ctx.margin_floor_m)
         return last.kind == "goal_in_collision" and last.safety_margin_m <= ctx.margin_floor_m + 1e-9
@@ -197,13 +199,13 @@ class RulesBackend:
             if kind == "unreachable_goal":
                 return None
             if kind in ("goal_in_collision", "start_in_collision"):
-                observed = getattr(state, "observed_since_failure", False)
+                observed = getattr(state, "observed_since_failure", False) or getattr(state, "waited_since_failure", False)
                 retry = kind == "start_in_collision" and not state.start_retried(floor)
                 if last.safety_margin_m <= floor + 1e-9 and not observed and not retry:
                     return None
                 planner, velocity, margin = last.planner, last.velocity_scale, floor
                 reasons.append(f"{kind}: margin down to the floor {floor:g} m"
-                               + (" (after an observe move: the scene is new)" if observed else ""))
+                               + (" (after an observe move or a wait: the scene is new)" if observed else ""))
             elif kind == "no_plan":
                 planner = self._next(order, last.planner)
                 velocity = last.velocity_scale
