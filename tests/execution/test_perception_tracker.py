@@ -10,6 +10,8 @@ from planning_helpers import robot
 from tpem_helpers import fresh, independent_min_clearance, intruder_scene, make_scene, request, truth_prims
 
 from robonav.execution import PerceptionTracker
+from robonav.execution.perception_tracker import CONFIRM_HITS, Track
+from robonav.world.primitives import Primitive
 from robonav.world.scene import BoxObject, Motion
 
 RATE_HZ = 10.0
@@ -92,3 +94,44 @@ def test_crossing_intruder_under_the_perception_tracker_makes_no_contact():
             assert o.min_true_clearance_m > 0.0
             assert independent_min_clearance(sc, o.executed_t, o.executed_q, every=25) > 0.0
     assert any(o.status == "reached" for o in outcomes[1::2]), "the holds ran to their end"
+
+
+def test_a_belief_box_beside_a_mover_never_moves():
+    # unknown space just beside the mover's path, the mover itself not perceived (it came later):
+    # its cluster touches the box, yet space does not move (such a box was once linked like a
+    # perceived object, and the mover dragged its inflation along)
+    sc = _mover_scene()
+    world, _ = fresh(sc)
+    unknown = Primitive(id="u0", label="unknown space", shape="box", position=np.array([0.58, -0.45, 0.0]),
+                        dims=(0.06, 0.10, 0.12), kind="unknown")
+    seen = [p for p in truth_prims(sc, world) if p.id != "mover"]
+    tracker = PerceptionTracker(world, seen + [unknown], rate_hz=RATE_HZ, seed=3)
+    q = robot().home
+    every = int(round(1.0 / (RATE_HZ * world.model.opt.timestep)))
+    for k in range(1, int(round(2.5 / world.model.opt.timestep)) + 1):
+        world.step(q, np.zeros(7))
+        if k % every == 0:
+            tracker.update()
+            assert "u0" not in tracker.links
+            u = next(p for p in tracker.primitives if p.id == "u0")
+            assert np.allclose(u.position, unknown.position) and not np.any(u.velocity)
+    assert any(tid for sid, tid in tracker.links.items() if sid in tracker.slot_ids), "the mover is tracked as a new object"
+
+
+def test_a_track_seen_through_is_dropped_and_a_tracked_mover_is_not(mover_run):
+    world, tracker, _ = mover_run
+    st = tracker.state
+    n_real = len(st.tracks)
+    assert n_real >= 1
+    # a track held at rest (unseen for longer than it may coast) on empty floor in full view
+    t = float(world.t_exec)
+    ghost = Track(st.next_id, np.array([0.45, 0.10, 0.0, 0.0]), np.diag([0.05 ** 2] * 2 + [0.1 ** 2] * 2), t,
+                  hits=CONFIRM_HITS, last_seen=t - 2.0, radius_m=0.08, height_m=0.14)
+    st.next_id += 1
+    st.tracks.append(ghost)
+    for _ in range(int(round(0.1 / world.model.opt.timestep))):
+        world.step(robot().home, np.zeros(7))
+    tracker.update()
+    assert ghost not in st.tracks, "the camera sees the floor through the ghost track's volume"
+    assert any(tr.link == "mover" for tr in st.tracks), "the mover's own track is kept"
+    assert st.dropped and st.dropped[-1]["track"] == ghost.tid

@@ -33,3 +33,27 @@ def test_the_arm_waits_for_a_crossing_obstacle_instead_of_stopping():
     n_wait = int(round(out.plan["wait_s"] / world.model.opt.timestep))
     assert np.max(np.abs(out.executed_q[:n_wait] - out.executed_q[0])) < 1e-3
     assert independent_min_clearance(sc, out.executed_t, out.executed_q) > 0.0
+
+
+def test_a_goal_a_mover_only_passes_through_is_judged_by_when_the_arm_gets_there():
+    # a box moving away in +x stands over the goal when TPEM plans: against the scene as it is now
+    # every IK solution of the goal is inside its inflation; planned around the static scene and
+    # scheduled under the box's predicted motion, the arm goes (after a hold if needed), no contact
+    goal = (0.55, -0.30, 0.15)
+    box = BoxObject(id="leaver", label="cart", shape="box", position=(0.55, -0.30, 0.0), size=(0.10, 0.10, 0.30),
+                    motion=Motion(velocity=(0.25, 0.0, 0.0), start_s=0.0, stop_s=4.0))
+    sc = make_scene("leaving", [box], [goal])
+    world, tpem = fresh(sc, tracker="oracle")
+    prims = truth_prims(sc, world)
+    now = tpem.plan_and_execute(prims, sc.goal(0), request("RRTConnect", 0.5, 0.02, seed=0))
+    assert now.plan["scheduled"]["ok"] is True, now.plan.get("scheduled")
+    assert now.status == "reached", (now.status, now.failure, now.stop_detail)
+    assert not now.collided and now.min_true_clearance_m > 0.0
+    assert independent_min_clearance(sc, now.executed_t, now.executed_q) > 0.0
+    # the same box standing still there: the goal is refused, nothing is executed
+    still = make_scene("standing", [BoxObject(id="leaver", label="cart", shape="box", position=(0.55, -0.30, 0.0),
+                                              size=(0.10, 0.10, 0.30))], [goal])
+    world2, tpem2 = fresh(still, tracker="oracle")
+    out = tpem2.plan_and_execute(truth_prims(still, world2), still.goal(0), request("RRTConnect", 0.5, 0.02, seed=0))
+    assert out.status == "refused" and out.failure.kind.value == "goal_in_collision"
+    assert len(out.executed_q) == 0
