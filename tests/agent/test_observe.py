@@ -130,3 +130,19 @@ def test_viewpoints_on_the_side_away_from_the_goal_and_clear_of_objects():
     assert all(np.linalg.norm(v - first) > VIEWPOINT_KEEPOUT_M for v in rest)
     rest = viewpoints([], (0.5, 0.4, 0.1), tcp_xyz=first)
     assert all(np.linalg.norm(v - first) > 1e-6 for v in rest)
+
+
+def test_rules_after_a_wait_for_a_mover_retry_at_the_floor_instead_of_aborting():
+    # goal_in_collision at the floor, nothing hidden near: refuse -- unless a moving obstacle has
+    # since had time to pass (a wait): then the scene is new and one more plan at the floor is tried
+    st = refused_state(margin=FLOOR, fresh=False)
+    assert rules.propose(st, ctx(st, useful=False, left=0))["action"] == "abort"
+    st.waits, st.waited_at = 1, len(st.attempts)
+    assert st.waited_since_failure
+    p = rules.propose(st, ctx(st, useful=False, left=0))
+    assert p["action"] == "env"
+    st.scene_fresh = True
+    c = ctx(st, useful=False, left=0)
+    p = rules.propose(st, c)
+    d = check_decision(p, c)
+    assert d.action == "plan" and d.safety_margin_m == FLOOR and d.params() not in c.failed_params
