@@ -98,3 +98,33 @@ def test_validation_report_fields(wall):
     assert ok.ok and ok.n_states >= 1 and ok.failed_index is None
     bad = validate_path(ps, [qa, qb])
     assert not bad.ok and bad.failed_index == 0 and bad.reason in ("wall", "uncertified")
+
+
+def test_a_fast_mover_far_away_does_not_block_a_close_pass_by_a_static_object(wall):
+    """The timed check adds a mover's travel only to its own pairs: a trajectory that grazes the
+    wall's inflation is certified with a fast mover far away with the same work as without it (the
+    wall's pairs used to be charged the mover's travel too: twice the states at 0.8 m/s, and a
+    close pass "uncertified"), and a mover predicted to drive into the arm's way still fails it."""
+    from robonav.planning.timing import time_parameterize
+    from robonav.planning.validation import ObstaclePrediction
+    from robonav.world.primitives import Primitive
+
+    prims, _, qa, qb = wall
+    mover = Primitive(id="cart", label="cart", shape="cylinder", position=np.array([-0.9, -0.9, 0.0]), dims=(0.1, 0.4),
+                      velocity=np.array([-0.8, 0.0, 0.0]))
+    ps = build_planning_scene(prims + [mover], robot(), SafetyMargins(0.02))
+    res = plan(qa, [qb], ps, time_budget=5.0, seed=1, planner="RRTConnect")
+    assert res.ok, res.message
+    traj = time_parameterize(res.path, robot(), 0.5, dt_s=0.002, scene=ps)
+    static = check_samples(ps, traj.q, traj.t)
+    assert static.ok
+    i = ps.obstacles.index(next(o for o in ps.obstacles if o.primitive.id == "cart"))
+    away = ObstaclePrediction(t0_s=0.0, positions0={i: np.array([-0.9, -0.9, 0.0])}, velocities={i: np.array([-0.8, 0.0, 0.0])})
+    rep = check_samples(ps, traj.q, traj.t, away)
+    assert rep.ok, rep.reason
+    assert rep.n_states <= 1.05 * static.n_states, (rep.n_states, static.n_states)
+    # the same mover predicted to cross the wall's top where the arm passes: rejected
+    tcp_mid = ps.tcp_position(traj.q[len(traj.q) // 2])
+    start = np.array([tcp_mid[0], tcp_mid[1] - 0.4 - traj.duration_s * 0.2, 0.0])
+    into = ObstaclePrediction(t0_s=0.0, positions0={i: start}, velocities={i: np.array([0.0, 0.4, 0.0])})
+    assert not check_samples(ps, traj.q, traj.t, into).ok

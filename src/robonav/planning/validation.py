@@ -473,8 +473,10 @@ def check_samples(scene: PlanningScene, Q: np.ndarray, t: np.ndarray | None = No
     """Validate consecutive samples ``Q`` (N, 7) [rad] (linearly interpolated) with CA.
 
     With ``prediction`` (and sample times ``t`` [s]), obstacles are moved to their predicted
-    positions at each checked sample and their speed is added to the travel bound, so the check
-    covers the continuous motion of both the robot and the obstacles. ``start``: first sample.
+    positions at each checked sample and, for the pairs with a predicted obstacle, the fastest
+    one's travel is added to the robot's travel bound, so the check covers the continuous motion
+    of both the robot and the obstacles (a static obstacle's pairs close by the robot's travel
+    alone). ``start``: first sample.
     """
     Q = np.asarray(Q, dtype=float)
     N = len(Q)
@@ -495,12 +497,17 @@ def check_samples(scene: PlanningScene, Q: np.ndarray, t: np.ndarray | None = No
         return tally.report(ms >= 0.0, scene, start, Qs[0])
     absd = np.abs(np.diff(Qs, axis=0))                      # (M, 7)
     R = absd @ scene.levers.W.T                              # (M, 64) travel bound per segment
+    # a pair with a static obstacle (or the floor, or the robot itself) closes by the robot's travel
+    # alone; a pair with a predicted mover by that plus the fastest mover's travel
+    C = np.vstack([np.zeros((1, 64)), np.cumsum(R, axis=0)]).T.copy()   # (64, M+1)
+    movers: set = set()
     if moving:
         vmax = prediction.max_speed
         extra = vmax * np.diff(np.asarray(t[start:], dtype=float))
         R = R + extra[:, None]
-    C = np.vstack([np.zeros((1, 64)), np.cumsum(R, axis=0)]).T.copy()   # (64, M+1)
-    Cmax = np.concatenate([[0.0], np.cumsum(R.max(axis=1))])
+        movers = set(prediction.positions0)
+    Cm = np.vstack([np.zeros((1, 64)), np.cumsum(R, axis=0)]).T.copy() if movers else C
+    Cmax = np.concatenate([[0.0], np.cumsum(R.max(axis=1))])   # unreported pairs: any obstacle
     k = 0
     last = len(Qs) - 1
     try:
@@ -513,8 +520,8 @@ def check_samples(scene: PlanningScene, Q: np.ndarray, t: np.ndarray | None = No
                 return tally.report(False, scene, start + k, Qs[k])
             kk = int(np.searchsorted(Cmax, Cmax[k] + la, side="right")) - 1
             if r is not None:
-                for s, c in zip(r[0], r[1]):
-                    row = C[c]
+                for s, c, o in zip(r[0], r[1], r[2]):
+                    row = Cm[c] if o in movers else C[c]
                     if row[last] - row[k] <= s:
                         continue
                     kc = int(np.searchsorted(row, row[k] + s, side="right")) - 1
