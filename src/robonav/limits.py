@@ -67,6 +67,10 @@ class Limits:
         min_stop_threshold_m: the lowest stop threshold a request may set [m] (half the floor
             inside the inflation zone: the arm still keeps half the floor from the object).
         max_wait_s: the longest hold for a predicted moving-obstacle crossing [s].
+        conflict_horizon_s: during execution, a moving obstacle's predicted conflict with the
+            remaining trajectory stops the arm only when the arm would reach it within this much
+            time [s]; one farther ahead is re-judged at the next tracker update (at least the
+            update period plus the worst braking time, 0.1 + 0.9 s, doubled).
     """
 
     margin_floor_m: float = 0.02
@@ -79,6 +83,7 @@ class Limits:
     max_uncertainty_term_m: float = 0.05
     stop_threshold_m: float = -0.005
     max_wait_s: float = 5.0
+    conflict_horizon_s: float = 2.0
 
     def __post_init__(self):
         own = type(self).__name__

@@ -14,8 +14,14 @@ Monitoring, with the *believed* obstacles (the planning scene, moving ones updat
   :class:`robonav.execution.perception_tracker.PerceptionTracker` by default, the simulator's truth
   with ``OracleObstacleTracker``): the moving obstacles move to their new estimates (sigma_i
   follows their speed and uncertainty) and the remaining trajectory is re-validated with the
-  obstacles predicted along their velocity; stop if it became invalid. The tracker keeps running
-  while the arm brakes and settles (estimates only, no decision).
+  obstacles predicted along their velocity; stop if it became invalid. With ``conflict_horizon_s``
+  set (TPEM passes ``Limits.conflict_horizon_s``, 2 s), only a predicted conflict the arm would
+  reach within that much time of now stops it: one farther ahead is re-judged at the next updates
+  (10 per second), when the estimate is better (a new track's velocity is unknown at first), and
+  stops the arm once it comes within the horizon -- longer than the update period plus the worst
+  braking time (0.9 s), so the arm is at rest before it gets there. The deferrals are counted
+  (``n_deferred_conflicts``). None (the default): any conflict on the remaining path stops. The
+  tracker keeps running while the arm brakes and settles (estimates only, no decision).
 
 A stop decelerates *along the planned path* (the same certified geometry) as hard as the full
 Gen3 acceleration limits allow, then holds. Truth is recorded separately: contacts with the real
@@ -55,6 +61,8 @@ class ExecutionResult:
         min_true_clearance_m: exact smallest robot-to-real-object distance (capped at 0.10 m).
         min_believed_clearance_m: smallest phi (to the inflated believed obstacles) at the monitor.
         n_monitor_checks, n_obstacle_updates: how often each ran.
+        n_deferred_conflicts: obstacle updates that predicted a conflict beyond
+            ``conflict_horizon_s`` and so did not stop the arm (re-judged at the next update).
     """
 
     t: np.ndarray
@@ -70,6 +78,7 @@ class ExecutionResult:
     min_believed_clearance_m: float = float("inf")
     n_monitor_checks: int = 0
     n_obstacle_updates: int = 0
+    n_deferred_conflicts: int = 0
     stop_index: int | None = None
     braking_s: float = 0.0
     phi_t: list = field(default_factory=list)      # monitor times [s] ...
@@ -138,19 +147,22 @@ class _NoPhantomContacts:
 def execute(world, traj: TimedTrajectory, scene: PlanningScene, tracker=None,
             stop_threshold_m: float = DEFAULT_LIMITS.stop_threshold_m, monitor_period_steps: int = 5,
             position_gain: float = POSITION_GAIN, a_stop: np.ndarray | None = None,
-            settle_s: float = SETTLE_S, revalidate: bool = True, control: RunControl | None = None) -> ExecutionResult:
+            settle_s: float = SETTLE_S, revalidate: bool = True, control: RunControl | None = None,
+            conflict_horizon_s: float | None = None) -> ExecutionResult:
     """Execute ``traj`` (sampled at the world's timestep) in ``world``; see module doc. ``tracker``: a
     ``PerceptionTracker`` / ``OracleObstacleTracker`` (``robonav.execution.tracking.make_tracker``) or None;
     ``revalidate=False``: obstacle updates do not re-check the remaining motion (a hold: a standing
     arm has nothing to stop); ``control``: the operator's cancel and motion observer
-    (:mod:`robonav.execution.control`; a cancel stops like a monitor stop, braking along the path)."""
+    (:mod:`robonav.execution.control`; a cancel stops like a monitor stop, braking along the path);
+    ``conflict_horizon_s`` [s]: an update's predicted conflict stops the arm only if it lies within
+    this much time ahead (None: anywhere on the remaining path; see the module docstring)."""
     with _NoPhantomContacts(world):
         return _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps, position_gain,
-                        a_stop, settle_s, revalidate, control)
+                        a_stop, settle_s, revalidate, control, conflict_horizon_s)
 
 
 def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps, position_gain, a_stop, settle_s,
-             revalidate=True, control=None):
+             revalidate=True, control=None, conflict_horizon_s=None):
     m = world.model
     dt = float(m.opt.timestep)
     if abs(traj.dt_s - dt) > 1e-9:
@@ -230,6 +242,10 @@ def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps
                 velocities={idx_of[p.id]: np.asarray(p.velocity, dtype=float) for p in moved})
             times = world.t_exec + (traj.t - traj.t[k])
             rep = check_samples(scene, traj.q, times, pred, start=k)
+            if not rep.ok and conflict_horizon_s is not None and rep.failed_index is not None \
+                    and times[rep.failed_index] - world.t_exec > conflict_horizon_s:
+                res.n_deferred_conflicts += 1     # everything before it is valid: re-judged at the next update
+                continue
             if not rep.ok:
                 res.stopped, res.stop_reason = True, "path_invalid"
                 res.stop_detail = (f"remaining path invalid after an obstacle update at t = {world.t_exec:.3f} s "

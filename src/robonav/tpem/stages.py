@@ -230,9 +230,11 @@ class Motion:
 
 
 def run_motion(world, segments: Sequence[Segment], scene: PlanningScene, tracker, *,
-               stop_threshold_m: float, monitor_period_steps: int, control=None) -> Motion:
+               stop_threshold_m: float, monitor_period_steps: int, control=None,
+               conflict_horizon_s: float | None = None) -> Motion:
     """Execute ``segments`` in order in ``world``, each only if the previous one completed (``control``:
-    the operator's :class:`~robonav.execution.control.RunControl`, or None)."""
+    the operator's :class:`~robonav.execution.control.RunControl`, or None; ``conflict_horizon_s``:
+    see :func:`robonav.execution.executor.execute`)."""
     motion = Motion()
     T, Q = [], []
     for seg in segments:
@@ -242,7 +244,8 @@ def run_motion(world, segments: Sequence[Segment], scene: PlanningScene, tracker
         scene.relax(seg.relax)
         try:
             r = execute(world, seg.traj, scene, tracker, stop_threshold_m=stop_threshold_m,
-                        monitor_period_steps=monitor_period_steps, revalidate=seg.revalidate, control=control, **kw)
+                        monitor_period_steps=monitor_period_steps, revalidate=seg.revalidate, control=control,
+                        conflict_horizon_s=conflict_horizon_s, **kw)
         finally:
             scene.relax(None)
         motion.results.append(r)

@@ -309,7 +309,9 @@ class TPEM:
         segments.append(Segment(traj))
         ts = time.perf_counter()
         motion = run_motion(world, segments, scene, tracker, stop_threshold_m=req.stop_threshold_m,
-                            monitor_period_steps=self._monitor_steps(dt), control=self.control)
+                            monitor_period_steps=self._monitor_steps(dt), control=self.control,
+                            conflict_horizon_s=self.limits.conflict_horizon_s)
+        stats["deferred_conflicts"] = sum(r.n_deferred_conflicts for r in motion.results)
         if escape is not None and motion.results[0].completed:
             stats["escape_end_error_rad"] = float(np.max(np.abs(motion.results[0].q[-1] - res.path[0])))
         timings["execute"] = time.perf_counter() - ts
