@@ -90,7 +90,7 @@ RELINK_M = 0.15
 RELINK_MAX_M = 0.5
 #: ... and of a footprint radius and top height within this factor of the track's object
 SIZE_RATIO = 2.0
-#: ... judged on at least this many of its inside points visible (not robot, valid depth) ...
+#: ... judged on at least this many of its inside points with a depth (robot pixels included) ...
 ABSENT_MIN_POINTS = 5
 #: ... of which at least this share see through it
 ABSENT_SHARE = 0.8
@@ -296,7 +296,7 @@ class PerceptionTracker:
         self._relink(primitives)
         # a frame now: the first (the background), or one that brings the kept tracks up to date
         # before this call plans (a refusal runs no motion, so no update, otherwise)
-        self._process(initial=self.state.background is None)
+        self._process()
         self.primitives = self._output()
 
     # ------------------------------------------------------------------ interface
@@ -329,7 +329,7 @@ class PerceptionTracker:
     def update(self) -> list[Primitive]:
         """Capture, segment, associate, filter at the world's execution time; the moved primitives."""
         before = set(self.links)
-        self._process(initial=False)
+        self._process()
         self.primitives = self._output()
         ids = before | set(self.links)
         return [p for p in self.primitives if p.id in ids]
@@ -406,7 +406,7 @@ class PerceptionTracker:
             out.append(pts[lab == k + 1].astype(float))
         return out
 
-    def _process(self, initial: bool) -> None:
+    def _process(self) -> None:
         t0 = time.process_time()
         world, st = self.world, self.state
         frame = self.camera.capture(st.rng, noise=self.noise, rgb=False)
@@ -442,7 +442,7 @@ class PerceptionTracker:
             else:
                 tr.update(P[:, :2].mean(axis=0))
                 self._fit_slot(tr, P)
-        self._drop_absent(set(assigned), depth, depth > 0, t)
+        self._drop_absent(set(assigned), depth, t)
         for c in free:
             if len(c) >= 2 * MIN_CLUSTER_PX:
                 z = c[:, :2].mean(axis=0)
@@ -471,11 +471,11 @@ class PerceptionTracker:
         return Primitive(id="track", label="tracked object", shape="cylinder", position=np.array([xy[0], xy[1], 0.0]),
                          dims=(max(tr.radius_m - 0.02, 0.02), max(tr.height_m - 0.02, 0.02)))
 
-    def _seen_through(self, prim: Primitive, depth: np.ndarray, valid: np.ndarray) -> bool:
+    def _seen_through(self, prim: Primitive, depth: np.ndarray) -> bool:
         """The camera sees beyond ``ABSENT_SHARE`` of ``prim``'s inside points (27 points well inside
-        it; at least ``ABSENT_MIN_POINTS`` of them with a depth): nothing is there. ``valid``: pixels
-        with a depth, the robot's included (a ray that passed the point and hit the arm behind it saw
-        through; the arm in front of it hides it: not beyond)."""
+        it; at least ``ABSENT_MIN_POINTS`` of them with a depth): nothing is there. Robot pixels count
+        (a ray that passed the point and hit the arm behind it saw through; the arm in front of it
+        hides it: not beyond)."""
         c = prim.centroid
         if prim.shape == "box":
             e = np.array([0.3 * min(prim.dims[0], prim.dims[1])] * 2 + [0.3 * prim.dims[2]])
@@ -487,15 +487,15 @@ class PerceptionTracker:
         u, v, z = project(c + g * e, self.intr, self._T)
         h, w = depth.shape
         ok = (z > 0.05) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
-        ui, vi, z = u[ok].astype(int), v[ok].astype(int), z[ok]
-        seen = valid[vi, ui]
+        zm = depth[v[ok].astype(int), u[ok].astype(int)]
+        seen = zm > 0
         if int(seen.sum()) < ABSENT_MIN_POINTS:
             return False
-        zm = depth[vi, ui][seen]
-        beyond = zm > z[seen] + np.maximum(BG_MIN_M, 3.0 * self.sigma(z[seen]))
+        zm, z = zm[seen], z[ok][seen]
+        beyond = zm > z + np.maximum(BG_MIN_M, 3.0 * self.sigma(z))
         return float(beyond.mean()) >= ABSENT_SHARE
 
-    def _drop_absent(self, assigned: set, depth: np.ndarray, valid: np.ndarray, t: float) -> None:
+    def _drop_absent(self, assigned: set, depth: np.ndarray, t: float) -> None:
         """Count, for each confirmed track no cluster measured now, the frames that saw through its
         volume; drop it after ``ABSENT_FRAMES``. A dropped linked track's object leaves planning
         (parked) only if its place in this call's perception is seen empty too; else it is back
@@ -505,7 +505,7 @@ class PerceptionTracker:
         for tr in st.tracks:
             if tr in assigned or tr.hits < CONFIRM_HITS:
                 tr.absent = 0
-            elif self._seen_through(self._volume(tr), depth, valid):
+            elif self._seen_through(self._volume(tr), depth):
                 tr.absent += 1
             else:
                 tr.absent = 0
@@ -514,7 +514,7 @@ class PerceptionTracker:
                 keep.append(tr)
                 continue
             st.dropped.append({"t": round(t, 3), "track": tr.tid})
-            if tr.link is not None and self._seen_through(self.base[tr.link], depth, valid):
+            if tr.link is not None and self._seen_through(self.base[tr.link], depth):
                 self.lost.add(tr.link)
         st.tracks = keep
 

@@ -31,19 +31,22 @@ from typing import Sequence
 
 import numpy as np
 
+from robonav.execution.perception_tracker import PARK_M
 from robonav.execution.tracking import TRACKERS, TrueClearance, make_tracker
 from robonav.failures import Failure, FailureKind, OutcomeStatus
 from robonav.limits import DEFAULT_LIMITS, Limits
+from robonav.planning.escape import Escape
 from robonav.planning.goals import goal_pose
 from robonav.planning.margins import SafetyMargins
+from robonav.planning.planners import PlanResult
 from robonav.planning.scene import PlanningScene, build_planning_scene
-from robonav.planning.timing import hold_trajectory, waypoint_count
+from robonav.planning.timing import TimedTrajectory, hold_trajectory, waypoint_count
 from robonav.robot.kinematics import Kinematics
 from robonav.robot.model import RobotModel, load_robot
 from robonav.tpem.outcome import TPEMOutcome
 from robonav.tpem.request import PlanRequest, sanitize_request
-from robonav.tpem.stages import (Motion, Refused, Segment, cancel_failure, certify, goal_configs, judge, plan_path, plan_stats, retime,
-                                 run_motion, start_state, wait_for_passage)
+from robonav.tpem.stages import (Certificate, Motion, Refused, Segment, cancel_failure, certify, goal_configs, judge,
+                                 plan_path, plan_stats, retime, run_motion, start_state, wait_for_passage)
 from robonav.world.primitives import Primitive
 from robonav.world.scene import GoalPose
 
@@ -51,8 +54,6 @@ from robonav.world.scene import GoalPose
 ESCAPE_SETTLE_S = 0.05
 #: a track faster than this counts as a moving obstacle [m/s]
 MOVING_SPEED_MPS = 0.02
-#: where a moving obstacle is put while the path is planned around the static scene alone [m]
-SET_ASIDE_M = np.array([50.0, 50.0, 0.0])
 
 
 @dataclass(frozen=True)
@@ -60,11 +61,11 @@ class _Plan:
     """What the planning stages of one call produced: an escape out of an inflation zone (or None),
     the path, its timed trajectory and certificate, and a hold before it (or None)."""
 
-    escape: object
-    res: object
-    traj: object
-    cert: object
-    wait: object
+    escape: Escape | None
+    res: PlanResult
+    traj: TimedTrajectory
+    cert: Certificate
+    wait: TimedTrajectory | None
 
 
 def refusal_outcome(world, failure: Failure, request: PlanRequest, *, planning_time_s: float, timings: dict,
@@ -267,7 +268,7 @@ class TPEM:
         if not movers:
             return None
         own: dict = {}
-        scene.set_obstacle_positions({i: SET_ASIDE_M for i in movers})
+        scene.set_obstacle_positions({i: PARK_M for i in movers})   # set aside, as the tracker parks
         try:
             # start, goal and path against the static scene; certification moves the movers back
             # to their predicted positions (and leaves them where they are now)
