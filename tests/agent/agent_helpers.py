@@ -41,4 +41,4 @@ def ctx_for(st: AgentState, memory: bool = False, plans_left: int = 5) -> GuardC
                         scene_unobservable=bool(st.situation is not None and not st.situation.observable),
                         failed_params={(a.planner, round(a.velocity_scale, 4), round(a.safety_margin_m, 4))
                                        for a in st.failures},
-                        plans_left=plans_left - len(st.attempts))
+                        plans_left=plans_left - len(st.attempts), goal_blocked=st.goal_blocked_at_floor(FLOOR))

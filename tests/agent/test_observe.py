@@ -146,3 +146,28 @@ def test_rules_after_a_wait_for_a_mover_retry_at_the_floor_instead_of_aborting()
     p = rules.propose(st, c)
     d = check_decision(p, c)
     assert d.action == "plan" and d.safety_margin_m == FLOOR and d.params() not in c.failed_params
+
+
+def test_goal_in_collision_at_the_floor_blocks_plan_until_a_new_view_or_a_wait():
+    """No planner or velocity frees a goal refused at the margin floor: ``plan`` is not offered (to
+    the LLM's grammar nor the guardrails) until an observe move or a wait changed the scene."""
+    st = refused_state(margin=FLOOR)
+    c = ctx(st)
+    assert "plan" not in allowed_actions(c) and "observe" in allowed_actions(c)
+    with pytest.raises(GuardrailError, match="margin floor"):
+        check_decision('{"action": "plan", "planner": "PRM", "velocity": 0.3, "safety_margin_m": 0.05}', c)
+    g = decision_grammar(allowed_actions(c), PLANNERS)
+    assert "plan ::=" not in g
+    # nothing hidden near: the only way out is a safe refusal, for the rules policy too
+    c = ctx(st, useful=False)
+    assert allowed_actions(c) == ("abort",)
+    assert "margin floor" in rules.propose(st, c)["reasoning"]
+    # after an observe move (or a wait) the scene is new: plan is offered again, at the floor
+    st.observes, st.observe_tried_at, st.observed_at = 1, 1, 1
+    assert "plan" in allowed_actions(ctx(st, useful=False, left=1))
+    st2 = refused_state(margin=FLOOR)
+    st2.waits, st2.waited_at = 1, 1
+    assert "plan" in allowed_actions(ctx(st2, useful=False))
+    # a refusal above the floor leaves the smaller margins to try
+    st3 = refused_state(margin=FLOOR + 0.01)
+    assert "plan" in allowed_actions(ctx(st3))

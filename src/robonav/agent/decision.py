@@ -17,7 +17,9 @@ each documented where it is enforced:
 * **Actions** (tool order): ``env`` | ``mem`` | ``plan`` | ``observe`` | ``done`` | ``abort``, allowed as
   :func:`allowed_actions` says: ``env`` first (no ``plan`` before a scene exists), and again
   only once the arm has moved (the world changes only during execution); ``plan``
-  needs a scene perceived after the last plan (after a failure or a stop the agent re-perceives);
+  needs a scene perceived after the last plan (after a failure or a stop the agent re-perceives),
+  and not after a ``goal_in_collision`` refusal at the margin floor until an observe move or a wait
+  has changed the scene (no planner or velocity can free that goal, and no margin is smaller);
   under execution-critical conditions with memory available, ``mem`` must be consulted after
   the latest ``env`` before ``plan``; ``mem`` only when memory is available and not already
   consulted since the latest ``env``; nothing but ``abort`` when perception could not observe
@@ -158,6 +160,7 @@ class GuardContext:
     waits_left: int = 0                # wait actions left in this episode's budget
     wait_useful: bool = False          # latest plan stopped / refused while a moving obstacle is tracked
     recovery_pending: bool = False     # latest plan refused start_in_collision, not yet retried after a new view
+    goal_blocked: bool = False         # latest plan refused goal_in_collision at the floor, no observe / wait since
 
     @property
     def margin_floor_m(self) -> float:
@@ -174,7 +177,7 @@ def allowed_actions(ctx: GuardContext) -> tuple[str, ...]:
     if ctx.has_scene and ctx.memory_available and not ctx.mem_since_env:
         out.append("mem")
     mem_needed = ctx.critical and ctx.memory_available and not ctx.mem_since_env
-    if ctx.has_scene and ctx.scene_fresh and not mem_needed and ctx.plans_left > 0:
+    if ctx.has_scene and ctx.scene_fresh and not mem_needed and ctx.plans_left > 0 and not ctx.goal_blocked:
         out.append("plan")
     if ctx.has_scene and ctx.scene_fresh and ctx.observe_useful and ctx.observe_left > 0:
         out.append("observe")
@@ -207,6 +210,9 @@ def _why_not(action: str, ctx: GuardContext) -> str:
             return "plan is refused: the plan budget of this episode is used up"
         if ctx.scene_unobservable:
             return "plan is refused: perception could not observe the workspace (view blocked or no floor)"
+        if ctx.goal_blocked:
+            return ("plan is refused: the goal was in collision at the margin floor and the scene has not changed "
+                    "since (no observe move, no wait): no planner or velocity frees it")
         return "plan is refused: execution-critical conditions, consult memory (mem) first"
     if action == "observe":
         if not ctx.scene_fresh:

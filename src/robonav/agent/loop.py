@@ -354,6 +354,7 @@ class DecisionAgent:
             plans_left=self.max_plans - len(st.attempts),
             observe_left=self.max_observes - st.observes, observe_useful=bool(self._observe_near(st)),
             recovery_pending=st.start_recovery_pending(self.limits.margin_floor_m),
+            goal_blocked=st.goal_blocked_at_floor(self.limits.margin_floor_m),
             waits_left=self.max_waits - st.waits, wait_useful=self._wait_useful(st))
 
     def _wait_useful(self, st: AgentState) -> bool:

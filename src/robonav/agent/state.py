@@ -160,6 +160,14 @@ class AgentState:
         """The arm held for a moving obstacle (and time passed) after the latest plan."""
         return self.waited_at is not None and self.waited_at >= len(self.attempts) > 0
 
+    def goal_blocked_at_floor(self, floor_m: float) -> bool:
+        """The latest plan was refused ``goal_in_collision`` at the margin floor ``floor_m`` and
+        neither an observe move nor a wait came after it: the goal stays inside the inflated scene
+        whatever the planner or velocity, until a new view or time changes the scene."""
+        last = self.attempts[-1] if self.attempts else None
+        return (last is not None and last.kind == "goal_in_collision" and last.safety_margin_m <= floor_m + 1e-9
+                and not self.observed_since_failure and not self.waited_since_failure)
+
     def start_retried(self, floor_m: float) -> bool:
         """The latest two plans were refused ``start_in_collision``, the latest at the margin
         floor ``floor_m``: the re-perception in between did not free the start."""

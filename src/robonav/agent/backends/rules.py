@@ -121,6 +121,8 @@ class RulesBackend:
         if "mem" in allowed and state.critical:
             return {"action": "mem", "reasoning": "execution-critical conditions ("
                     + ", ".join(state.critical_reasons()) + "): consult memory before planning"}
+        if ctx.goal_blocked:
+            return {"action": "abort", "reasoning": self._abort_reason(state)}
         if "plan" not in allowed:
             return {"action": "abort", "reasoning": "no plan call left in the budget"}
         choice = self._choose(state, ctx)
