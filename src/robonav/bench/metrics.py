@@ -86,6 +86,13 @@ def summarize(records: list[dict]) -> dict:
         "failures": _failure_kinds(records),
         "metrics": {m: describe(v[m] for v in values) for m in TRIAL_METRICS},
     }
+    # goals the views showed free (robonav.bench.observability): the success a belief can be held to
+    labels = [(r.get("goal_observability") or {}).get("label") for r in records]
+    if any(lab is not None for lab in labels):
+        seen = [r for r, lab in zip(records, labels) if lab == "observable"]
+        out["goal_observability"] = {lab: labels.count(lab) for lab in sorted(set(labels) - {None})}
+        out["successful_observable"] = sum(collision_free_success(r) for r in seen)
+        out["success_rate_observable"] = out["successful_observable"] / len(seen) if seen else None
     # the successful trials alone, as the paper's performance table reports them
     ok = [trial_values(r) for r in records if collision_free_success(r)]
     out["metrics_successful"] = {m: describe(v[m] for v in ok) for m in TRIAL_METRICS}

@@ -66,6 +66,17 @@ def summary_markdown(summary: dict) -> str:
             fails = ", ".join(f"{k}: {v}" for k, v in sorted(s["failures"].items())) or "-"
             lines.append(f"| {scen} | {config} | {s['trials']} | {s['successful']} | {100 * s['success_rate']:.1f} % | "
                          f"{s['collisions']} | {fails} | {prate} |")
+    seen = [(scen, config, groups[scen][config]) for scen in sorted(groups) for config in configs
+            if "goal_observability" in groups[scen].get(config, {})]
+    if seen:
+        lines += ["", "## Success on the goals the camera could show free (robonav.bench.observability)", ""]
+        lines += ["| scenario | configuration | observable goals | successful of them | rate | hidden goals | "
+                  "no 2 cm solution found |", "|---|---|---|---|---|---|---|"]
+        for scen, config, s in seen:
+            o = s["goal_observability"]
+            rate = "-" if s["success_rate_observable"] is None else f"{100 * s['success_rate_observable']:.1f} %"
+            lines.append(f"| {scen} | {config} | {o.get('observable', 0)} | {s['successful_observable']} | {rate} | "
+                         f"{o.get('hidden', 0)} | {o.get('no_clear_solution', 0)} |")
     lines += ["", "## Ours: safety and decision figures (all trials)", ""]
     lines += ["| scenario | configuration | planning time median / p95 (s) | min clearance median / min (m) | reached error median (m) | LLM latency share | fallbacks |",
               "|---|---|---|---|---|---|---|"]

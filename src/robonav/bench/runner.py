@@ -29,7 +29,9 @@ from pathlib import Path
 from robonav.agent.runner import RunConfig, make_agent_backend, run_scene
 from robonav.bench.baseline import run_baseline
 from robonav.bench.executors import Executor, make_executor
+from robonav.bench.observability import goal_observability
 from robonav.errors import InputError
+from robonav.perception.visibility import is_unknown_space
 from robonav.world.scenarios import N_GOALS, generate_scenario, scenario_names
 
 BASELINE = "baseline"
@@ -175,7 +177,9 @@ def run_trial(trial: Trial, options: BenchOptions) -> dict:
                         tracker=options.tracker)
         if trial.configuration not in _BACKENDS:  # one backend (e.g. a loaded GGUF model) per worker
             _BACKENDS[trial.configuration] = make_agent_backend(cfg)
-        record, _ = run_scene(scene, goal, cfg, scenario=trial.scenario, backend=_BACKENDS[trial.configuration])
+        record, ep = run_scene(scene, goal, cfg, scenario=trial.scenario, backend=_BACKENDS[trial.configuration])
+        record["goal_observability"] = goal_observability(
+            scene, goal.position, [p for p in ep.state.primitives if is_unknown_space(p)], seed=run_seed)
     record.update(scenario=trial.scenario, configuration=trial.configuration, trial=trial.trial,
                   scene_seed=trial.scene_seed, goal_index=trial.goal_index,
                   bench_options=options_fingerprint(options))
