@@ -10,7 +10,7 @@ from agent_helpers import FLOOR, PLANNERS, ctx_for, make_report, state_with
 from robonav.agent.backends.grammar import decision_grammar
 from robonav.agent.backends.rules import RulesBackend
 from robonav.agent.decision import GuardrailError, allowed_actions, check_decision
-from robonav.agent.observe import VIEWPOINT_KEEPOUT_M, goal_inside_known, unknown_named, unknown_near, viewpoints
+from robonav.agent.observe import VIEWPOINT_KEEPOUT_M, goal_inside_known, unknown_near, unseen_named, viewpoints
 from robonav.memory.entry import Attempt
 from robonav.world.primitives import Primitive
 
@@ -104,8 +104,26 @@ def test_unknown_near_goal_or_path_and_named_by_the_refusal():
     assert {p.id for p in unknown_near(prims, goal)} == {"u0"}
     assert {p.id for p in unknown_near(prims, goal, tcp_xyz=(0.3, 0.6, 0.4))} == {"u0", "u2"}
     msg = "every IK solution (12) for the goal violates the inflated scene (nearest: u1 by 14.4 mm, p3 by 2.0 mm)"
-    assert [p.id for p in unknown_named(prims, msg)] == ["u1"]
-    assert unknown_named(prims, None) == []
+    assert [p.id for p in unseen_named(prims, [], msg)] == ["u1"]
+    assert unseen_named(prims, [], None) == []
+
+
+def test_refusal_by_what_the_camera_has_not_shown_lately_is_a_case_for_observing():
+    """An object kept from an earlier view and a track no frame measured lately (the arm hides
+    them, or they have gone) are named like unknown space; a measured object is not."""
+    kept = Primitive(id="k1_p6", label="ball", shape="sphere", position=np.array([0.5, -0.3, 0.0]), dims=(0.06,),
+                     zone="inside", uncertainty_m=0.01)
+    seen = Primitive(id="p2", label="box", shape="box", position=np.array([0.3, 0.3, 0.0]), dims=(0.1, 0.1, 0.1),
+                     zone="inside", uncertainty_m=0.01)
+    lost = Primitive(id="track:new1", label="tracked object (unseen)", shape="cylinder",
+                     position=np.array([0.56, -0.29, 0.0]), dims=(0.1, 0.14))
+    msg = "every IK solution (29) for the goal violates the inflated scene (nearest: track:new1 by 425.5 mm, " \
+          "k1_p6 by 125.7 mm, p2 by 3.0 mm)"
+    assert [p.id for p in unseen_named([kept, seen], [lost], msg)] == ["k1_p6", "track:new1"]
+    assert unseen_named([kept, seen], [], "(nearest: p2 by 3.0 mm)") == []
+    # a kept object at the goal may be gone: no reason to refuse observing; a measured one is
+    assert not goal_inside_known([kept], (0.5, -0.3, 0.03), FLOOR)
+    assert goal_inside_known([seen], (0.3, 0.3, 0.05), FLOOR)
 
 
 def test_goal_inside_a_perceived_object_is_no_case_for_observing():

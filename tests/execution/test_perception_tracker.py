@@ -135,3 +135,19 @@ def test_a_track_seen_through_is_dropped_and_a_tracked_mover_is_not(mover_run):
     assert ghost not in st.tracks, "the camera sees the floor through the ghost track's volume"
     assert any(tr.link == "mover" for tr in st.tracks), "the mover's own track is kept"
     assert st.dropped and st.dropped[-1]["track"] == ghost.tid
+
+
+def test_unseen_tracks_are_the_confirmed_ones_no_frame_measured_lately():
+    """What an observe move may reveal: confirmed tracks unseen for MAX_COAST_S, by their planning ids."""
+    from robonav.execution.perception_tracker import MAX_COAST_S, Track, TrackerState, unseen_tracks
+
+    def track(tid, seen, hits=10, **kw):
+        return Track(tid, np.array([0.5, -0.3, 0.0, 0.0]), np.eye(4) * 1e-4, t=5.0, hits=hits, last_seen=seen,
+                     radius_m=0.10, height_m=0.16, **kw)
+
+    st = TrackerState(rng=np.random.default_rng(0))
+    st.tracks = [track(1, 5.0 - MAX_COAST_S - 0.5, slot=0), track(2, 4.9, link="p3"), track(3, 1.0, hits=1),
+                 track(4, 2.0, link="p7")]
+    out = unseen_tracks(st, 5.0)
+    assert [p.id for p in out] == ["track:new1", "p7"]
+    assert out[0].shape == "cylinder" and np.allclose(out[0].dims, (0.08, 0.14)) and np.allclose(out[0].position[:2], (0.5, -0.3))

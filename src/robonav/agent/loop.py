@@ -59,7 +59,7 @@ from robonav.agent.backends.grammar import scene_analysis_grammar, scene_analysi
 from robonav.agent.decision import (ERROR_MAX_CHARS, RAW_MAX_CHARS, Decision, GuardContext, GuardrailError,
                                     allowed_actions, check_decision, parse_json_object)
 from robonav.agent.observe import (DEFAULT_MAX_OBSERVES, OBSERVE_KINDS, OBSERVE_TIME_BUDGET_S, OBSERVE_VELOCITY,
-                                   goal_inside_known, observe_planner, unknown_named, unknown_near, viewpoints)
+                                   goal_inside_known, observe_planner, unknown_near, unseen_named, viewpoints)
 from robonav.agent.prompts import (MAX_OBJECTS_IN_PROMPT, RISKS, SCENE_ANALYSIS_MAX_OBJECTS,
                                    compact_decision_messages, decision_messages, decision_signature,
                                    objects_for_prompt, scene_analysis_messages)
@@ -381,8 +381,9 @@ class DecisionAgent:
 
 
     def _observe_near(self, st: AgentState) -> list:
-        """Unknown-space boxes near the goal / the TCP path when the latest plan was refused in a
-        way unseen space can explain and no observe move was tried since (else [])."""
+        """Unknown-space boxes near the goal / the TCP path, and what the refusal named that the
+        camera has not shown lately (:func:`robonav.agent.observe.unseen_named`), when the latest
+        plan was refused in a way unseen space can explain and no observe move was tried since (else [])."""
         if not st.attempts or self.max_observes - st.observes <= 0 or st.report is None:
             return []
         last = st.attempts[-1]
@@ -393,8 +394,9 @@ class DecisionAgent:
         if goal_inside_known(st.primitives, self.goal_xyz, self.limits.margin_floor_m):
             return []  # a perceived object holds the goal: no view changes that
         near = unknown_near(st.primitives, self.goal_xyz, self._tcp())
-        # boxes the refusal named (kept from the obstacles that plan used: ids change with every view)
-        return near + [p for p in st.refusal_unknown if not any(np.allclose(p.position, n.position) for n in near)]
+        # what the refusal named that was not seen lately (kept from the obstacles that plan used: ids
+        # change with every view)
+        return near + [p for p in st.refusal_unseen if not any(np.allclose(p.position, n.position) for n in near)]
 
     def _decide(self, st: AgentState, rec: StepRecord) -> Decision:
         return self.decider.decide(st, self._guard_context(st), rec)
@@ -496,7 +498,8 @@ class DecisionAgent:
         out = call.output
         st.outcomes.append(o)
         st.motion_tools.append("plan")
-        st.refusal_unknown = unknown_named(st.primitives, o.failure.message if o.failure is not None else None)
+        st.refusal_unseen = unseen_named(st.primitives, self.plan_tool.tpem.unseen_tracks(),
+                                         o.failure.message if o.failure is not None else None)
         st.q = np.asarray(self.world.q, dtype=float)
         status, kind = o.status, o.failure_kind
         reached = o.success and not o.collided

@@ -6,12 +6,16 @@ robot). When such boxes make the goal infeasible (a plan refused ``goal_in_colli
 ``no_plan``) and lie near the goal or the way to it, moving the arm aside and perceiving again
 shrinks them: the SceneMap keeps only the columns hidden in *every* view.
 
-* **Trigger** (:func:`unknown_near`, :func:`unknown_named`): at least one unknown-space box
+* **Trigger** (:func:`unknown_near`, :func:`unseen_named`): at least one unknown-space box
   within ``OBSERVE_NEAR_M`` = 0.15 m of the goal or of the straight TCP segment from where the
-  tool is now to the goal, or named by the refusal itself (TPEM's ``goal_in_collision`` message
-  lists the obstacles the goal configurations violate, e.g. ``nearest: u3 by 14.4 mm``: the arm's
-  links, not only the tool, can be what the unseen space blocks); never when the goal lies within
-  the margin floor of a perceived object (no view changes that).
+  tool is now to the goal, or something the camera has not shown lately named by the refusal
+  itself (TPEM's ``goal_in_collision`` message lists the obstacles the goal configurations
+  violate, e.g. ``nearest: u3 by 14.4 mm``: the arm's links, not only the tool, can be what it
+  blocks): an unknown-space box, an object kept from an earlier view (``k*``: the arm may hide
+  it, or it has gone), a tracked object no tracker frame measured lately (a mover the arm hides,
+  or one that has gone past: the tracker drops it once a frame sees through its place); never
+  when the goal lies within the margin floor of an object the latest view measured (no view
+  changes that).
 * **Viewpoints** (:func:`viewpoints`): TCP positions on the side away from the goal (the arm must
   not stand between the camera and the space it should see; when the goal is near y = 0, away
   from the near boxes' centroid), tried in order, skipping any within ``VIEWPOINT_KEEPOUT_M`` of a
@@ -30,6 +34,7 @@ import re
 
 import numpy as np
 
+from robonav.perception.scene_map import is_kept
 from robonav.perception.visibility import is_unknown_space
 from robonav.world.primitives import obstacle_distance
 
@@ -70,21 +75,30 @@ def unknown_near(primitives, goal_xyz, tcp_xyz=None, radius_m: float = OBSERVE_N
 
 
 def goal_inside_known(primitives, goal_xyz, within_m: float) -> bool:
-    """The goal lies inside (or within ``within_m`` of) a perceived object: no observe move helps."""
+    """The goal lies inside (or within ``within_m`` of) an object the latest view measured: no
+    observe move helps (an object kept from an earlier view may be gone: a new view tells)."""
 
-    known = [p for p in primitives if not is_unknown_space(p)]
+    known = [p for p in primitives if not is_unknown_space(p) and not is_kept(p)]
     return bool(known) and float(obstacle_distance(np.asarray(goal_xyz, dtype=float).reshape(1, 3), known)[0]) < within_m
 
 
-_NAMED = re.compile(r"\b(u\d+) by ")
+_NAMED = re.compile(r"(?:^|[\s(,])([\w:]+) by ")
 
 
-def unknown_named(primitives, message: str | None) -> list:
-    """The unknown-space boxes a TPEM refusal message names as violated."""
-    if not message:
+def named(message: str | None) -> set[str]:
+    """The obstacle ids a TPEM refusal message names as violated (``nearest: u3 by 14.4 mm, ...``)."""
+    return set(_NAMED.findall(str(message))) if message else set()
+
+
+def unseen_named(primitives, unseen_tracks, message: str | None) -> list:
+    """What a TPEM refusal names that the camera has not shown lately: unknown-space boxes, objects
+    kept from an earlier view (``robonav.perception.scene_map.is_kept``) and tracked objects no
+    tracker frame measured lately (``unseen_tracks``: ``robonav.tpem.TPEM.unseen_tracks``)."""
+    ids = named(message)
+    if not ids:
         return []
-    ids = set(_NAMED.findall(str(message)))
-    return [p for p in primitives if is_unknown_space(p) and p.id in ids]
+    out = [p for p in primitives if (is_unknown_space(p) or is_kept(p)) and p.id in ids]
+    return out + [p for p in unseen_tracks if p.id in ids and all(p.id != o.id for o in out)]
 
 
 def away_sign(near, goal_xyz) -> float:

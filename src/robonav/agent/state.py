@@ -137,7 +137,7 @@ class AgentState:
     waits: int = 0                                    # wait steps taken (the budget counts these)
     waited_at: int | None = None                      # len(attempts) at the latest wait step
     observed_at: int | None = None                    # len(attempts) at the latest observe step that moved the arm
-    refusal_unknown: list = field(default_factory=list)  # unknown-space boxes the latest plan refusal named
+    refusal_unseen: list = field(default_factory=list)   # what the latest refusal named that was not seen lately
     outcomes_at_env: int = 0                          # len(outcomes) at the latest env step
 
     @property

@@ -50,6 +50,7 @@ from scipy import ndimage
 
 from robonav.perception.cloud import organised_points, project
 from robonav.perception.decimate import decimated_intrinsics
+from robonav.perception.scene_map import is_kept
 from robonav.perception.selffilter import self_filter
 from robonav.sensing.camera import CameraIntrinsics
 from robonav.sensing.noise import D435
@@ -98,8 +99,6 @@ ABSENT_SHARE = 0.8
 SLOTS = ((0.15, 0.5), (0.15, 0.5), (0.35, 2.0), (0.35, 2.0))
 PARK_M = np.array([50.0, 50.0, 0.0])
 SLOT_PREFIX = "track:new"
-#: ids of objects a scene map kept from an earlier view (not measured in the latest one)
-KEPT_PREFIX = "k"
 
 
 def fit_translation(prim: Primitive, points: np.ndarray, xy0: np.ndarray, iters: int = 6,
@@ -251,6 +250,24 @@ class TrackerState:
     dropped: list[dict] = field(default_factory=list)
 
 
+def unseen_tracks(state: TrackerState, t: float, min_unseen_s: float = MAX_COAST_S) -> list[Primitive]:
+    """The confirmed tracks no frame has measured for ``min_unseen_s`` [s] at time ``t`` (held at
+    rest: the arm, or another object, hides where they were), each as a vertical cylinder of the
+    track's size at its estimate, with the id planning knows it by (its linked primitive's, or its
+    slot's)."""
+    out = []
+    for tr in state.tracks:
+        if tr.hits < CONFIRM_HITS or t - tr.last_seen < min_unseen_s:
+            continue
+        pid = tr.link if tr.link is not None else (f"{SLOT_PREFIX}{tr.slot + 1}" if tr.slot is not None else None)
+        if pid is None:
+            continue
+        out.append(Primitive(id=pid, label="tracked object (unseen)", shape="cylinder",
+                             position=np.array([tr.x[0], tr.x[1], 0.0]),
+                             dims=(max(tr.radius_m - 0.02, 0.02), max(tr.height_m - 0.02, 0.02))))
+    return out
+
+
 _RENDERERS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
@@ -371,7 +388,7 @@ class PerceptionTracker:
             taken.add(p.id)
             tr.link, tr.slot = p.id, None
             _take_size(tr, p)
-            if p.points > 0 and not p.id.startswith(KEPT_PREFIX):
+            if p.points > 0 and not is_kept(p):
                 # measured in this call's view: a measurement of the track (the arm may have hidden
                 # it from the tracker's frames; the fresh fit ends the coasting)
                 tr.predict(float(self.world.t_exec))

@@ -41,6 +41,8 @@ SAME_OBJECT_M = 0.06
 #: back as a smaller, misplaced fit), and what the arm stands next to has not moved away (static
 #: objects; moving ones are tracked by TPEM).
 ARM_NEAR_M = 0.10
+#: Id prefix of an object kept from an earlier view (``k<view>_<id>``): not measured in the latest one.
+KEPT_PREFIX = "k"
 #: Which unknown space planning avoids: ``all`` of it, or only what some view had behind the robot.
 SHADOW_POLICIES = ("all", "robot")
 
@@ -107,7 +109,7 @@ class SceneMap:
                     current[match] = replace(o, id=current[match].id)
                 continue
             if grid.label_at(o.centroid[None])[0] != FREE or self._near_robot(o, vol):
-                kept.append(o if o.id.startswith("k") else replace(o, id=f"k{self.views}_{o.id}"))
+                kept.append(o if is_kept(o) else replace(o, id=f"{KEPT_PREFIX}{self.views}_{o.id}"))
         self.objects = current + kept
         self.occupied, self.unknown = belief_obstacles(grid, self.objects, self.view_mask, vol,
                                                        unknown=self.unknown_space,
@@ -125,13 +127,19 @@ class SceneMap:
         g = self.occupancy.grid
         out = {"views": self.views, "resolution_m": g.resolution_m, "unknown_boxes": len(self.unknown),
                "occupied_boxes": len(self.occupied),
-               "kept_from_earlier_views": sum(o.id.startswith("k") for o in self.objects)}
+               "kept_from_earlier_views": sum(is_kept(o) for o in self.objects)}
         if self.view_mask is not None:
             k0 = g.floor_layer
             unk = (g.labels[:, :, k0:] == UNKNOWN) & self.view_mask[:, :, k0:]
             out["unknown_volume_m3"] = round(float(unk.sum()) * g.resolution_m ** 3, 5)
             out["unknown_area_m2"] = round(float(unk.any(axis=2).sum()) * g.resolution_m ** 2, 4)
         return out
+
+
+def is_kept(p) -> bool:
+    """``p`` is an object kept from an earlier view (:meth:`SceneMap.update`), not measured in the
+    latest one: the arm may hide it, or it may have gone."""
+    return str(getattr(p, "id", "")).startswith(KEPT_PREFIX)
 
 
 def _inside_footprint(p: Primitive, xy) -> bool:

@@ -31,7 +31,7 @@ from typing import Sequence
 
 import numpy as np
 
-from robonav.execution.perception_tracker import PARK_M
+from robonav.execution.perception_tracker import PARK_M, unseen_tracks
 from robonav.execution.tracking import TRACKERS, TrueClearance, make_tracker
 from robonav.failures import Failure, FailureKind, OutcomeStatus
 from robonav.limits import DEFAULT_LIMITS, Limits
@@ -181,6 +181,13 @@ class TPEM:
             return sum(1 for tr in st.tracks if float(np.hypot(tr.x[2], tr.x[3])) > MOVING_SPEED_MPS)
         out = self.last_outcome
         return int(((out.plan or {}).get("tracker") or {}).get("tracks", 0)) if out is not None else 0
+
+    def unseen_tracks(self) -> list[Primitive]:
+        """The tracked objects no tracker frame has measured lately (perception tracker:
+        :func:`robonav.execution.perception_tracker.unseen_tracks`; the arm may hide them), with the ids
+        a refusal names them by; [] for the oracle."""
+        st = self._tracker_state
+        return [] if st is None else unseen_tracks(st, float(self.world.t_exec))
 
     def hold(self, primitives: Sequence[Primitive], duration_s: float) -> TPEMOutcome:
         """Hold the arm where it is for ``duration_s`` [s] (clamped to (0, ``Limits.max_wait_s``]) of
