@@ -255,6 +255,17 @@ def test_an_error_shows_in_the_page_and_the_server_keeps_serving(page, gui_serve
     assert gui_server[0].proc.poll() is None
 
 
+def test_a_scenario_of_mesh_objects_loads_and_shows(page):
+    """S6's everyday objects are mesh objects (#12): drawn, and the page goes on (then back to S4)."""
+    for name in ("S6", SCENARIO):
+        choose(page, "Scenario", name)
+        page.get_by_role("button", name="Load scene").click()
+        page.locator("#robonav-status", has_text=f"{name.lower()}_seed{SEED}").or_(
+            page.locator("#robonav-status[data-kind='error']")).wait_for(timeout=60_000)
+        kind, text = status(page)
+        assert kind == "ok" and "loaded" in text, text
+
+
 def test_pick_the_goal_by_clicking_in_the_scene(page):
     page.get_by_role("button", name="Pick goal in 3D").click()
     page.get_by_role("button", name="Click in the 3D view (cancel)").wait_for(timeout=10_000)

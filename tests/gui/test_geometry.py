@@ -245,3 +245,33 @@ def test_point_distance_turns_with_the_box_yaw_and_covers_sphere_and_cylinder():
     assert geo.point_obstacle_distance((0.3, 0.0, 0.1), "cylinder", (0.1, 0.2), (0, 0, 0)) == pytest.approx(0.2)
     with pytest.raises(ValueError):
         geo.point_obstacle_distance((0, 0, 0), "cone", (1,), (0, 0, 0))
+
+
+def test_mesh_objects_are_drawn_pickable_and_measured():
+    """S6's everyday mesh objects: drawn from their placed visual mesh (support point at the bottom
+    centre), and the goal check's distance is the mesh's own signed distance."""
+    from robonav.gui.goalcheck import goal_clearance
+
+    scene = generate_scenario("S6", 0)
+    meshes = [o for o in scene.objects if o.shape == "mesh"]
+    assert meshes
+    for obj in meshes:
+        drawn = geo.scene_object_shape(obj)
+        v, f = drawn.world_mesh
+        assert f.shape[1] == 3 and f.max() < len(v)
+        assert v[:, 2].min() == pytest.approx(obj.position[2], abs=1e-5)               # support point convention
+        assert np.allclose((v[:, :2].min(axis=0) + v[:, :2].max(axis=0)) / 2, obj.position[:2], atol=1e-5)
+        top = v[np.argmax(v[:, 2])]
+        above = geo.scene_object_distance(top + [0.0, 0.0, 0.05], obj)
+        assert 0.0 < above <= 0.05 + 1e-6
+        if obj.label in ("stacked books", "bottle"):       # solids: their vertex centroid is inside
+            assert geo.scene_object_distance(v.mean(axis=0), obj) < -0.005
+    d, nearest = goal_clearance(scene, meshes[0].position + np.array([0.0, 0.0, meshes[0].position[2] + 2.0]))
+    assert d is not None and d > 1.0 and nearest is not None
+
+
+def test_point_mesh_distance_matches_the_exact_box():
+    v, f = geo.obstacle_mesh("box", (0.2, 0.1, 0.3))
+    for pt in ([0.0, 0.0, 0.5], [0.3, 0.2, 0.1], [0.05, 0.0, 0.1], [0.0, 0.0, 0.15], [-0.4, 0.0, -0.2]):
+        exact = geo.point_obstacle_distance(pt, "box", (0.2, 0.1, 0.3), (0.0, 0.0, 0.0))
+        assert geo.point_mesh_distance(pt, (v, f)) == pytest.approx(exact, abs=1e-6)

@@ -513,17 +513,15 @@ class Session:
         self._moving_nodes = []
         pick_meshes = {}
         for i, obj in enumerate(scene.objects):
-            shape, dims, yaw = geo.object_dims(obj)
-            v, f = geo.obstacle_mesh(shape, dims)
-            pick_meshes[obj.id] = geo.object_world_mesh(shape, dims, obj.position, yaw)
+            drawn = geo.scene_object_shape(obj)      # primitives and mesh objects alike
+            v, f = drawn.mesh
+            pick_meshes[obj.id] = drawn.world_mesh
             rgb = tuple(int(255 * c) for c in object_colour(obj.label, i))
-            frame = sc.add_frame(f"/objects/{obj.id}", show_axes=False, position=np.asarray(obj.position, float),
-                                 wxyz=geo.quat_from_yaw(yaw))
-            sc.add_mesh_simple(f"/objects/{obj.id}/mesh", v, f, color=rgb, flat_shading=(shape == "box"))
+            frame = sc.add_frame(f"/objects/{obj.id}", show_axes=False, position=drawn.position, wxyz=drawn.wxyz)
+            sc.add_mesh_simple(f"/objects/{obj.id}/mesh", v, f, color=rgb, flat_shading=drawn.flat_shading)
             label = f"{obj.id}: {obj.label}" + (" (moving)" if obj.moving else "")
-            top = 2 * dims[0] if shape == "sphere" else dims[-1]
             self._label_nodes[obj.id] = sc.add_label(f"/objects/{obj.id}/label", label[:60],
-                                                     position=(0.0, 0.0, top + 0.02),
+                                                     position=(0.0, 0.0, drawn.top_m + 0.02),
                                                      visible=self.layers["object labels"].value)
             self._object_nodes[obj.id] = frame
             if obj.moving:      # where it goes over the first MOVING_PATH_S of execution

@@ -18,6 +18,7 @@ from scipy.spatial import ConvexHull
 
 from robonav.robot.model import ARM_JOINTS, ROBOT_BODIES, TCP_SITE, VISUAL_GROUP
 from robonav.sensing.camera import CAMERA_PITCH_RAD, CAMERA_POSITION_M, CameraIntrinsics, T_base_optical
+from robonav.world.simulator import mesh_object_parts
 
 Mesh = tuple[np.ndarray, np.ndarray]
 
@@ -414,6 +415,81 @@ def pick_surface(origin, direction, meshes: dict[str, Mesh], floor_z: float | No
         if s is not None and (best is None or s < best.distance_m):
             best = SurfaceHit(o + s * d, np.array([0.0, 0.0, 1.0]), s, "floor")
     return best
+
+
+@dataclass(frozen=True)
+class ObjectShape:
+    """How the viewer draws a scene object: ``mesh`` in the object's frame (origin at its support
+    point ``position``), turned by ``wxyz`` about it; ``top_m``: the mesh's highest point above the
+    support point (where a label goes)."""
+
+    mesh: Mesh
+    position: np.ndarray
+    wxyz: np.ndarray
+    top_m: float
+    flat_shading: bool
+
+    @property
+    def world_mesh(self) -> Mesh:
+        v, f = self.mesh
+        return transform_points(v, self.position, self.wxyz).astype(np.float32), f
+
+
+def scene_object_shape(obj) -> ObjectShape:
+    """The drawing of a scene object: a box / cylinder / sphere (Primitive conventions) or a mesh
+    object (``robonav.world.scene.MeshObject``: its placed visual mesh, base-frame axes)."""
+    position = np.asarray(obj.position, dtype=float)
+    if getattr(obj, "shape", None) == "mesh":
+        (v, f), _ = mesh_object_parts(obj)
+        v = np.asarray(v, dtype=np.float32)
+        return ObjectShape((v, np.asarray(f, dtype=np.uint32)), position, np.array([1.0, 0.0, 0.0, 0.0]),
+                           float(v[:, 2].max()), False)
+    shape, dims, yaw = object_dims(obj)
+    top = 2 * dims[0] if shape == "sphere" else dims[-1]
+    return ObjectShape(obstacle_mesh(shape, dims), position, quat_from_yaw(yaw), float(top), shape == "box")
+
+
+def scene_object_distance(point, obj) -> float:
+    """Signed distance [m] from ``point`` (base frame) to a scene object's surface (negative
+    inside): :func:`point_obstacle_distance` for primitives, the placed closed mesh for a mesh object."""
+    if getattr(obj, "shape", None) == "mesh":
+        return point_mesh_distance(point, scene_object_shape(obj).world_mesh)
+    shape, dims, yaw = object_dims(obj)
+    return point_obstacle_distance(point, shape, dims, obj.position, yaw)
+
+
+def point_mesh_distance(point, mesh: Mesh) -> float:
+    """Signed distance [m] from ``point`` to a closed triangle mesh (negative inside): the nearest
+    point of any triangle (its face or its edges), the sign from the generalised winding number
+    (the triangles' solid angles seen from the point, summed: 1 inside, 0 outside)."""
+    p = np.asarray(point, dtype=float).reshape(3)
+    v, f = np.asarray(mesh[0], dtype=float), np.asarray(mesh[1], dtype=np.int64)
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    best = np.inf
+    n = np.cross(b - a, c - a)
+    nn = np.linalg.norm(n, axis=1)
+    ok = nn > 1e-15
+    if ok.any():
+        nu = n[ok] / nn[ok, None]
+        A, B, C = a[ok], b[ok], c[ok]
+        h = np.einsum("ij,ij->i", p - A, nu)
+        q = p - h[:, None] * nu
+        inside = np.ones(len(h), bool)
+        for x, y in ((A, B), (B, C), (C, A)):
+            inside &= np.einsum("ij,ij->i", np.cross(y - x, q - x), nu) >= 0
+        if inside.any():
+            best = float(np.abs(h[inside]).min())
+    for x, y in ((a, b), (b, c), (c, a)):
+        e = y - x
+        t = np.clip(np.einsum("ij,ij->i", p - x, e) / np.maximum(np.einsum("ij,ij->i", e, e), 1e-30), 0.0, 1.0)
+        best = min(best, float(np.linalg.norm(p - (x + t[:, None] * e), axis=1).min()))
+    A, B, C = a - p, b - p, c - p
+    la, lb, lc = (np.linalg.norm(X, axis=1) for X in (A, B, C))
+    det = np.einsum("ij,ij->i", A, np.cross(B, C))
+    den = (la * lb * lc + np.einsum("ij,ij->i", A, B) * lc + np.einsum("ij,ij->i", B, C) * la
+           + np.einsum("ij,ij->i", C, A) * lb)
+    winding = float(np.sum(2.0 * np.arctan2(det, den)) / (4.0 * math.pi))
+    return -best if abs(winding) > 0.5 else best
 
 
 def object_world_mesh(shape: str, dims, position, yaw: float = 0.0) -> Mesh:

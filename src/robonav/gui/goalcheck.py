@@ -5,7 +5,8 @@ shown objects. No viser here.
   the planner's own goal selection, with the goal's orientation or the default grasp), and how many
   of them the planning scene of the **true** objects (each inflated by its sigma_i) accepts;
 * clearance: the signed distance [m] from the goal point to each true object's surface
-  (``geometry.point_obstacle_distance``, at execution time 0 for moving ones), the nearest named.
+  (``geometry.scene_object_distance``: primitives and mesh objects, at execution time 0 for moving
+  ones), the nearest named.
 
 Base frame, metres. The planning scene is built once per scene (:class:`GoalChecker`); not
 thread-safe: call it from one thread.
@@ -46,8 +47,7 @@ def goal_clearance(scene: Scene, point) -> tuple[float | None, str | None]:
     """(signed distance [m], object id) from ``point`` to the nearest true object of ``scene``."""
     best: tuple[float | None, str | None] = (None, None)
     for obj in scene.objects:
-        shape, dims, yaw = geo.object_dims(obj)
-        d = geo.point_obstacle_distance(point, shape, dims, obj.position, yaw)
+        d = geo.scene_object_distance(point, obj)
         if best[0] is None or d < best[0]:
             best = (d, obj.id)
     return best
