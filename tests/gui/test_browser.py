@@ -318,6 +318,14 @@ def test_plan_and_execute_an_s4_goal(page, gui_server, tmp_path):
         SCREENSHOT_DOC.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(shot, SCREENSHOT_DOC)
     print(f"S4 run in the browser: {elapsed:.1f} s; screenshot {shot}")
+    # the camera panel shows the last perception's image; its depth, then its mask, replace it on demand
+    images = "() => Array.from(document.querySelectorAll('img')).map(i => i.src).filter(s => /^(data|blob):/.test(s))"
+    shown = page.evaluate(images)
+    assert shown, "no camera image in the panel"
+    for kind in ("depth", "mask", "rgb"):
+        choose(page, "Camera shows", kind)
+        page.wait_for_function(f"(before) => ({images})().join() !== before.join()", arg=shown, timeout=15_000)
+        shown = page.evaluate(images)
     # Reset clears the run and puts the robot back at the start
     page.get_by_role("button", name="Reset").click()
     page.locator("#robonav-result", has_text="No run yet").wait_for(timeout=20_000)

@@ -49,6 +49,29 @@ def test_cloud_is_the_perceived_frame_without_the_robot(s4_perception):
     assert np.all(height[~instance_rows] > 0.008 - 1e-6)
 
 
+def test_camera_images_depth_and_mask_of_the_perceived_frame(s4_perception):
+    _, p = s4_perception
+    f = p.frame
+    imgs = epi.camera_images(p)
+    assert set(imgs) == set(epi.IMAGE_KINDS)
+    assert all(im.shape == (f.intrinsics.height, f.intrinsics.width, 3) and im.dtype == np.uint8 for im in imgs.values())
+    assert np.array_equal(imgs["rgb"], f.rgb)
+    valid = f.depth_m > 0
+    assert np.all(imgs["depth"][~valid] == 0) and np.all(imgs["mask"][~valid] == 0)
+    # depth: nearer pixels are yellower (more red), farther bluer (more blue)
+    d, red, blue = f.depth_m[valid], imgs["depth"][valid][:, 0].astype(int), imgs["depth"][valid][:, 2].astype(int)
+    near, far = d < np.percentile(d, 10), d > np.percentile(d, 90)
+    assert red[near].mean() > red[far].mean() + 100 and blue[far].mean() > blue[near].mean() + 100
+    # mask: instances in the point cloud's colours, the robot's pixels in the robot colour
+    inst = p.instance_mask
+    on = inst >= 0
+    assert on.any() and np.array_equal(imgs["mask"][on], epi.INSTANCE_COLOURS[inst[on] % len(epi.INSTANCE_COLOURS)])
+    robot = p.self_mask.removed & valid & ~on
+    assert robot.any() and np.all(imgs["mask"][robot] == epi.MASK_ROBOT)
+    rest = valid & ~on & ~p.self_mask.removed
+    assert np.all(imgs["mask"][rest] == epi.MASK_BACKGROUND)
+
+
 def test_envelopes_use_the_planning_margins(s4_perception):
     from robonav.planning.margins import SafetyMargins
 

@@ -45,7 +45,7 @@ from robonav.gui import geometry as geo
 from robonav.gui import panels
 from robonav.gui.goalcheck import GoalChecker, check_text
 from robonav.execution.control import RunControl
-from robonav.gui.episode import EpisodeRequest, EpisodeView, agent_names, run_episode, state_layers
+from robonav.gui.episode import IMAGE_KINDS, EpisodeRequest, EpisodeView, agent_names, run_episode, state_layers
 from robonav.robot.kinematics import DEFAULT_TOOL_QUAT_WXYZ
 from robonav.robot.model import load_robot
 from robonav.world import workspace as ws
@@ -94,6 +94,8 @@ COL_UNKNOWN = (150, 150, 160)
 COL_MOVING_PATH = (160, 60, 200)
 #: A moving obstacle's path is drawn over this much execution time [s] from the start.
 MOVING_PATH_S = 20.0
+#: The camera panel's image size (width, height) [px]: the frame decimated to about this.
+IMAGE_PANEL_PX = (320, 240)
 #: The layer checkboxes (all on but the labels).
 LAYERS = ("true objects", "perceived objects", "inflated envelopes", "occupancy belief", "moving paths",
           "point cloud", "camera", "camera image", "planned path", "executed path", "workspace")
@@ -274,7 +276,8 @@ class Session:
         self._pick_meshes: dict[str, geo.Mesh] = {}
         self._checker: GoalChecker | None = None
         self._check_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"robonav-goal-{client.client_id}")
-        self._rgb: np.ndarray | None = None
+        self._rgb: np.ndarray | None = None          # the camera image shown (the kind chosen)
+        self._images: dict[str, np.ndarray] = {}     # the last perception's images by kind
         self._moving_nodes: list = []
 
     def start(self) -> None:
@@ -415,6 +418,11 @@ class Session:
         with gui.add_folder("Layers"):      # open: the operator toggles them while watching
             self.layers = {name: gui.add_checkbox(name, True) for name in LAYERS}
             self.layers["object labels"] = gui.add_checkbox("object labels", False)
+            self.image_kind = gui.add_dropdown("Camera shows", IMAGE_KINDS, initial_value=IMAGE_KINDS[0],
+                                               hint="the last perception's RGB image, its depth (near yellow, far "
+                                                    "blue), or its mask (instances coloured, robot pixels blue-grey)")
+            self.image_panel = gui.add_image(np.zeros((IMAGE_PANEL_PX[1], IMAGE_PANEL_PX[0], 3), np.uint8),
+                                             label="camera", visible=False)
             self.cloud_note = gui.add_html("")
             self.layers_note = gui.add_html("")
 
@@ -431,6 +439,7 @@ class Session:
         self.source.on_update(self._guard(lambda _: self._sync_source_fields()))
         for cb in self.layers.values():
             cb.on_update(self._guard(lambda _: self._apply_layers()))
+        self.image_kind.on_update(self._guard(lambda _: self._show_image()))
         self._sync_source_fields()
 
     def _build_results(self) -> None:
@@ -828,6 +837,19 @@ class Session:
         n = len(self.plot.series)
         self.plot.data = (np.array([0.0, 1.0]),) + tuple(np.full(2, np.nan) for _ in range(n - 1))
 
+    def _show_image(self) -> None:
+        """The chosen kind of the last perception's camera image in the frustum and the camera panel."""
+        img = self._images.get(self.image_kind.value) if self._images else None
+        if img is None:
+            return
+        self._rgb = np.asarray(img, dtype=np.uint8)
+        on = self.layers["camera image"].value
+        if on:
+            self.camera_node.image = self._rgb
+        step = max(1, int(round(self._rgb.shape[1] / IMAGE_PANEL_PX[0])))
+        self.image_panel.image = np.ascontiguousarray(self._rgb[::step, ::step])
+        self.image_panel.visible = bool(on)
+
     def _draw_layers(self, view: EpisodeView) -> None:
         """Perceived objects, their inflated envelopes, the point cloud, the camera image and the
         planned TCP paths of ``view`` (replacing the ones drawn before)."""
@@ -874,10 +896,9 @@ class Session:
                                     f'style="font-size:0.75em;color:#666">Occupancy belief: {n_occ} occupied box(es) '
                                     f'(red), {len(view.belief) - n_occ} unknown (grey); {len(view.perceived)} '
                                     'perceived objects.</div>')
-        if view.rgb is not None:
-            self._rgb = np.asarray(view.rgb, dtype=np.uint8)
-            if self.layers["camera image"].value:
-                self.camera_node.image = self._rgb
+        if view.images or view.rgb is not None:
+            self._images = dict(view.images) if view.images else {"rgb": np.asarray(view.rgb, dtype=np.uint8)}
+            self._show_image()
         self.cloud_note.content = (f'<div style="font-size:0.75em;color:#666">{panels.esc(view.cloud_note, 300)}</div>'
                                    if view.cloud_note else "")
         for k, path in enumerate(view.planned_paths):
@@ -1062,6 +1083,7 @@ class Session:
         self.camera_node.visible = on["camera"]
         if self._rgb is not None and (self.camera_node.image is not None) != on["camera image"]:
             self.camera_node.image = self._rgb if on["camera image"] else None
+        self.image_panel.visible = bool(on["camera image"] and self._rgb is not None)
         for node in self._moving_nodes:
             node.visible = on["moving paths"]
         self.workspace_node.visible = on["workspace"]

@@ -73,7 +73,8 @@ class EpisodeView:
     planning scene of the last plan call; ``points`` (M, 3) / ``point_colors`` (M, 3) uint8 the point
     cloud perception worked on (robot pixels removed); ``planned_paths`` joint waypoints (K, 7) of
     each plan call; ``believed`` (t, phi) the monitor's clearance to the inflated obstacles on the
-    executed timeline, ``delta_m`` its stop threshold; ``rgb`` the camera image."""
+    executed timeline, ``delta_m`` its stop threshold; ``rgb`` the camera image (``images``: it, the
+    depth and the instance / robot mask, :func:`camera_images`)."""
 
     record: dict
     executed_t: np.ndarray
@@ -86,6 +87,8 @@ class EpisodeView:
     believed: tuple[np.ndarray, np.ndarray] | None = None
     delta_m: float | None = None
     rgb: np.ndarray | None = None
+    #: the last perception's camera images by kind (``IMAGE_KINDS``: rgb, depth, mask), (H, W, 3) uint8
+    images: dict = field(default_factory=dict)
     points_include_floor: bool = True
     cloud_note: str = ""
     wall_time_s: float | None = None
@@ -221,6 +224,42 @@ def cloud_from_perception(p, hide_floor: bool = True) -> tuple[np.ndarray, np.nd
     return pts[valid].astype(np.float32), cols[valid].astype(np.uint8), f.rgb
 
 
+#: What the camera panel can show (:func:`camera_images`).
+IMAGE_KINDS = ("rgb", "depth", "mask")
+#: Mask image colours: no depth, measured but no instance, the robot (self filter).
+MASK_NO_DEPTH, MASK_BACKGROUND, MASK_ROBOT = (0, 0, 0), (70, 70, 70), (150, 165, 200)
+DEPTH_NEAR_RGB, DEPTH_FAR_RGB = np.array([240, 200, 40]), np.array([40, 90, 220])
+
+
+def camera_images(p) -> dict[str, np.ndarray]:
+    """The camera images of a Perception, each (H, W, 3) uint8: ``rgb`` as captured; ``depth`` from
+    near (yellow) to far (blue) over the 2nd-98th percentile of the valid depths, no depth black;
+    ``mask`` the perceived instances in their colours (as in the point cloud), the pixels the self
+    filter gave to the robot light blue-grey, the rest dark grey, no depth black."""
+    f = p.frame
+    depth = np.asarray(f.depth_m, dtype=float)
+    valid = np.isfinite(depth) & (depth > 0)
+    out = {"rgb": np.asarray(f.rgb, dtype=np.uint8)}
+    img = np.zeros(depth.shape + (3,), np.uint8)
+    if valid.any():
+        lo, hi = np.percentile(depth[valid], [2.0, 98.0])
+        u = np.clip((depth - lo) / max(hi - lo, 1e-6), 0.0, 1.0)[..., None]
+        img[valid] = (DEPTH_NEAR_RGB * (1 - u) + DEPTH_FAR_RGB * u)[valid].astype(np.uint8)
+    out["depth"] = img
+    mask = np.zeros(depth.shape + (3,), np.uint8)
+    mask[valid] = MASK_BACKGROUND
+    removed = getattr(getattr(p, "self_mask", None), "removed", None)
+    if removed is not None:
+        mask[_at_resolution(np.asarray(removed, dtype=bool), depth.shape) & valid] = MASK_ROBOT
+    inst = getattr(p, "instance_mask", None)
+    if inst is not None:
+        inst = _at_resolution(np.asarray(inst), depth.shape)
+        on = inst >= 0
+        mask[on] = INSTANCE_COLOURS[inst[on] % len(INSTANCE_COLOURS)]
+    out["mask"] = mask
+    return out
+
+
 def _believed(outcomes, executed_t: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """The monitor's believed clearance phi over the executed timeline (TPEMOutcome.clearance_history)."""
     ts, phis, t_end = [], [], None
@@ -269,6 +308,7 @@ def state_layers(view: EpisodeView, st, decisions: list) -> EpisodeView:
     if p is not None and hasattr(p, "frame"):
         n_env = sum(1 for d in decisions if isinstance(d, dict) and d.get("tool") == "env")
         view.points, view.point_colors, view.rgb = cloud_from_perception(p)
+        view.images = camera_images(p)
         view.points_include_floor = False
         view.cloud_note = (f"Point cloud and camera image: the agent's last perception (of {n_env}); "
                            "perceived instances coloured, robot pixels removed, floor points hidden.")
