@@ -269,3 +269,29 @@ def test_a_surface_picked_goal_its_check_and_the_layer_toggles(chromium_path, tm
         ctx.close()
         pw.stop()
         _stop(gui)
+
+
+def test_the_camera_trackers_tracks_are_drawn_while_the_arm_moves(chromium_path, tmp_path_factory):
+    """S5: obstacles slide through the workspace; during execution the tracks layer shows what the
+    camera tracker follows (volume at the predicted sweep's centre, predicted travel), with a speed."""
+    from robonav.world.scenarios import generate_scenario
+
+    goal = generate_scenario("S5", 0).goal(0).position
+    gui = _server("--scenario", "S5", "--seed", "0", "--agent", "rules", "--realtime", "0.5")
+    pw, ctx = _browser(chromium_path, tmp_path_factory)
+    try:
+        pg = _open(ctx, gui.url)
+        pg.bring_to_front()
+        tb.set_text(pg, "Goal x y z [m]", goal)
+        pg.wait_for_timeout(300)
+        pg.get_by_role("button", name="Plan & execute").click()
+        pg.wait_for_function("() => { const e = document.querySelector('#robonav-tracks');"
+                             " return e && parseInt(e.dataset.tracks) >= 1; }", timeout=180_000)
+        note = pg.locator("#robonav-tracks").inner_text()
+        assert "m/s" in note, note
+        pg.locator("#robonav-result", has_text="Result:").wait_for(timeout=240_000)
+        assert not pg.page_errors, pg.page_errors
+    finally:
+        ctx.close()
+        pw.stop()
+        _stop(gui)

@@ -12,6 +12,10 @@ never asks the caller anything and knows nothing about it.
 * Motion: ``on_motion(t_exec [s], q (7,) [rad])`` every ``motion_every_steps`` control steps
   (and at each motion's last sample), from the run's thread. An exception in it propagates (the
   caller's bug ends the run).
+* Tracks: ``on_tracks(t_exec [s], primitives)`` at every obstacle update of a motion, with the
+  primitives the tracker moves as planning sees them then (each at the centre of its predicted
+  sweep, with its ``velocity`` [m/s] and ``track_std_m``; reserved ones not in use parked far away),
+  from the run's thread.
 * Pacing: with ``realtime`` set (a factor, 1.0 = real time), the executor sleeps so the
   simulated execution clock does not run ahead of wall time x ``realtime``; the motion is the
   same step for step, only slower to watch (and possible to cancel by hand).
@@ -35,6 +39,7 @@ class RunControl:
     """Cancel flag, motion observer and optional real-time pacing of one run (see module doc)."""
 
     on_motion: Callable[[float, np.ndarray], None] | None = None
+    on_tracks: Callable[[float, list], None] | None = None
     motion_every_steps: int = 20
     realtime: float | None = None
     _cancel: threading.Event = field(default_factory=threading.Event, repr=False)
@@ -56,6 +61,11 @@ class RunControl:
     # ------------------------------------------------------------------ the executor's side
     def motion_start(self, t_exec: float) -> None:
         self._pace = (time.monotonic(), float(t_exec))
+
+    def tracks_update(self, t_exec: float, primitives: list) -> None:
+        """Called by the executor after each obstacle update with the primitives it moved."""
+        if self.on_tracks is not None:
+            self.on_tracks(float(t_exec), list(primitives))
 
     def motion_step(self, k: int, t_exec: float, q: np.ndarray, last: bool = False) -> None:
         """Called by the executor after control step ``k`` of a motion."""

@@ -194,6 +194,8 @@ def _execute(world, traj, scene, tracker, stop_threshold_m, monitor_period_steps
         moved = tracker.update()
         res.n_obstacle_updates += 1
         scene.update_obstacles(moved)
+        if control is not None:
+            control.tracks_update(world.t_exec, moved)
         return moved
 
     def step_to(q_ref, qd_ref, track: bool = False):

@@ -46,6 +46,7 @@ from robonav.gui import panels
 from robonav.gui.goalcheck import GoalChecker, check_text
 from robonav.execution.control import RunControl
 from robonav.gui.episode import IMAGE_KINDS, EpisodeRequest, EpisodeView, agent_names, run_episode, state_layers
+from robonav.planning.margins import SafetyMargins
 from robonav.robot.kinematics import DEFAULT_TOOL_QUAT_WXYZ
 from robonav.robot.model import load_robot
 from robonav.world import workspace as ws
@@ -98,7 +99,11 @@ MOVING_PATH_S = 20.0
 IMAGE_PANEL_PX = (320, 240)
 #: The layer checkboxes (all on but the labels).
 LAYERS = ("true objects", "perceived objects", "inflated envelopes", "occupancy belief", "moving paths",
-          "point cloud", "camera", "camera image", "planned path", "executed path", "workspace")
+          "tracks", "point cloud", "camera", "camera image", "planned path", "executed path", "workspace")
+#: The camera tracker's tracks during a live run: their volume (orange) and predicted travel.
+COL_TRACK = (235, 120, 20)
+#: A track primitive farther than this from the base is a reserved one parked unused [m].
+TRACK_PARKED_M = 5.0
 
 
 @dataclass(frozen=True)
@@ -144,6 +149,7 @@ class _Live:
     t: list = field(default_factory=list)             # execution clock [s]
     clearance: list = field(default_factory=list)     # true clearance there [m]
     shown_at: float = 0.0                             # time.monotonic() of the last page update
+    tracks_shown_at: float = 0.0                      # ... and of the last tracks layer update
 
 
 class RoboNavGui:
@@ -425,6 +431,7 @@ class Session:
                                              label="camera", visible=False)
             self.cloud_note = gui.add_html("")
             self.layers_note = gui.add_html("")
+            self.tracks_note = gui.add_html("")
 
         self.btn_load.on_click(self._guard(lambda _: self._on_load()))
         self.btn_plan.on_click(self._guard(lambda _: self._on_plan()))
@@ -715,8 +722,8 @@ class Session:
                     self._apply_scene(choice.load(), choice)
                     self.goal_pick.value = "custom"
                     self.goal_in.value = tuple(goal.position)
-                control = RunControl(on_motion=self._live_motion, motion_every_steps=LIVE_MOTION_EVERY_STEPS,
-                                     realtime=self.app.realtime)
+                control = RunControl(on_motion=self._live_motion, on_tracks=self._live_tracks,
+                                     motion_every_steps=LIVE_MOTION_EVERY_STEPS, realtime=self.app.realtime)
                 request = self._request(control, self._live_step)
                 self._clear_run()
                 with self._lock:
@@ -791,6 +798,39 @@ class Session:
                                        f'style="font-size:0.78em;color:#444">Live: t = {t:.2f} s, true clearance '
                                        f'{t_true * 1000:.1f} mm ({len(ct)} samples).</div>')
 
+    def _live_tracks(self, t: float, prims: list) -> None:
+        """The executor's obstacle updates (on the run's thread): the camera tracker's tracks as planning
+        sees them -- each volume at the centre of its predicted sweep over the margins' horizon H, and
+        the predicted travel over H (estimate - v H / 2 to + v H / 2) -- at most ``LIVE_GUI_HZ`` a second."""
+        live = self._live
+        if live is None:
+            return
+        now = time.monotonic()
+        if now - live.tracks_shown_at < 1.0 / LIVE_GUI_HZ:
+            return
+        live.tracks_shown_at = now
+        tracks = [p for p in prims if float(np.hypot(p.position[0], p.position[1])) < TRACK_PARKED_M]
+        horizon = SafetyMargins().moving_horizon_s
+        sc = self.client.scene
+        self._remove_nodes(("/tracks",))
+        visible = self.layers["tracks"].value
+        words = []
+        for k, p in enumerate(tracks):
+            v, f = geo.obstacle_mesh(p.shape, p.dims)
+            v = geo.transform_points(v, p.position, geo.quat_from_yaw(float(p.yaw))).astype(np.float32)
+            self._keep(sc.add_mesh_simple(f"/tracks/t{k}", v, f, color=COL_TRACK, opacity=0.4, flat_shading=True,
+                                          cast_shadow=False, visible=visible))
+            vel = np.asarray(p.velocity, dtype=float)
+            half = 0.5 * horizon * vel
+            c = np.asarray(p.position, dtype=float) + [0.0, 0.0, p.height + 0.01]
+            self._keep(sc.add_line_segments(f"/tracks/v{k}", np.array([[c - half, c + half]]), COL_TRACK,
+                                            thickness=0.006, visible=visible))
+            words.append(f"{panels.esc(p.id, 24)} {float(np.hypot(vel[0], vel[1])):.2f} m/s "
+                         f"&plusmn;{(p.track_std_m or 0.0) * 100:.1f} cm")
+        self.tracks_note.content = (f'<div id="robonav-tracks" data-tracks="{len(tracks)}" data-t="{t:.3f}" '
+                                    f'style="font-size:0.75em;color:#666">Tracks (camera) at t = {t:.2f} s: '
+                                    + ("; ".join(words) or "none") + "</div>")
+
     def _on_reset(self) -> None:
         self._playing = False
         self._clear_run()
@@ -828,6 +868,7 @@ class Session:
         self.clearance_note.content = '<div style="font-size:0.8em;color:#666">No run yet.</div>'
         self.cloud_note.content = ""
         self.layers_note.content = ""
+        self.tracks_note.content = ""
         self._clear_plot()
         # every episode starts from the scene's start (as robonav run does): show the robot there
         self._show_robot_q(self._start_q)
@@ -1080,6 +1121,8 @@ class Session:
                 node.visible = on["planned path"]
             elif name.startswith("/paths/executed"):
                 node.visible = on["executed path"]
+            elif name.startswith("/tracks"):
+                node.visible = on["tracks"]
         self.camera_node.visible = on["camera"]
         if self._rgb is not None and (self.camera_node.image is not None) != on["camera image"]:
             self.camera_node.image = self._rgb if on["camera image"] else None
