@@ -148,6 +148,12 @@ def test_viewpoints_on_the_side_away_from_the_goal_and_clear_of_objects():
     assert all(np.linalg.norm(v - first) > VIEWPOINT_KEEPOUT_M for v in rest)
     rest = viewpoints([], (0.5, 0.4, 0.1), tcp_xyz=first)
     assert all(np.linalg.norm(v - first) > 1e-6 for v in rest)
+    # none left on the away side (a board stands by all of them): the same positions on the goal's side
+    board = Primitive(id="p1", label="board", shape="box", position=np.array([0.2, -0.5, 0.0]), dims=(0.2, 0.2, 0.45),
+                      zone="inside", uncertainty_m=0.0)
+    fallback = viewpoints([], (0.5, 0.4, 0.1), [board])
+    assert fallback and all(v[1] > 0 for v in fallback)
+    assert all(np.linalg.norm(v - (0.5, 0.4, 0.1)) >= VIEWPOINT_KEEPOUT_M for v in fallback)
 
 
 def test_rules_after_a_wait_for_a_mover_retry_at_the_floor_instead_of_aborting():

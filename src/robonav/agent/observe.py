@@ -19,7 +19,9 @@ shrinks them: the SceneMap keeps only the columns hidden in *every* view.
 * **Viewpoints** (:func:`viewpoints`): TCP positions on the side away from the goal (the arm must
   not stand between the camera and the space it should see; when the goal is near y = 0, away
   from the near boxes' centroid), tried in order, skipping any within ``VIEWPOINT_KEEPOUT_M`` of a
-  perceived object or the goal (an arm next to an object hides it from the camera); the first
+  perceived object, the goal or the TCP now (an arm next to an object hides it from the camera);
+  only when none is left there, the same positions on the goal's side (a second observe move from
+  a viewpoint: another view can only shrink the unknown space the views share); the first
   one TPEM can plan to is executed. Each is a full TPEM call (planning with validation against the current obstacles,
   unknown space included, time parameterisation, monitored execution), with the framework's
   fixed parameters ``OBSERVE_PLANNER`` (or the registry's first), velocity ``OBSERVE_VELOCITY``,
@@ -116,16 +118,19 @@ def viewpoints(near, goal_xyz, primitives=(), tcp_xyz=None) -> list[np.ndarray]:
     s = away_sign(near, goal_xyz)
     known = [p for p in primitives if not is_unknown_space(p)]
     g = np.asarray(goal_xyz, dtype=float)
-    out = []
-    for x, y, z in VIEWPOINTS:
-        vp = np.array([x, s * y, z])
+
+    def clear(vp) -> bool:
         if np.linalg.norm(vp - g) < VIEWPOINT_KEEPOUT_M:
-            continue
+            return False
         if tcp_xyz is not None and np.linalg.norm(vp - np.asarray(tcp_xyz, dtype=float)) < VIEWPOINT_KEEPOUT_M:
-            continue
-        if known and float(obstacle_distance(vp[None], known)[0]) < VIEWPOINT_KEEPOUT_M:
-            continue
-        out.append(vp)
+            return False
+        return not (known and float(obstacle_distance(vp[None], known)[0]) < VIEWPOINT_KEEPOUT_M)
+
+    out = [vp for vp in (np.array([x, s * y, z]) for x, y, z in VIEWPOINTS) if clear(vp)]
+    if not out:
+        # none left on the side away from the goal (the arm stands at one already): the goal's
+        # side -- a view from anywhere else can only shrink the unknown space the views share
+        out = [vp for vp in (np.array([x, -s * y, z]) for x, y, z in VIEWPOINTS) if clear(vp)]
     return out
 
 
