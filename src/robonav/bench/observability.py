@@ -1,10 +1,10 @@
-"""Could the camera have shown the goal free? The denominator of a family's success.
+"""Did the run's views show the goal free? The denominator of a family's success.
 
 Every generated goal has an IK solution keeping ``GOAL_CLEARANCE_M`` (2 cm) from the true objects
 (``robonav.world.scene_tools.sample_goals``). With one fixed camera, some of those goals lie
-where no view can look: behind a tall box, under a board, in a shelf. A run that refuses such a
-goal (``goal_in_collision`` against unknown space) is safe, not wrong; a run that refuses a goal
-the views did show free is a shortfall. This module tells them apart, after the run, from the
+where the run's views never looked: behind a tall box, under a board, in a shelf. A run that
+refuses such a goal (``goal_in_collision`` against unknown space) is safe, not wrong; a run that
+refuses a goal the views did show free is a shortfall. This module tells them apart, after the run, from the
 truth and the run's final belief:
 
     goal_observability(scene, goal, unknown_boxes, seed) -> {"label": ..., ...}
@@ -15,7 +15,7 @@ truth and the run's final belief:
   every unknown-space box of the final belief (the boxes inflated by the margin floor, as
   planning inflates them): a correct belief of what was seen leaves the goal free;
 * ``hidden``: IK solutions with 2 cm true clearance exist, and every one of them enters space the
-  views never saw (no safe system with this camera reaches it);
+  views never saw (no safe run with these views reaches it; other views may show it);
 * ``no_clear_solution``: the search found no IK solution with 2 cm true clearance (the search is
   randomised: the generator's own solution may be missed; counted apart, never as observable).
 
@@ -41,7 +41,6 @@ from robonav.world.scene_tools import ClearanceChecker
 GOAL_CLEARANCE_M = 0.02
 IK_SEEDS = 24
 IK_SOLUTIONS = 16
-LABELS = ("observable", "hidden", "no_clear_solution")
 
 
 def goal_observability(scene, goal_xyz, unknown_boxes, seed: int = 0, robot=None) -> dict:

@@ -69,7 +69,7 @@ def summary_markdown(summary: dict) -> str:
     seen = [(scen, config, groups[scen][config]) for scen in sorted(groups) for config in configs
             if "goal_observability" in groups[scen].get(config, {})]
     if seen:
-        lines += ["", "## Success on the goals the camera could show free (robonav.bench.observability)", ""]
+        lines += ["", "## Success on the goals the run's views showed free (robonav.bench.observability)", ""]
         lines += ["| scenario | configuration | observable goals | successful of them | rate | hidden goals | "
                   "no 2 cm solution found |", "|---|---|---|---|---|---|---|"]
         for scen, config, s in seen:

@@ -101,6 +101,11 @@ PARK_M = np.array([50.0, 50.0, 0.0])
 SLOT_PREFIX = "track:new"
 
 
+def slot_id(i: int) -> str:
+    """The planning id of reserved slot ``i`` (0-based)."""
+    return f"{SLOT_PREFIX}{i + 1}"
+
+
 def fit_translation(prim: Primitive, points: np.ndarray, xy0: np.ndarray, iters: int = 6,
                     inlier_m: float = FIT_INLIER_M) -> np.ndarray | None:
     """Support point (x, y) [m] that puts ``prim``'s surface through ``points`` (N, 3) [m] best
@@ -187,6 +192,18 @@ class Track:
     #: speed [m/s] the track had when it was held at rest (unseen): how far the object may have gone
     lost_speed: float = 0.0
 
+    @property
+    def planning_id(self) -> str | None:
+        """The id planning knows the track's object by: its linked primitive's, or its slot's (None: neither)."""
+        if self.link is not None:
+            return self.link
+        return slot_id(self.slot) if self.slot is not None else None
+
+    @property
+    def cylinder_dims(self) -> tuple[float, float]:
+        """(radius, height) [m] of the track's fitted vertical cylinder (its kept size, unpadded)."""
+        return max(self.radius_m - 0.02, 0.02), max(self.height_m - 0.02, 0.02)
+
     def relink_gate_m(self, t: float) -> float:
         """How far [m] from the estimate a newly perceived object may be to be this track's: ``RELINK_M``,
         its 3-sigma radius, or (held at rest, unseen) how far it could have gone since, at most ``RELINK_MAX_M``."""
@@ -259,12 +276,10 @@ def unseen_tracks(state: TrackerState, t: float, min_unseen_s: float = MAX_COAST
     for tr in state.tracks:
         if tr.hits < CONFIRM_HITS or t - tr.last_seen < min_unseen_s:
             continue
-        pid = tr.link if tr.link is not None else (f"{SLOT_PREFIX}{tr.slot + 1}" if tr.slot is not None else None)
-        if pid is None:
+        if tr.planning_id is None:
             continue
-        out.append(Primitive(id=pid, label="tracked object (unseen)", shape="cylinder",
-                             position=np.array([tr.x[0], tr.x[1], 0.0]),
-                             dims=(max(tr.radius_m - 0.02, 0.02), max(tr.height_m - 0.02, 0.02))))
+        out.append(Primitive(id=tr.planning_id, label="tracked object (unseen)", shape="cylinder",
+                             position=np.array([tr.x[0], tr.x[1], 0.0]), dims=tr.cylinder_dims))
     return out
 
 
@@ -303,7 +318,7 @@ class PerceptionTracker:
         self.camera_position = self._T[:3, 3].copy()
         self._since = (len(self.state.processing_s), len(self.state.errors))
         self.base = {p.id: p for p in primitives}
-        self.slot_ids = [f"{SLOT_PREFIX}{i + 1}" for i in range(len(SLOTS))]
+        self.slot_ids = [slot_id(i) for i in range(len(SLOTS))]
         slots = [Primitive(id=sid, label="tracked object", shape="cylinder", position=PARK_M.copy(), dims=dims,
                            track_std_m=0.0) for sid, dims in zip(self.slot_ids, SLOTS)]
         self.base.update({s.id: s for s in slots})
@@ -332,10 +347,8 @@ class PerceptionTracker:
         (0: parked)."""
         out = {sid: 0 for sid in [*self.slot_ids, *self.lost]}
         for tr in self.state.tracks:
-            if tr.link is not None:
-                out[tr.link] = tr.tid
-            elif tr.slot is not None:
-                out[self.slot_ids[tr.slot]] = tr.tid
+            if tr.planning_id is not None:
+                out[tr.planning_id] = tr.tid
         return out
 
     def tracked(self) -> list[Primitive]:
@@ -486,7 +499,7 @@ class PerceptionTracker:
             return replace(base, position=np.array([tr.x[0], tr.x[1], float(base.position[2])]))
         xy = self._estimate_xy(tr)
         return Primitive(id="track", label="tracked object", shape="cylinder", position=np.array([xy[0], xy[1], 0.0]),
-                         dims=(max(tr.radius_m - 0.02, 0.02), max(tr.height_m - 0.02, 0.02)))
+                         dims=tr.cylinder_dims)
 
     def _seen_through(self, prim: Primitive, depth: np.ndarray) -> bool:
         """The camera sees beyond ``ABSENT_SHARE`` of ``prim``'s inside points (27 points well inside
@@ -641,7 +654,7 @@ class PerceptionTracker:
             by_id[sid] = replace(by_id[sid], position=PARK_M.copy(), velocity=np.zeros(3), track_std_m=0.0)
         for tr in self.state.tracks:
             tr.predict(float(self.world.t_exec))
-            pid = tr.link if tr.link is not None else (self.slot_ids[tr.slot] if tr.slot is not None else None)
+            pid = tr.planning_id
             if pid is None or pid not in by_id:
                 continue
             v = np.array([tr.x[2], tr.x[3], 0.0])

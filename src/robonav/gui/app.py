@@ -104,6 +104,8 @@ LAYERS = ("true objects", "perceived objects", "inflated envelopes", "occupancy 
 COL_TRACK = (235, 120, 20)
 #: A track primitive farther than this from the base is a reserved one parked unused [m].
 TRACK_PARKED_M = 5.0
+#: The margins' moving-obstacle horizon H [s] the tracks' predicted travel is drawn over.
+TRACK_HORIZON_S = SafetyMargins().moving_horizon_s
 
 
 @dataclass(frozen=True)
@@ -810,18 +812,16 @@ class Session:
             return
         live.tracks_shown_at = now
         tracks = [p for p in prims if float(np.hypot(p.position[0], p.position[1])) < TRACK_PARKED_M]
-        horizon = SafetyMargins().moving_horizon_s
         sc = self.client.scene
         self._remove_nodes(("/tracks",))
         visible = self.layers["tracks"].value
         words = []
         for k, p in enumerate(tracks):
-            v, f = geo.obstacle_mesh(p.shape, p.dims)
-            v = geo.transform_points(v, p.position, geo.quat_from_yaw(float(p.yaw))).astype(np.float32)
+            v, f = geo.object_world_mesh(p.shape, p.dims, p.position, float(p.yaw))
             self._keep(sc.add_mesh_simple(f"/tracks/t{k}", v, f, color=COL_TRACK, opacity=0.4, flat_shading=True,
                                           cast_shadow=False, visible=visible))
             vel = np.asarray(p.velocity, dtype=float)
-            half = 0.5 * horizon * vel
+            half = 0.5 * TRACK_HORIZON_S * vel
             c = np.asarray(p.position, dtype=float) + [0.0, 0.0, p.height + 0.01]
             self._keep(sc.add_line_segments(f"/tracks/v{k}", np.array([[c - half, c + half]]), COL_TRACK,
                                             thickness=0.006, visible=visible))
@@ -898,8 +898,7 @@ class Session:
         self._remove_nodes(("/perceived", "/envelopes", "/belief", "/perception", "/paths/planned"))
         for k, obj in enumerate(view.perceived):
             shape, dims, yaw = geo.object_dims(obj)
-            v, f = geo.obstacle_mesh(shape, dims)
-            v = geo.transform_points(v, obj["position"], geo.quat_from_yaw(yaw)).astype(np.float32)
+            v, f = geo.object_world_mesh(shape, dims, obj["position"], yaw)
             self._keep(sc.add_mesh_simple(f"/perceived/p{k}", v, f, color=COL_PERCEIVED, opacity=0.45,
                                           flat_shading=(shape == "box"), cast_shadow=False))
         for k, (obj, sigma) in enumerate(view.envelopes):
