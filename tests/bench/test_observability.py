@@ -47,3 +47,16 @@ def test_summary_counts_success_on_observable_goals_only():
     assert s["goal_observability"] == {"hidden": 2, "observable": 2}
     assert s["successful_observable"] == 1 and s["success_rate_observable"] == 0.5
     assert "goal_observability" not in summarize([{"success": True, "collided": False}])
+
+
+def test_movers_are_judged_where_their_motion_ends():
+    from robonav.world.scene import Motion
+    # a box that slides onto the goal and stays: the goal is not free once it has passed
+    onto = BoxObject(id="m1", label="box", shape="box", position=(0.50, -0.30, 0.0), size=(0.12, 0.12, 0.25),
+                     motion=Motion(velocity=(0.0, 0.1, 0.0), stop_s=5.0))
+    res = goal_observability(scene([onto]), GOAL, [])
+    assert res["label"] == "no_clear_solution" and res["movers"] == "where their motion ends"
+    # one that starts on the goal and leaves it: free once it has passed
+    away = BoxObject(id="m2", label="box", shape="box", position=(0.50, 0.20, 0.0), size=(0.12, 0.12, 0.25),
+                     motion=Motion(velocity=(0.0, -0.1, 0.0), stop_s=5.0))
+    assert goal_observability(scene([away]), GOAL, [])["label"] == "observable"

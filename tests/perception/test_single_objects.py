@@ -89,3 +89,39 @@ def test_noise_off_is_more_accurate_than_on(robot):
         errs[noise] = math.dist(o.position[:2], truth.position[:2])
         assert p.report.noise is noise
     assert errs[False] <= 0.01
+
+
+def test_a_bowl_is_not_a_ball_and_its_fit_holds_the_rim(robot):
+    """A low, wide bowl (mesh): no sphere far taller than the bowl (its top is in the camera's view,
+    the rays passed over it), and the reported footprint reaches the rim, not a circle inside it."""
+    from robonav.world.scene import MeshObject
+
+    bowl = MeshObject(id="bowl", label="bowl", shape="mesh", file="robonav:meshes/bowl_1.obj", position=(0.40, 0.40, 0.0))
+    verts = bowl.mesh.vertices * bowl.scale
+    rim_r = float(np.max(np.hypot(verts[:, 0], verts[:, 1])))
+    height = float(np.ptp(verts[:, 2]))
+    for seed in SEEDS:
+        p, _ = perceive_scene(make_scene([bowl], "bowl"), robot, seed=seed)
+        o = p.report.objects[0]
+        top = o.position[2] + {"box": lambda: o.size[2], "cylinder": lambda: o.height, "sphere": lambda: 2 * o.radius}[o.shape]()
+        assert top <= height + size_tol(bowl), (o.shape, top, height)
+        if o.shape == "cylinder":
+            assert o.radius >= rim_r - size_tol(bowl), (o.radius, rim_r)
+        elif o.shape == "box":
+            assert max(o.size[:2]) >= 2 * rim_r - 2 * size_tol(bowl), (o.size, rim_r)
+
+
+def test_a_post_on_a_plate_is_reported_with_the_plate(robot):
+    """The box's footprint is fitted to its top; what stands out under the top (a plate, a foot) is
+    the same object and is held too: a 5 cm post on a 22 x 12 cm plate is not a 5 cm box."""
+    yaw = 0.3
+    plate = box("plate", 0.45, 0.35, (0.22, 0.12, 0.04), yaw=yaw)
+    post = box("post", 0.45, 0.35, (0.05, 0.05, 0.25), yaw=yaw, z=0.04)
+    R = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    corners = np.array([[0.11, 0.06], [-0.11, 0.06], [0.11, -0.06], [-0.11, -0.06]]) * 0.9 @ R.T + [0.45, 0.35]
+    corners = np.column_stack([corners, np.full(4, 0.02)])
+    for seed in SEEDS:
+        p, _ = perceive_scene(make_scene([plate, post], "post-on-plate"), robot, seed=seed)
+        objs = [pr for pr in p.primitives if pr.kind == "object"]
+        assert max(max(o.dims[:2]) if o.shape == "box" else 2 * o.dims[0] for o in objs) >= 0.7 * 0.22
+        assert float(np.max(np.min([o.signed_distance(corners) for o in objs], axis=0))) < 0.05

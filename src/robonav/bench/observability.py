@@ -21,8 +21,13 @@ truth and the run's final belief:
 
 The search: the default grasp from ``IK_SEEDS`` seeds (up to ``IK_SOLUTIONS`` solutions), then
 the grasp turned about the vertical by each of ``robonav.planning.goals.ALTERNATE_GRASP_TURNS_RAD``
-(as the agent's TPEM tries them). Scenes with moving objects are not judged (their truth at the
-goal time is not one scene): ``label`` is None there.
+(as the agent's TPEM tries them).
+
+Scenes with moving objects are judged once the movers have passed (the moving-obstacle issue's
+denominator: "goals that are free once the movers have passed"): every moving object stands where
+its motion ends (``Motion.end_s``; motions end by validation), the static ones where they are.
+The final belief's unknown space is used as it is, so a goal shadowed by a mover in the run's last
+view counts as hidden: a run that waited for the mover and looked again could have seen it.
 """
 
 from __future__ import annotations
@@ -46,12 +51,10 @@ IK_SOLUTIONS = 16
 def goal_observability(scene, goal_xyz, unknown_boxes, seed: int = 0, robot=None) -> dict:
     """``{"label", "clear_solutions", "observable_solutions"}`` (see the module docstring);
     ``unknown_boxes``: the unknown-space primitives of the run's final belief."""
-    if any(getattr(o, "motion", None) is not None for o in scene.objects):
-        return {"label": None, "reason": "moving objects"}
     robot = robot or load_robot()
     kin = Kinematics(robot)
     rng = np.random.default_rng([int(seed), 0x0B5])
-    truth = ClearanceChecker(list(scene.objects), f"{scene.name}-truth")
+    truth = ClearanceChecker(objects_after_motion(scene.objects), f"{scene.name}-truth")
     hidden = build_planning_scene(list(unknown_boxes), robot, SafetyMargins().with_d_safe(DEFAULT_LIMITS.margin_floor_m))
     start = scene.start_q(robot)
     goal = np.asarray(goal_xyz, dtype=float)
@@ -69,4 +72,14 @@ def goal_observability(scene, goal_xyz, unknown_boxes, seed: int = 0, robot=None
         if seen:
             break
     label = "observable" if seen else ("hidden" if clear else "no_clear_solution")
-    return {"label": label, "clear_solutions": clear, "observable_solutions": seen}
+    out = {"label": label, "clear_solutions": clear, "observable_solutions": seen}
+    if any(o.motion is not None for o in scene.objects):
+        out["movers"] = "where their motion ends"
+    return out
+
+
+def objects_after_motion(objects) -> list:
+    """The scene's objects once every motion has ended: each moving one at rest where it stops."""
+    return [o if o.motion is None else o.model_copy(update={"position": tuple(float(v) for v in o.position_at(o.motion.end_s)),
+                                                            "motion": None})
+            for o in objects]

@@ -18,7 +18,12 @@ sensor's per-point RMS depth error. Heights are measured above the fitted floor 
   - cylinder: circle fitted by robust least squares (Gauss-Newton with Huber weights) to the
     side-surface points, started from the top disc (centre = disc centroid, radius from the disc's
     second moment);
-  - sphere: robust 3D sphere fit tangent to the floor (centre height = radius) when it rests on it.
+  - sphere: robust 3D sphere fit tangent to the floor (centre height = radius) when it rests on it;
+    a grounded sphere whose top rises well above the points' top is no candidate (``SPHERE_TOP_BANDS``:
+    the camera looks down on the objects, so a sphere's top is seen; a bowl fits a far taller ball);
+  - each primitive holds its own points (``COVER_PERCENTILE``): the rectangle fitted to a box's top is
+    grown to what stands out under it (a plate, a foot), a cylinder's radius to its points' spread
+    (a bowl's rim, which a circle fitted between rim and lower wall leaves out).
 
 * **Dimensions** ``Delta_i``: an orientation-aware bounding volume (vertical axis, yaw from the
   footprint) from the floor to the top face (median height of the top band).
@@ -59,6 +64,15 @@ SILHOUETTE_REF = 0.78
 SPHERE_MAX_CORNER_FRACTION = 0.11
 #: A fitted sphere may be at most this times the points' smaller horizontal extent in radius.
 ROUND_MAX_RADIUS_PER_EXTENT = 0.75
+#: A grounded sphere's top may rise at most this many height bands above the points' top: the
+#: camera looks down on the objects, so a sphere's top is in view, and a taller sphere fills space
+#: the rays passed through (a low, wide object -- a bowl, a plate -- fits a sphere far taller than it).
+SPHERE_TOP_BANDS = 2.0
+#: A fitted primitive holds its own points: a cylinder's radius covers this percentile of their
+#: distances from its axis, a box's footprint this percentile of their coordinates along each of its
+#: axes (less twice the noise): a circle fitted between a bowl's rim and its lower wall, or a
+#: rectangle fitted to the top of an L, would leave the rest of the object out.
+COVER_PERCENTILE = 98.0
 BOX_CORNER_FRACTION = 0.07
 BOX_SCORE_WEIGHT = 0.08
 
@@ -181,6 +195,19 @@ def fit_rectangle(xy: np.ndarray, sigma_xy: float, noise_dir_xy: np.ndarray | No
     return centre, ext, float(yaw)
 
 
+def _cover_rectangle(rect, xy: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """``rect`` (fitted to the top's points) grown, side by side, to hold ``COVER_PERCENTILE`` of all
+    the object's points ``xy`` (less twice the noise): what stands out under the top -- a foot, a
+    flange, the lower arm of an L -- is the object too."""
+    centre, ext, yaw = rect
+    R = _rot(yaw)
+    r = (xy - centre) @ R
+    lo_p, hi_p = np.percentile(r, [100.0 - COVER_PERCENTILE, COVER_PERCENTILE], axis=0)
+    lo = np.minimum(-ext / 2, lo_p + 2.0 * sigma)
+    hi = np.maximum(ext / 2, hi_p - 2.0 * sigma)
+    return centre + R @ ((lo + hi) / 2), hi - lo, yaw
+
+
 def spread_rectangle(xy: np.ndarray, sigma_xy: float) -> tuple[np.ndarray, np.ndarray, float]:
     """The rectangle that holds the points' whole noisy spread (0.5 / 99.5 percentiles + half a
     sigma per side), the reference for the footprint residual ``corner_fraction``."""
@@ -291,6 +318,9 @@ def _fit_cylinder(P: np.ndarray, top: float, bottom: float, band: float, sigma: 
     else:
         c, r = c0, r0
     rho = np.hypot(P[:, 0] - c[0], P[:, 1] - c[1])
+    # the cylinder holds what was seen of the object: a shape that narrows downward (a bowl, a
+    # cup's flared rim) fits a circle between its rim and its lower wall, inside the rim
+    r = max(float(r), float(np.percentile(rho, COVER_PERCENTILE)) - 2.0 * sigma)
     res = cylinder_sdf(rho, P[:, 2] - (bottom + H / 2), r, H / 2)
     rms = _trimmed_rms(res)
     return ShapeFit("cylinder", np.asarray(c, float), bottom, (r, float(H)), 0.0, rms, rms / sigma, _features(res, sigma))
@@ -385,6 +415,8 @@ def fit_object(points: np.ndarray, floor: Plane, sigma_m: np.ndarray, floor_thre
     top_xy = P[P[:, 2] > top - band, :2]
     rect_xy = top_xy if len(top_xy) >= 40 else P[:, :2]
     rect = fit_rectangle(rect_xy, sigma, ray[:2])
+    if rect_xy is top_xy:
+        rect = _cover_rectangle(rect, P[:, :2], sigma)
     box = _fit_box(P, top, bottom, sigma, rect)
     cyl = _fit_cylinder(P, top, bottom, band, sigma)
     fits = {"box": box, "cylinder": cyl}
@@ -396,7 +428,9 @@ def fit_object(points: np.ndarray, floor: Plane, sigma_m: np.ndarray, floor_thre
         sph = _fit_sphere(P, t0, bottom, grounded, sigma, view_xy)
         # a visible sphere's points span about its diameter; a far larger sphere fitted to a
         # sliver (an object mostly hidden) is no explanation of it
-        if sph.dims[0] <= ROUND_MAX_RADIUS_PER_EXTENT * float(spread[1].min()) + 2 * sigma or shape_hint == "sphere":
+        fits_extent = sph.dims[0] <= ROUND_MAX_RADIUS_PER_EXTENT * float(spread[1].min()) + 2 * sigma
+        fits_top = not grounded or 2.0 * sph.dims[0] <= t0 + SPHERE_TOP_BANDS * band
+        if (fits_extent and fits_top) or shape_hint == "sphere":
             fits["sphere"] = sph
     if shape_hint in fits:
         chosen = fits[shape_hint]
