@@ -412,7 +412,7 @@ class DecisionAgent:
         self.decider.speculate(expected, self._guard_context(expected), step + 1)
 
     def _do_env(self, st: AgentState, rec: StepRecord) -> None:
-        p, rep, out, dt, obstacles = self.env(st.q, self.goal_xyz)
+        p, rep, out, dt, obstacles = self.env(st.q, self.goal_xyz, moved=self.plan_tool.tpem.moved_ids())
         st.report, st.primitives, st.perception = rep, obstacles, p
         if st.first_primitives is None:
             st.first_primitives = list(obstacles)

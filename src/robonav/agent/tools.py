@@ -67,8 +67,12 @@ class EnvTool:
             return list(perception.primitives)
         return list(self.scene_map.update(perception, np.asarray(q, dtype=float)))
 
-    def __call__(self, q, goal_xyz):
+    def __call__(self, q, goal_xyz, moved=()):
+        """Perceive with the arm at ``q`` [rad] for ``goal_xyz`` [m]. ``moved``: ids of objects of
+        the last view that TPEM's tracker saw move since (``TPEM.moved_ids``): forgotten before
+        this view (:meth:`robonav.perception.scene_map.SceneMap.forget`)."""
         t0 = time.perf_counter()
+        forgotten = self.scene_map.forget(moved) if self.scene_map is not None and moved else []
         occupancy = None if self.scene_map is None else self.scene_map.occupancy
         goal = np.asarray(goal_xyz, dtype=float)
         if self.frames is not None:
@@ -96,6 +100,8 @@ class EnvTool:
         }
         if self.scene_map is not None:
             out["unknown_space"] = self.scene_map.summary()
+            if forgotten:
+                out["unknown_space"]["forgotten_moved"] = forgotten
         return p, rep, out, dt, obstacles
 
 

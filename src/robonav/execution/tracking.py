@@ -33,7 +33,10 @@ TRACKERS = ("perception", "oracle")
 
 #: A perceived primitive within this distance [m] of a moving object (centroids) is that object.
 MATCH_RADIUS_M = 0.15
-ORACLE_PREFIX = "track:"
+#: Id prefix of every primitive a tracker adds (the oracle's moving objects perception missed, the
+#: perception tracker's reserved slots): the tracker's own, not perception's.
+TRACK_ID_PREFIX = "track:"
+ORACLE_PREFIX = TRACK_ID_PREFIX
 
 
 class OracleObstacleTracker:

@@ -309,6 +309,33 @@ class OccupancyMap:
         self.last = st
         return self.grid
 
+    def forget(self, primitives) -> int:
+        """Make the cells within one cell of each primitive (``Primitive``: anything with
+        ``signed_distance``) unknown again: the map's evidence there is of an object that has since
+        moved (the tracker saw it go); the next views label those cells afresh, and until one sees
+        them they are unknown space, not the object's old place. Returns the cells forgotten."""
+        n = 0
+        for p in primitives:
+            c = np.asarray(p.centroid, dtype=float)
+            half = np.full(3, 0.5 * max(p.dims[0], p.dims[1] if p.shape == "box" else p.dims[0]) * math.sqrt(2.0))
+            if p.shape != "box":
+                half[:2] = p.dims[0]
+            half[2] = 0.5 * p.height
+            half += 2 * self.res
+            lo = np.clip(np.floor((c - half - self.lo) / self.res).astype(int), 0, np.asarray(self.shape))
+            hi = np.clip(np.ceil((c + half - self.lo) / self.res).astype(int), 0, np.asarray(self.shape))
+            if np.any(hi <= lo):
+                continue
+            ii = np.stack(np.meshgrid(*[np.arange(a, b) for a, b in zip(lo, hi)], indexing="ij"), axis=-1).reshape(-1, 3)
+            centres = self.lo + (ii + 0.5) * self.res
+            for x in centres[p.signed_distance(centres) <= self.res]:
+                self.tree.deleteNode(x, 0)
+                n += 1
+        if n:
+            self.tree.updateInnerOccupancy()
+            self.grid = self._read_grid()
+        return n
+
     def _free_robot_volume(self, q: np.ndarray, hit_cells: np.ndarray) -> int:
         """Free the cells the robot's volume fills at ``q`` and, in the first view, the shell
         around it (see the module docstring); returns the number of cells updated."""

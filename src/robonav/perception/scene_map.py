@@ -74,6 +74,19 @@ class SceneMap:
         self.update(p, q)
         return p
 
+    def forget(self, ids) -> list[str]:
+        """Objects of earlier views (ids of :attr:`objects`) that a tracker saw move: their estimates
+        are of where they were, so they are dropped, and the map's cells in and around them are
+        unknown again (:meth:`OccupancyMap.forget`) until a view labels them afresh. (Kept, such a
+        copy stood in the planning scene beside the tracked object itself: the map had not yet seen
+        its old place free, and the arm, next to it, hid it.) Returns the ids dropped."""
+        ids = set(ids)
+        gone = [o for o in self.objects if o.id in ids]
+        if gone:
+            self.objects = [o for o in self.objects if o.id not in ids]
+            self.occupancy.forget(gone)
+        return [o.id for o in gone]
+
     def _near_robot(self, o: Primitive, vol: RobotVolume) -> bool:
         """Any of 27 points of ``o``'s bounding cylinder (centre, edges; bottom, middle, top) lies
         within ``ARM_NEAR_M`` of the robot."""

@@ -32,7 +32,7 @@ from typing import Sequence
 import numpy as np
 
 from robonav.execution.perception_tracker import PARK_M, unseen_tracks
-from robonav.execution.tracking import TRACKERS, TrueClearance, make_tracker
+from robonav.execution.tracking import TRACK_ID_PREFIX, TRACKERS, TrueClearance, make_tracker
 from robonav.failures import Failure, FailureKind, OutcomeStatus
 from robonav.limits import DEFAULT_LIMITS, Limits
 from robonav.planning.escape import Escape
@@ -128,6 +128,7 @@ class TPEM:
         #: the operator's cancel and motion observer (robonav.execution.control.RunControl), or None
         self.control = control
         self._tracker_state = None
+        self._last_tracker = None
         self.world = world
         self.robot = robot or load_robot()
         self.kin = Kinematics(self.robot)
@@ -156,6 +157,7 @@ class TPEM:
         tracker = make_tracker(self.tracker_kind, world, list(primitives), rate_hz=self.tracker_rate_hz,
                                horizon_s=self.base_margins.moving_horizon_s, state=self._tracker_state, seed=req.seed)
         self._tracker_state = getattr(tracker, "state", None)
+        self._last_tracker = tracker
         scene = build_planning_scene(tracker.primitives, self.robot, self.base_margins.with_d_safe(req.safety_margin_m))
         timings["scene"] = time.perf_counter() - ts
         stats: dict = {}
@@ -189,6 +191,16 @@ class TPEM:
         st = self._tracker_state
         return [] if st is None else unseen_tracks(st, float(self.world.t_exec))
 
+    def moved_ids(self) -> set[str]:
+        """Ids of the last call's primitives that its tracker moved (a perceived object it saw move, or
+        whose place it saw empty once the object had gone): what perception holds of them is out of
+        date (:meth:`robonav.perception.scene_map.SceneMap.forget`). The tracker's own objects
+        (``track:...``: reserved slots, the oracle's additions) are not among them."""
+        tracker = self._last_tracker
+        if tracker is None:
+            return set()
+        return {pid for pid in tracker.links if not pid.startswith(TRACK_ID_PREFIX)}
+
     def hold(self, primitives: Sequence[Primitive], duration_s: float) -> TPEMOutcome:
         """Hold the arm where it is for ``duration_s`` [s] (clamped to (0, ``Limits.max_wait_s``]) of
         simulated time: the moving obstacles move, the tracker runs at its rate and the clearance
@@ -202,6 +214,7 @@ class TPEM:
         tracker = make_tracker(self.tracker_kind, world, list(primitives), rate_hz=self.tracker_rate_hz,
                                horizon_s=self.base_margins.moving_horizon_s, state=self._tracker_state, seed=0)
         self._tracker_state = getattr(tracker, "state", None)
+        self._last_tracker = tracker
         scene = build_planning_scene(tracker.primitives, self.robot, self.base_margins)
         dt = float(world.model.opt.timestep)
         like = SimpleNamespace(dt_s=dt, v_limit=self.robot.v_max, a_limit=self.robot.a_max, velocity_scale=1.0)
