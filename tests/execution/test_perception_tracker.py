@@ -88,6 +88,8 @@ def test_crossing_intruder_under_the_perception_tracker_makes_no_contact():
         outcomes.append(tpem.hold(truth_prims(sc, world), 1.0))
         outcomes.append(tpem.plan_and_execute(truth_prims(sc, world), sc.goal(0), req))
     assert outcomes[0].status == "stopped", "the intruder pushed into the path must stop the first motion"
+    # what perception holds of the intruder is out of date: TPEM names it for the next view to forget
+    assert tpem.moved_ids() == {"intruder"}
     for o in outcomes:
         assert not o.collided and not o.contacts, o.contacts
         if len(o.executed_q):

@@ -108,3 +108,33 @@ def test_object_shadows_count_unless_the_policy_is_robot_only(robot):
     assert (strict.occupancy.grid.label_at(behind) == UNKNOWN).all()
     assert _covered(strict.unknown, behind).all()
     assert not _covered(robot_only.unknown, behind).any()
+
+
+def test_an_object_the_tracker_saw_move_is_forgotten_not_kept(robot):
+    """A box perceived at A, then moved to B (the tracker saw it go): forgotten, its old cells are
+    unknown until the next view, which sees A free and the box at B; nothing of it stays at A.
+    Without the forgetting, the map's evidence at A (hit in the first view, one miss since) still
+    holds the box there beside its new place."""
+    def world_with_box_at(xy):
+        scene = parse_scene('{"format": "robonav-scene/1", "name": "mover", "objects": [{"id": "b", "label": "box", '
+                            f'"shape": "box", "position": [{xy[0]}, {xy[1]}, 0.0], "size": [0.10, 0.10, 0.20]}}]}}')
+        w = SimWorld(scene)
+        w.reset(robot.home)
+        return w
+
+    A, B = (0.45, 0.35), (0.45, -0.05)
+    at_a = lambda objs: [o for o in objs if np.linalg.norm(np.asarray(o.centroid[:2]) - A) < 0.08]   # noqa: E731
+    results = {}
+    for forget in (True, False):
+        m = SceneMap(robot)
+        p1 = m.perceive_world(world_with_box_at(A), robot.home, None, seed=1)
+        box = next(o for o in p1.primitives if o.kind == "object")
+        inside = np.array([box.centroid + d for d in ((0, 0, 0), (0.02, 0.02, 0.05), (-0.02, -0.02, -0.05))])
+        if forget:
+            assert m.forget({box.id, "not-an-id"}) == [box.id] and box.id not in [o.id for o in m.objects]
+            assert (m.occupancy.grid.label_at(inside) == UNKNOWN).all()
+        m.perceive_world(world_with_box_at(B), robot.home, None, seed=2)
+        assert any(np.linalg.norm(np.asarray(o.centroid[:2]) - B) < 0.06 for o in m.objects)
+        results[forget] = at_a(m.objects) + at_a(m.occupied)
+    assert results[True] == []
+    assert results[False], "the case the forgetting is for: without it the old place still holds the box"
