@@ -28,7 +28,8 @@ model keeps its full-resolution metric noise per pixel, no averaging credit) and
 6. **filters** each track with a constant-velocity Kalman filter on the floor plane (state x, y,
    vx, vy [m, m/s]; white-acceleration process noise ``ACCEL_STD`` m/s^2; measurement noise
    ``MEAS_STD_M``), giving position, velocity and their covariance; an unseen track coasts for
-   ``MAX_COAST_S``, then is held at rest (its uncertainty frozen: a limitation).
+   ``MAX_COAST_S``, then is held at rest (its uncertainty frozen: a limitation); a held new object
+   whose volume the call's belief already holds (the arm's shadow is unknown space) is left to it.
 
 Output (``update()``): every tracked primitive at the centre of its predicted sweep over the
 margins' horizon H (position + v H / 2) with ``track_std_m`` = the filter's 1-sigma position
@@ -96,6 +97,10 @@ SIZE_RATIO = 2.0
 ABSENT_MIN_POINTS = 5
 #: ... of which at least this share see through it
 ABSENT_SHARE = 0.8
+#: a held track's volume lies in the call's belief when this share of its points is within ``BELIEF_TOL_M``
+#: [m] of the belief's primitives (unknown space, objects, occupied space)
+BELIEF_COVER_SHARE = 0.95
+BELIEF_TOL_M = 0.02
 #: reserved primitives for objects perception never reported: (radius [m], height [m]) each
 SLOTS = ((0.15, 0.5), (0.15, 0.5), (0.35, 2.0), (0.35, 2.0))
 #: ... each TPEM call shrinks a slot held by a track to the track's size plus this [m] (the planning
@@ -342,6 +347,8 @@ class PerceptionTracker:
         # a frame now: the first (the background), or one that brings the kept tracks up to date
         # before this call plans (a refusal runs no motion, so no update, otherwise)
         self._process()
+        #: ids of the tracks held at rest whose volume this call's belief already holds (see _in_belief)
+        self.in_belief = {tr.tid for tr in self.state.tracks if self._in_belief(tr)}
         self.primitives = self._output()
 
     # ------------------------------------------------------------------ interface
@@ -431,6 +438,31 @@ class PerceptionTracker:
         for sid, dims in zip(self.slot_ids, self.slot_dims):
             self.base[sid] = Primitive(id=sid, label="tracked object", shape="cylinder", position=PARK_M.copy(),
                                        dims=dims, track_std_m=0.0)
+
+    def _held(self, tr: Track) -> bool:
+        return tr.hits >= CONFIRM_HITS and float(self.world.t_exec) - tr.last_seen > MAX_COAST_S
+
+    def _in_belief(self, tr: Track) -> bool:
+        """A new object's track held at rest (unseen for ``MAX_COAST_S``) whose volume lies in what this
+        call's perception already plans around -- unknown space (the arm's shadow, where it went
+        unseen), objects, occupied space: at least ``BELIEF_COVER_SHARE`` of points spread through
+        it within ``BELIEF_TOL_M`` of them. Such a track is not planned around as well (its slot
+        stays parked until a frame measures it again): where the camera cannot see, the belief
+        already holds what may be there, and where it can, the object would be seen. Otherwise the
+        held estimate, inflated by its frozen uncertainty, stood in the scene, often around the arm
+        that hid it."""
+        if tr.link is not None or tr.slot is None or not self._held(tr):
+            return False
+        belief = [p for pid, p in self.base.items() if not pid.startswith(SLOT_PREFIX) and pid not in self.lost]
+        if not belief:
+            return False
+        vol = self._volume(tr)
+        r, h = vol.dims
+        a = np.linspace(0.0, 2 * np.pi, 8, endpoint=False)
+        ring = np.concatenate([[[0.0, 0.0]], *[f * r * np.column_stack([np.cos(a), np.sin(a)]) for f in (0.5, 0.95)]])
+        pts = np.array([[vol.position[0] + x, vol.position[1] + y, z] for x, y in ring for z in h * np.array([0.1, 0.5, 0.9])])
+        d = np.min(np.stack([p.signed_distance(pts) for p in belief]), axis=0)
+        return float(np.mean(d <= BELIEF_TOL_M)) >= BELIEF_COVER_SHARE
 
     def _static(self) -> list[Primitive]:
         moving = {tr.link for tr in self.state.tracks if tr.link is not None} | self.lost
@@ -682,7 +714,7 @@ class PerceptionTracker:
         for tr in self.state.tracks:
             tr.predict(float(self.world.t_exec))
             pid = tr.planning_id
-            if pid is None or pid not in by_id:
+            if pid is None or pid not in by_id or (tr.tid in self.in_belief and self._held(tr)):
                 continue
             v = np.array([tr.x[2], tr.x[3], 0.0])
             xy = self._estimate_xy(tr) + 0.5 * H * v[:2]
