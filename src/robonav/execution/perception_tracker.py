@@ -50,7 +50,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import ndimage
 
-from robonav.perception.cloud import organised_points, project
+from robonav.perception.cloud import organised_points, seen_past
 from robonav.perception.decimate import decimated_intrinsics
 from robonav.perception.scene_map import is_kept
 from robonav.perception.selffilter import self_filter
@@ -570,28 +570,14 @@ class PerceptionTracker:
                          dims=tr.cylinder_dims)
 
     def _seen_through(self, prim: Primitive, depth: np.ndarray) -> bool:
-        """The camera sees beyond ``ABSENT_SHARE`` of ``prim``'s inside points (27 points well inside
-        it; at least ``ABSENT_MIN_POINTS`` of them with a depth): nothing is there. Robot pixels count
+        """The camera sees beyond ``ABSENT_SHARE`` of ``prim``'s inside points (``Primitive.interior_points``;
+        at least ``ABSENT_MIN_POINTS`` of them with a depth): nothing is there. Robot pixels count
         (a ray that passed the point and hit the arm behind it saw through; the arm in front of it
         hides it: not beyond)."""
-        c = prim.centroid
-        if prim.shape == "box":
-            e = np.array([0.3 * min(prim.dims[0], prim.dims[1])] * 2 + [0.3 * prim.dims[2]])
-        elif prim.shape == "cylinder":
-            e = np.array([0.35 * prim.dims[0]] * 2 + [0.3 * prim.dims[1]])
-        else:
-            e = np.full(3, 0.35 * prim.dims[0])
-        g = np.array([(a, b, d) for a in (-1, 0, 1) for b in (-1, 0, 1) for d in (-1, 0, 1)], dtype=float)
-        u, v, z = project(c + g * e, self.intr, self._T)
-        h, w = depth.shape
-        ok = (z > 0.05) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
-        zm = depth[v[ok].astype(int), u[ok].astype(int)]
-        seen = zm > 0
-        if int(seen.sum()) < ABSENT_MIN_POINTS:
+        measured, past = seen_past(prim.interior_points(), depth, self.intr, self._T, self.sigma)
+        if int(measured.sum()) < ABSENT_MIN_POINTS:
             return False
-        zm, z = zm[seen], z[ok][seen]
-        beyond = zm > z + np.maximum(BG_MIN_M, 3.0 * self.sigma(z))
-        return float(beyond.mean()) >= ABSENT_SHARE
+        return float(past[measured].mean()) >= ABSENT_SHARE
 
     def _drop_absent(self, assigned: set, depth: np.ndarray, t: float) -> None:
         """Count, for each confirmed track no cluster measured now, the frames that saw through its
