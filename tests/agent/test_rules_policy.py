@@ -130,18 +130,3 @@ def test_unobservable_scene_is_refused():
     d = decide(state_with(rep))
     assert d.action == "abort" and "not observable" in d.reasoning
 
-
-def test_a_stop_for_a_moving_obstacles_path_keeps_velocity_and_margin():
-    """Stopped because a tracked mover's predicted sweep crossed the rest of the path: once it has
-    passed, the same velocity and margin (another planner); stopped by the clearance monitor:
-    slower and wider, as before."""
-    st = state_with(make_report(4, 0.1))
-    st.mem_since_env = True
-    st.attempts.append(Attempt(planner="BiTRRT", velocity_scale=0.4, safety_margin_m=0.03, status="stopped",
-                               kind="stopped", stop_reason="path_invalid"))
-    d = decide(st, memory=True)
-    assert d.action == "plan" and (d.velocity_scale, d.safety_margin_m) == (0.4, 0.03) and d.planner != "BiTRRT"
-    st.attempts[-1] = Attempt(planner="BiTRRT", velocity_scale=0.4, safety_margin_m=0.03, status="stopped",
-                              kind="stopped", stop_reason="clearance")
-    d = decide(st, memory=True)
-    assert d.velocity_scale < 0.4 and d.safety_margin_m > 0.03

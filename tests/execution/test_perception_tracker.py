@@ -165,23 +165,6 @@ def _held_state(xy=(0.50, -0.30), lost_speed=0.0):
     return st
 
 
-def test_a_held_new_object_inside_the_belief_is_left_to_it():
-    """Held at rest where the call's belief has unknown space (the arm's shadow): its slot stays
-    parked, the unknown space stands for it; on space the belief has free, it is planned around."""
-    world, _ = fresh(make_scene("empty"))
-    veil = Primitive(id="u0", label="unknown space", shape="box", position=np.array([0.52, -0.32, 0.0]),
-                     dims=(0.40, 0.40, 0.30), kind="unknown")
-    inside = PerceptionTracker(world, [veil], state=_held_state())
-    assert next(p for p in inside.primitives if p.id == "track:new1").position[0] > 10.0
-    assert inside.in_belief == {1}
-    outside = PerceptionTracker(world, [], state=_held_state())
-    slot = next(p for p in outside.primitives if p.id == "track:new1")
-    assert np.linalg.norm(slot.position[:2] - (0.50, -0.30)) < 0.15 and slot.track_std_m > 0.05
-    # the slot is sized to the track for the call (padded radius plus slack), not the reserved 0.15 x 0.5 m
-    from robonav.execution.perception_tracker import SLOT_SLACK_M
-    assert np.allclose(slot.dims, (0.10 + SLOT_SLACK_M, 0.16 + SLOT_SLACK_M))
-
-
 def test_a_held_track_is_not_tied_to_an_object_that_stood_still():
     """A lost mover's gate grows with how far it may have gone (up to RELINK_MAX_M); an object of its
     size there is it -- unless the last call's frames saw that object standing still."""

@@ -514,7 +514,7 @@ class DecisionAgent:
         st.attempts.append(Attempt(planner=d.planner, velocity_scale=d.velocity_scale, safety_margin_m=d.safety_margin_m,
                                    status=OutcomeStatus.REACHED.value if reached else status.value,
                                    kind=None if reached else (kind.value if kind is not None else status.value),
-                                   seeded=hit is not None, stop_reason=None if reached else o.stop_reason))
+                                   seeded=hit is not None))
         if hit is not None:
             self.memory_info["seeded_from"] = hit.entry.id
         if d.planner in [h.entry.safety.planner for h in st.memory_hits if h.entry.success]:

@@ -19,17 +19,15 @@ model keeps its full-resolution metric noise per pixel, no averaging credit) and
    space does not move) makes that primitive a moving one (it leaves the
    static scene, its background pixels are forgotten and the frame is segmented again, so the
    cluster is the whole visible object); a cluster next to nothing starts a new track, reported once
-   it has been seen ``CONFIRM_HITS`` times, as one of the reserved ``SLOTS`` (vertical cylinders
-   parked far away until used: the planning scene's obstacles are fixed at its build; each TPEM
-   call sizes a slot a track holds to the track, see ``SLOT_SLACK_M``);
+   it has been seen ``CONFIRM_HITS`` times, as one of the reserved ``SLOTS`` (vertical cylinders of
+   fixed size parked far away until used: the planning scene's obstacles are fixed at its build);
 5. **measures** a track that moves a perceived primitive by fitting that primitive's shape to its
    cluster (:func:`fit_translation`: robust to the arm hiding part of it), a new object by its
-   visible points' centroid (its size: a high percentile of its recent frames' fits, ``SIZE_PERCENTILE``);
+   visible points' centroid;
 6. **filters** each track with a constant-velocity Kalman filter on the floor plane (state x, y,
    vx, vy [m, m/s]; white-acceleration process noise ``ACCEL_STD`` m/s^2; measurement noise
    ``MEAS_STD_M``), giving position, velocity and their covariance; an unseen track coasts for
-   ``MAX_COAST_S``, then is held at rest (its uncertainty frozen: a limitation); a held new object
-   whose volume the call's belief already holds (the arm's shadow is unknown space) is left to it.
+   ``MAX_COAST_S``, then is held at rest (its uncertainty frozen: a limitation).
 
 Output (``update()``): every tracked primitive at the centre of its predicted sweep over the
 margins' horizon H (position + v H / 2) with ``track_std_m`` = the filter's 1-sigma position
@@ -100,19 +98,8 @@ SIZE_RATIO = 2.0
 ABSENT_MIN_POINTS = 5
 #: ... of which at least this share see through it
 ABSENT_SHARE = 0.8
-#: a held track's volume lies in the call's belief when this share of its points is within ``BELIEF_TOL_M``
-#: [m] of the belief's primitives (unknown space, objects, occupied space)
-BELIEF_COVER_SHARE = 0.95
-BELIEF_TOL_M = 0.02
 #: reserved primitives for objects perception never reported: (radius [m], height [m]) each
 SLOTS = ((0.15, 0.5), (0.15, 0.5), (0.35, 2.0), (0.35, 2.0))
-#: ... each TPEM call shrinks a slot held by a track to the track's size plus this [m] (the planning
-#: scene's obstacles are fixed for the call; a track that outgrows it moves to a free full-size slot)
-SLOT_SLACK_M = 0.03
-#: A new object's size: this percentile of its last ``SIZE_WINDOW`` frames' fitted radius / height
-#: (a frame whose cluster merged with another one's, or was cut by the arm, does not set it for good)
-SIZE_PERCENTILE = 75.0
-SIZE_WINDOW = 10
 PARK_M = np.array([50.0, 50.0, 0.0])
 SLOT_PREFIX = "track:new"
 
@@ -172,9 +159,8 @@ def _footprint(p: Primitive) -> tuple[float, float]:
 def _take_size(tr: "Track", p: Primitive) -> None:
     """The track keeps the largest size of the objects it moved (so a lost link keeps a true size)."""
     r, top = _footprint(p)
-    tr.linked_size = (max(tr.linked_size[0], r + 0.02), max(tr.linked_size[1], top + 0.02))
-    tr.radius_m = max(tr.radius_m, tr.linked_size[0])
-    tr.height_m = max(tr.height_m, tr.linked_size[1])
+    tr.radius_m = max(tr.radius_m, r + 0.02)
+    tr.height_m = max(tr.height_m, top + 0.02)
 
 
 def _size_matches(tr: "Track", p: Primitive) -> bool:
@@ -202,12 +188,8 @@ class Track:
     last_seen: float = 0.0
     link: str | None = None
     slot: int | None = None
-    #: the object's vertical-cylinder size [m], each padded by 2 cm: the largest of the perceived
-    #: objects it moved (``linked_size``), or the recent frames' fits (``frame_sizes``, see ``SIZE_PERCENTILE``)
     radius_m: float = 0.0
     height_m: float = 0.0
-    linked_size: tuple[float, float] = (0.0, 0.0)
-    frame_sizes: list = field(default_factory=list)
     #: consecutive frames that saw through the track's predicted volume
     absent: int = 0
     #: speed [m/s] the track had when it was held at rest (unseen): how far the object may have gone
@@ -342,18 +324,16 @@ class PerceptionTracker:
         self._since = (len(self.state.processing_s), len(self.state.errors))
         self.base = {p.id: p for p in primitives}
         self.slot_ids = [slot_id(i) for i in range(len(SLOTS))]
-        #: (radius, height) [m] of each slot in this call's planning scene
-        self.slot_dims = list(SLOTS)
+        slots = [Primitive(id=sid, label="tracked object", shape="cylinder", position=PARK_M.copy(), dims=dims,
+                           track_std_m=0.0) for sid, dims in zip(self.slot_ids, SLOTS)]
+        self.base.update({s.id: s for s in slots})
         self.order = [p.id for p in primitives] + self.slot_ids
         #: ids of this call's primitives whose track was lost and whose perceived place is seen empty
         self.lost: set[str] = set()
         self._relink(primitives)
-        self._size_slots()
         # a frame now: the first (the background), or one that brings the kept tracks up to date
         # before this call plans (a refusal runs no motion, so no update, otherwise)
         self._process()
-        #: ids of the tracks held at rest whose volume this call's belief already holds (see _in_belief)
-        self.in_belief = {tr.tid for tr in self.state.tracks if self._in_belief(tr)}
         self.primitives = self._output()
 
     # ------------------------------------------------------------------ interface
@@ -432,42 +412,6 @@ class PerceptionTracker:
                 tr.predict(float(self.world.t_exec))
                 tr.update(np.asarray(p.position, dtype=float)[:2], meas_std=max(MEAS_STD_M, p.uncertainty_m))
         self._assign_slots()
-
-    def _size_slots(self) -> None:
-        """This call's slots: each held by a track sized to it (plus ``SLOT_SLACK_M``, at most the
-        reserved size), the free ones at the reserved size."""
-        for tr in self.state.tracks:
-            if tr.slot is not None:
-                r, h = SLOTS[tr.slot]
-                self.slot_dims[tr.slot] = (min(r, tr.radius_m + SLOT_SLACK_M), min(h, tr.height_m + SLOT_SLACK_M))
-        for sid, dims in zip(self.slot_ids, self.slot_dims):
-            self.base[sid] = Primitive(id=sid, label="tracked object", shape="cylinder", position=PARK_M.copy(),
-                                       dims=dims, track_std_m=0.0)
-
-    def _held(self, tr: Track) -> bool:
-        return tr.hits >= CONFIRM_HITS and float(self.world.t_exec) - tr.last_seen > MAX_COAST_S
-
-    def _in_belief(self, tr: Track) -> bool:
-        """A new object's track held at rest (unseen for ``MAX_COAST_S``) whose volume lies in what this
-        call's perception already plans around -- unknown space (the arm's shadow, where it went
-        unseen), objects, occupied space: at least ``BELIEF_COVER_SHARE`` of points spread through
-        it within ``BELIEF_TOL_M`` of them. Such a track is not planned around as well (its slot
-        stays parked until a frame measures it again): where the camera cannot see, the belief
-        already holds what may be there, and where it can, the object would be seen. Otherwise the
-        held estimate, inflated by its frozen uncertainty, stood in the scene, often around the arm
-        that hid it."""
-        if tr.link is not None or tr.slot is None or not self._held(tr):
-            return False
-        belief = [p for pid, p in self.base.items() if not pid.startswith(SLOT_PREFIX) and pid not in self.lost]
-        if not belief:
-            return False
-        vol = self._volume(tr)
-        r, h = vol.dims
-        a = np.linspace(0.0, 2 * np.pi, 8, endpoint=False)
-        ring = np.concatenate([[[0.0, 0.0]], *[f * r * np.column_stack([np.cos(a), np.sin(a)]) for f in (0.5, 0.95)]])
-        pts = np.array([[vol.position[0] + x, vol.position[1] + y, z] for x, y in ring for z in h * np.array([0.1, 0.5, 0.9])])
-        d = np.min(np.stack([p.signed_distance(pts) for p in belief]), axis=0)
-        return float(np.mean(d <= BELIEF_TOL_M)) >= BELIEF_COVER_SHARE
 
     def _stood_still(self, p: Primitive) -> bool:
         """``p`` stands where the last call's frames held a perceived object static."""
@@ -660,11 +604,8 @@ class PerceptionTracker:
         away /= max(float(np.linalg.norm(away)), 1e-9)
         r = float(np.max(np.linalg.norm(P[:, :2] - c, axis=1)))
         centre = c + 0.64 * r * away
-        tr.frame_sizes.append((float(np.max(np.linalg.norm(P[:, :2] - centre, axis=1))) + 0.02, float(P[:, 2].max()) + 0.02))
-        del tr.frame_sizes[:-SIZE_WINDOW]
-        rs, hs = np.asarray(tr.frame_sizes).T
-        tr.radius_m = max(tr.linked_size[0], float(np.percentile(rs, SIZE_PERCENTILE)))
-        tr.height_m = max(tr.linked_size[1], float(np.percentile(hs, SIZE_PERCENTILE)))
+        tr.radius_m = max(tr.radius_m, float(np.max(np.linalg.norm(P[:, :2] - centre, axis=1))) + 0.02)
+        tr.height_m = max(tr.height_m, float(P[:, 2].max()) + 0.02)
 
     def _assign_slots(self) -> None:
         """Confirmed unlinked tracks get a slot: the one they have if it still fits, else the smallest
@@ -675,7 +616,7 @@ class PerceptionTracker:
                 tr.slot = None
 
         def fits(i, tr):
-            return self.slot_dims[i][0] >= tr.radius_m and self.slot_dims[i][1] >= tr.height_m
+            return SLOTS[i][0] >= tr.radius_m and SLOTS[i][1] >= tr.height_m
 
         used = set()
         for tr in tracks:
@@ -683,12 +624,12 @@ class PerceptionTracker:
                 used.add(tr.slot)
             else:
                 tr.slot = None
-        biggest = max(r for r, _ in self.slot_dims)
+        biggest = max(r for r, _ in SLOTS)
         for tr in tracks:
             if tr.link is not None or tr.hits < CONFIRM_HITS or tr.slot is not None:
                 continue
             free = [i for i in range(len(SLOTS)) if i not in used]
-            pick = [i for i in free if fits(i, tr)] or [i for i in free if self.slot_dims[i][0] == biggest]
+            pick = [i for i in free if fits(i, tr)] or [i for i in free if SLOTS[i][0] == biggest]
             if pick:
                 tr.slot = pick[0]
                 used.add(pick[0])
@@ -712,7 +653,7 @@ class PerceptionTracker:
         for tr in self.state.tracks:
             tr.predict(float(self.world.t_exec))
             pid = tr.planning_id
-            if pid is None or pid not in by_id or (tr.tid in self.in_belief and self._held(tr)):
+            if pid is None or pid not in by_id:
                 continue
             v = np.array([tr.x[2], tr.x[3], 0.0])
             xy = self._estimate_xy(tr) + 0.5 * H * v[:2]

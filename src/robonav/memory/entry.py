@@ -32,7 +32,6 @@ class Attempt(BaseModel):
     status: str                        # reached | stopped | refused | failed
     kind: str | None = None            # failure kind when not reached
     seeded: bool = False               # a remembered trajectory was offered as the seed
-    stop_reason: str | None = None     # stopped: "clearance" | "path_invalid" (a moving obstacle's update) | "cancelled"
 
 
 class SafetyContext(BaseModel):

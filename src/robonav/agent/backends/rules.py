@@ -214,14 +214,6 @@ class RulesBackend:
                 margin = max(floor, round(last.safety_margin_m - 0.01, 4))
                 budget = min(lim.time_budget_range_s[1], 2 * budget * (1 + len(state.failures) // 2))
                 reasons.append(f"no plan with {last.planner}: switch to {planner}, margin {margin:g} m, budget {budget:g} s")
-            elif kind == "stopped" and getattr(last, "stop_reason", None) == "path_invalid":
-                # a moving obstacle's predicted sweep crossed the rest of the path: waiting lets it
-                # pass; a wider margin or a slower arm would not keep the arm out of its way (the
-                # tracker's sweep and uncertainty already inflate it), only make the start and the
-                # goal harder to plan for and leave the arm longer where movers pass
-                planner, velocity, margin = last.planner, last.velocity_scale, last.safety_margin_m
-                reasons.append(f"stopped for a moving obstacle's predicted path: the same velocity ({velocity:g}) "
-                               f"and margin ({margin:g} m) once it has passed")
             else:  # stopped by the monitor
                 planner = "BiTRRT" if last.planner != "BiTRRT" and "BiTRRT" in ctx.planners else self._next(order, last.planner)
                 velocity = max(MIN_ADAPTED_VELOCITY, round(last.velocity_scale * STOP_VELOCITY_FACTOR, 3))
