@@ -154,26 +154,3 @@ def test_unseen_tracks_are_the_confirmed_ones_no_frame_measured_lately():
     assert [p.id for p in out] == ["track:new1", "p7"]
     assert out[0].shape == "cylinder" and np.allclose(out[0].dims, (0.08, 0.14)) and np.allclose(out[0].position[:2], (0.5, -0.3))
 
-
-def _held_state(xy=(0.50, -0.30), lost_speed=0.0):
-    """A tracker state with one new object's track (slot 0) held at rest since t = -3 s."""
-    from robonav.execution.perception_tracker import TrackerState
-
-    st = TrackerState(rng=np.random.default_rng(0))
-    st.tracks = [Track(1, np.array([xy[0], xy[1], 0.0, 0.0]), np.diag([0.05 ** 2] * 2 + [0.1 ** 2] * 2), t=-3.0,
-                       hits=10, last_seen=-3.0, slot=0, radius_m=0.10, height_m=0.16, lost_speed=lost_speed)]
-    return st
-
-
-def test_a_held_track_is_not_tied_to_an_object_that_stood_still():
-    """A lost mover's gate grows with how far it may have gone (up to RELINK_MAX_M); an object of its
-    size there is it -- unless the last call's frames saw that object standing still."""
-    world, _ = fresh(make_scene("empty"))
-    ball = Primitive(id="p3", label="ball", shape="cylinder", position=np.array([0.30, -0.55, 0.0]), dims=(0.07, 0.12),
-                     points=500, uncertainty_m=0.01)
-    free = PerceptionTracker(world, [ball], state=_held_state(lost_speed=0.1))
-    assert free.state.tracks[0].link == "p3"
-    st = _held_state(lost_speed=0.1)
-    st.static_xy = np.array([[0.30, -0.55]])
-    stood = PerceptionTracker(world, [ball], state=st)
-    assert stood.state.tracks[0].link is None

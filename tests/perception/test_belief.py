@@ -113,8 +113,8 @@ def test_object_shadows_count_unless_the_policy_is_robot_only(robot):
 def test_an_object_the_tracker_saw_move_is_forgotten_not_kept(robot):
     """A box perceived at A, then moved to B (the tracker saw it go): forgotten, its old cells are
     unknown until the next view, which sees A free and the box at B; nothing of it stays at A.
-    Not told, the map finds it gone from A by the second view alone (it sees past A's inside);
-    before that rule the fused evidence at A (a hit, then one miss) held some 30 occupied boxes there."""
+    Without the forgetting, the map's evidence at A (hit in the first view, one miss since) still
+    holds the box there beside its new place (about 30 occupied boxes)."""
     def world_with_box_at(xy):
         scene = parse_scene('{"format": "robonav-scene/1", "name": "mover", "objects": [{"id": "b", "label": "box", '
                             f'"shape": "box", "position": [{xy[0]}, {xy[1]}, 0.0], "size": [0.10, 0.10, 0.20]}}]}}')
@@ -137,5 +137,4 @@ def test_an_object_the_tracker_saw_move_is_forgotten_not_kept(robot):
         assert any(np.linalg.norm(np.asarray(o.centroid[:2]) - B) < 0.06 for o in m.objects)
         results[forget] = at_a(m.objects) + at_a(m.occupied)
     assert results[True] == []
-    # told nothing, the map sees A's inside empty in the second view: the box has gone from there too
-    assert results[False] == [] and m.vacated == [box.id]
+    assert results[False], "the case the forgetting is for: without it the old place still holds the box"

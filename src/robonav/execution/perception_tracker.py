@@ -48,7 +48,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import ndimage
 
-from robonav.perception.cloud import organised_points, seen_past
+from robonav.perception.cloud import organised_points, project
 from robonav.perception.decimate import decimated_intrinsics
 from robonav.perception.scene_map import is_kept
 from robonav.perception.selffilter import self_filter
@@ -87,11 +87,8 @@ DROP_AFTER_S = 0.5
 ABSENT_FRAMES = 3
 #: a kept track is tied to a newly perceived object within this distance of its estimate [m]
 RELINK_M = 0.15
-#: ... or its 3-sigma radius plus how far it may have gone unseen, at most this [m] -- beyond
-#: ``RELINK_M``, never to an object within ``STOOD_STILL_M`` [m] of one the last call's frames saw
-#: standing still (it was there all along: not the lost object turning up elsewhere)
+#: ... or its 3-sigma radius plus how far it may have gone unseen, at most this [m]
 RELINK_MAX_M = 0.5
-STOOD_STILL_M = 0.06
 #: ... and of a footprint radius and top height within this factor of the track's object
 SIZE_RATIO = 2.0
 #: ... judged on at least this many of its inside points with a depth (robot pixels included) ...
@@ -268,8 +265,6 @@ class TrackerState:
     slot_overflow: int = 0
     #: tracks dropped as absent (seen through): time [s], track id
     dropped: list[dict] = field(default_factory=list)
-    #: (N, 2) [m] centres of the perceived objects the last frame held static (none linked to a track)
-    static_xy: np.ndarray | None = None
 
 
 def unseen_tracks(state: TrackerState, t: float, min_unseen_s: float = MAX_COAST_S) -> list[Primitive]:
@@ -395,7 +390,7 @@ class PerceptionTracker:
                 if p.kind != "object" or not _size_matches(tr, p):   # a belief box is no object to move
                     continue
                 d = float(np.linalg.norm(p.centroid[:2] - est))
-                if d < gate and not (d > RELINK_M and self._stood_still(p)):
+                if d < gate:
                     pairs.append((d, tr.tid, tr, p))
         taken: set[str] = set()
         done: set[int] = set()
@@ -412,12 +407,6 @@ class PerceptionTracker:
                 tr.predict(float(self.world.t_exec))
                 tr.update(np.asarray(p.position, dtype=float)[:2], meas_std=max(MEAS_STD_M, p.uncertainty_m))
         self._assign_slots()
-
-    def _stood_still(self, p: Primitive) -> bool:
-        """``p`` stands where the last call's frames held a perceived object static."""
-        prev = self.state.static_xy
-        return prev is not None and len(prev) > 0 and \
-            float(np.min(np.linalg.norm(prev - np.asarray(p.centroid[:2]), axis=1))) < STOOD_STILL_M
 
     def _static(self) -> list[Primitive]:
         moving = {tr.link for tr in self.state.tracks if tr.link is not None} | self.lost
@@ -496,7 +485,6 @@ class PerceptionTracker:
                      if not (t - tr.last_seen > DROP_AFTER_S and np.hypot(*tr.x[:2]) > ROI_RADIUS_M)
                      and not (tr.link is None and tr.hits < CONFIRM_HITS and t - tr.last_seen > 0)]
         self._assign_slots()
-        st.static_xy = np.array([p.centroid[:2] for p in self._static() if p.kind == "object"]).reshape(-1, 2)
         # background: raise it wherever this frame sees farther (what was there moved away)
         bg = st.background
         up = valid & ~fg & ((bg <= 0) | (depth > bg + thr))
@@ -514,14 +502,28 @@ class PerceptionTracker:
                          dims=tr.cylinder_dims)
 
     def _seen_through(self, prim: Primitive, depth: np.ndarray) -> bool:
-        """The camera sees beyond ``ABSENT_SHARE`` of ``prim``'s inside points (``Primitive.interior_points``;
-        at least ``ABSENT_MIN_POINTS`` of them with a depth): nothing is there. Robot pixels count
+        """The camera sees beyond ``ABSENT_SHARE`` of ``prim``'s inside points (27 points well inside
+        it; at least ``ABSENT_MIN_POINTS`` of them with a depth): nothing is there. Robot pixels count
         (a ray that passed the point and hit the arm behind it saw through; the arm in front of it
         hides it: not beyond)."""
-        measured, past = seen_past(prim.interior_points(), depth, self.intr, self._T, self.sigma)
-        if int(measured.sum()) < ABSENT_MIN_POINTS:
+        c = prim.centroid
+        if prim.shape == "box":
+            e = np.array([0.3 * min(prim.dims[0], prim.dims[1])] * 2 + [0.3 * prim.dims[2]])
+        elif prim.shape == "cylinder":
+            e = np.array([0.35 * prim.dims[0]] * 2 + [0.3 * prim.dims[1]])
+        else:
+            e = np.full(3, 0.35 * prim.dims[0])
+        g = np.array([(a, b, d) for a in (-1, 0, 1) for b in (-1, 0, 1) for d in (-1, 0, 1)], dtype=float)
+        u, v, z = project(c + g * e, self.intr, self._T)
+        h, w = depth.shape
+        ok = (z > 0.05) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
+        zm = depth[v[ok].astype(int), u[ok].astype(int)]
+        seen = zm > 0
+        if int(seen.sum()) < ABSENT_MIN_POINTS:
             return False
-        return float(past[measured].mean()) >= ABSENT_SHARE
+        zm, z = zm[seen], z[ok][seen]
+        beyond = zm > z + np.maximum(BG_MIN_M, 3.0 * self.sigma(z))
+        return float(beyond.mean()) >= ABSENT_SHARE
 
     def _drop_absent(self, assigned: set, depth: np.ndarray, t: float) -> None:
         """Count, for each confirmed track no cluster measured now, the frames that saw through its

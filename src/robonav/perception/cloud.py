@@ -74,24 +74,3 @@ def project(points_base: np.ndarray, intr: CameraIntrinsics, T_base_cam: np.ndar
         u = intr.fx * p[:, 0] / z + intr.cx
         v = intr.fy * p[:, 1] / z + intr.cy
     return u, v, z
-
-
-#: A measured depth beyond a point by at least this [m] (or 3 sigma of the sensor noise there) saw past it.
-BEYOND_MIN_M = 0.03
-
-
-def seen_past(points_base: np.ndarray, depth_m: np.ndarray, intr: CameraIntrinsics, T_base_cam: np.ndarray,
-              sigma_m=None) -> tuple[np.ndarray, np.ndarray]:
-    """For base-frame points (N, 3): ``measured`` (N,) -- the point projects into the image onto a
-    pixel with a depth -- and ``past`` (N,) -- that depth lies beyond the point by
-    ``max(BEYOND_MIN_M, 3 sigma_m(z))`` (``sigma_m``: the sensor's RMS depth error at range z, a
-    callable; None: the fixed margin): the ray passed the point, nothing is there. A nearer depth
-    (something in front, the robot included) leaves the point unjudged, not free."""
-    u, v, z = project(points_base, intr, T_base_cam)
-    h, w = depth_m.shape
-    inside = (z > 0.05) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
-    zm = np.zeros(len(z))
-    zm[inside] = depth_m[v[inside].astype(int), u[inside].astype(int)]
-    measured = inside & (zm > 0)
-    margin = np.full(len(z), BEYOND_MIN_M) if sigma_m is None else np.maximum(BEYOND_MIN_M, 3.0 * sigma_m(np.maximum(z, 0.05)))
-    return measured, measured & (zm > z + margin)

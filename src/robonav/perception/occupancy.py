@@ -309,14 +309,12 @@ class OccupancyMap:
         self.last = st
         return self.grid
 
-    def forget(self, primitives, seen_free=None) -> int:
+    def forget(self, primitives) -> int:
         """Make the cells within one cell of each primitive (``Primitive``: anything with
         ``signed_distance``) unknown again: the map's evidence there is of an object that has since
-        moved; views label those cells afresh, and until one sees them they are unknown space, not
-        the object's old place. ``seen_free``: a callable (N, 3) points -> (N,) bool, the latest
-        view's rays passed them (those cells get that view's miss at once). Returns the cells forgotten."""
+        moved (the tracker saw it go); the next views label those cells afresh, and until one sees
+        them they are unknown space, not the object's old place. Returns the cells forgotten."""
         n = 0
-        free = []
         for p in primitives:
             c = np.asarray(p.centroid, dtype=float)
             half = np.full(3, 0.5 * max(p.dims[0], p.dims[1] if p.shape == "box" else p.dims[0]) * math.sqrt(2.0))
@@ -330,15 +328,9 @@ class OccupancyMap:
                 continue
             ii = np.stack(np.meshgrid(*[np.arange(a, b) for a, b in zip(lo, hi)], indexing="ij"), axis=-1).reshape(-1, 3)
             centres = self.lo + (ii + 0.5) * self.res
-            cells = centres[p.signed_distance(centres) <= self.res]
-            for x in cells:
+            for x in centres[p.signed_distance(centres) <= self.res]:
                 self.tree.deleteNode(x, 0)
-            n += len(cells)
-            if seen_free is not None and len(cells):
-                free.append(cells[seen_free(cells)])
-        free = np.concatenate(free) if free else np.zeros((0, 3))
-        if len(free):
-            self.tree.updateNodes(np.ascontiguousarray(free), float(self._miss_log), True)
+                n += 1
         if n:
             self.tree.updateInnerOccupancy()
             self.grid = self._read_grid()

@@ -9,9 +9,6 @@ the arm at ``q``):
   other's footprint) keeps the estimate from the view that saw more of its points: the arm may
   cover part of it now;
 * objects detected now replace what was known of their surroundings;
-* an object detected in an earlier view whose inside this view sees past has gone (moved away):
-  dropped, its cells unknown again except where this view's rays passed (the fused evidence of
-  its old place, a hit or two against this view's one miss, would still hold it occupied);
 * an object detected in an earlier view and not now is kept while the map has not seen its
   centre free (the arm moved in front of it, it did not vanish), or when it lies within
   ``ARM_NEAR_M`` of the robot;
@@ -32,7 +29,6 @@ from dataclasses import replace
 import numpy as np
 
 from robonav.perception.belief import belief_obstacles, in_view, robot_shadow
-from robonav.perception.cloud import seen_past
 from robonav.perception.occupancy import FREE, UNKNOWN, OccupancyMap
 from robonav.perception.pipeline import perceive_world
 from robonav.perception.robot_volume import RobotVolume
@@ -45,11 +41,6 @@ SAME_OBJECT_M = 0.06
 #: back as a smaller, misplaced fit), and what the arm stands next to has not moved away (static
 #: objects; moving ones are tracked by TPEM).
 ARM_NEAR_M = 0.10
-#: An object of an earlier view whose inside the latest view sees past (at least ``VACATED_MIN_POINTS``
-#: of its interior points with a depth, ``VACATED_SHARE`` of them beyond) has gone: it is dropped and
-#: its cells relabelled (:meth:`OccupancyMap.forget`), whatever the fused evidence still says there.
-VACATED_MIN_POINTS = 5
-VACATED_SHARE = 0.8
 #: Id prefix of an object kept from an earlier view (``k<view>_<id>``): not measured in the latest one.
 KEPT_PREFIX = "k"
 #: Which unknown space planning avoids: ``all`` of it, or only what some view had behind the robot.
@@ -75,8 +66,6 @@ class SceneMap:
         self.unknown: list[Primitive] = []
         self.views = 0
         self.timings: dict[str, float] = {}
-        #: ids of the earlier objects the latest view saw gone
-        self.vacated: list[str] = []
 
     def perceive_world(self, world, q, goal, **kw):
         """``robonav.perception.perceive_world`` fused into this map, then :meth:`update`; returns
@@ -124,8 +113,7 @@ class SceneMap:
             self.robot_shadow = rs if self.robot_shadow is None else (self.robot_shadow | rs)
         vol = RobotVolume(self.robot, np.asarray(q, float))
         current = list(perception.primitives)
-        kept, vacated = [], []
-        sigma = f.sensor.sigma_m if f.sensor is not None else None
+        kept = []
         for o in self.objects:
             match = next((i for i, c in enumerate(current) if _same_object(o, c)), None)
             if match is not None:
@@ -133,16 +121,8 @@ class SceneMap:
                 if o.points > current[match].points:
                     current[match] = replace(o, id=current[match].id)
                 continue
-            measured, past = seen_past(o.interior_points(), f.depth_m, f.intrinsics, f.T_base_cam, sigma)
-            if measured.sum() >= VACATED_MIN_POINTS and past[measured].mean() >= VACATED_SHARE:
-                vacated.append(o)        # this view sees where it stood: it has gone
-            elif grid.label_at(o.centroid[None])[0] != FREE or self._near_robot(o, vol):
+            if grid.label_at(o.centroid[None])[0] != FREE or self._near_robot(o, vol):
                 kept.append(o if is_kept(o) else replace(o, id=f"{KEPT_PREFIX}{self.views}_{o.id}"))
-        if vacated:
-            self.occupancy.forget(vacated, seen_free=lambda pts: seen_past(pts, f.depth_m, f.intrinsics, f.T_base_cam,
-                                                                           sigma)[1])
-            grid = self.occupancy.grid
-        self.vacated = [o.id for o in vacated]
         self.objects = current + kept
         self.occupied, self.unknown = belief_obstacles(grid, self.objects, self.view_mask, vol,
                                                        unknown=self.unknown_space,
@@ -160,7 +140,7 @@ class SceneMap:
         g = self.occupancy.grid
         out = {"views": self.views, "resolution_m": g.resolution_m, "unknown_boxes": len(self.unknown),
                "occupied_boxes": len(self.occupied),
-               "kept_from_earlier_views": sum(is_kept(o) for o in self.objects), "vacated": len(self.vacated)}
+               "kept_from_earlier_views": sum(is_kept(o) for o in self.objects)}
         if self.view_mask is not None:
             k0 = g.floor_layer
             unk = (g.labels[:, :, k0:] == UNKNOWN) & self.view_mask[:, :, k0:]

@@ -69,18 +69,6 @@ class Primitive:
         """Exact signed distance [m] from base-frame ``points`` (N, 3) to this primitive (negative inside)."""
         return primitive_sdf(points, self.shape, self.position, self.dims, self.yaw)
 
-    def interior_points(self) -> np.ndarray:
-        """(27, 3) base-frame points [m] well inside the primitive (a 3 x 3 x 3 grid about its centroid,
-        about a third of the way to each face): where a ray that saw past them saw it absent."""
-        if self.shape == "box":
-            e = np.array([0.3 * min(self.dims[0], self.dims[1])] * 2 + [0.3 * self.dims[2]])
-        elif self.shape == "cylinder":
-            e = np.array([0.35 * self.dims[0]] * 2 + [0.3 * self.dims[1]])
-        else:
-            e = np.full(3, 0.35 * self.dims[0])
-        g = np.array([(a, b, d) for a in (-1, 0, 1) for b in (-1, 0, 1) for d in (-1, 0, 1)], dtype=float)
-        return self.centroid + g * e
-
 
 # ----------------------------------------------------------------------------- signed distances
 def box_sdf(local: np.ndarray, half: np.ndarray) -> np.ndarray:
