@@ -36,7 +36,6 @@ MATCH_RADIUS_M = 0.15
 #: Id prefix of every primitive a tracker adds (the oracle's moving objects perception missed, the
 #: perception tracker's reserved slots): the tracker's own, not perception's.
 TRACK_ID_PREFIX = "track:"
-ORACLE_PREFIX = TRACK_ID_PREFIX
 
 
 class OracleObstacleTracker:
@@ -69,7 +68,7 @@ class OracleObstacleTracker:
                 taken.add(best.id)
                 self.links[best.id] = (obj.id, np.asarray(best.position, dtype=float) - truth.position)
             else:
-                pid = ORACLE_PREFIX + obj.id
+                pid = TRACK_ID_PREFIX + obj.id
                 prims.append(replace(truth, id=pid, label=truth.label or "moving object"))
                 self.links[pid] = (obj.id, np.zeros(3))
                 self.added.append(pid)

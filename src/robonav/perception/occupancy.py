@@ -60,6 +60,7 @@ from scipy.spatial import cKDTree
 
 from robonav.perception.octree_io import KEY_CENTER, TREE_DEPTH, read_leaves
 from robonav.perception.robot_volume import RobotVolume
+from robonav.perception.zones import footprint_radius
 from robonav.robot.model import RobotModel
 
 RESOLUTION_M = 0.02
@@ -317,11 +318,8 @@ class OccupancyMap:
         n = 0
         for p in primitives:
             c = np.asarray(p.centroid, dtype=float)
-            half = np.full(3, 0.5 * max(p.dims[0], p.dims[1] if p.shape == "box" else p.dims[0]) * math.sqrt(2.0))
-            if p.shape != "box":
-                half[:2] = p.dims[0]
-            half[2] = 0.5 * p.height
-            half += 2 * self.res
+            r = footprint_radius(p.shape, p.dims)
+            half = np.array([r, r, 0.5 * p.height]) + 2 * self.res
             lo = np.clip(np.floor((c - half - self.lo) / self.res).astype(int), 0, np.asarray(self.shape))
             hi = np.clip(np.ceil((c + half - self.lo) / self.res).astype(int), 0, np.asarray(self.shape))
             if np.any(hi <= lo):

@@ -127,7 +127,7 @@ class TPEM:
         self.tracker_kind = tracker
         #: the operator's cancel and motion observer (robonav.execution.control.RunControl), or None
         self.control = control
-        self._tracker_state = None
+        #: the tracker of the last call (its ``state`` is carried over to the next call's)
         self._last_tracker = None
         self.world = world
         self.robot = robot or load_robot()
@@ -156,7 +156,6 @@ class TPEM:
         ts = time.perf_counter()
         tracker = make_tracker(self.tracker_kind, world, list(primitives), rate_hz=self.tracker_rate_hz,
                                horizon_s=self.base_margins.moving_horizon_s, state=self._tracker_state, seed=req.seed)
-        self._tracker_state = getattr(tracker, "state", None)
         self._last_tracker = tracker
         scene = build_planning_scene(tracker.primitives, self.robot, self.base_margins.with_d_safe(req.safety_margin_m))
         timings["scene"] = time.perf_counter() - ts
@@ -191,6 +190,11 @@ class TPEM:
         st = self._tracker_state
         return [] if st is None else unseen_tracks(st, float(self.world.t_exec))
 
+    @property
+    def _tracker_state(self):
+        """The perception tracker's state of the last call (None: no call yet, or the oracle)."""
+        return getattr(self._last_tracker, "state", None)
+
     def moved_ids(self) -> set[str]:
         """Ids of the last call's primitives that its tracker moved (a perceived object it saw move, or
         whose place it saw empty once the object had gone): what perception holds of them is out of
@@ -213,7 +217,6 @@ class TPEM:
                           safety_margin_m=self.limits.margin_floor_m)
         tracker = make_tracker(self.tracker_kind, world, list(primitives), rate_hz=self.tracker_rate_hz,
                                horizon_s=self.base_margins.moving_horizon_s, state=self._tracker_state, seed=0)
-        self._tracker_state = getattr(tracker, "state", None)
         self._last_tracker = tracker
         scene = build_planning_scene(tracker.primitives, self.robot, self.base_margins)
         dt = float(world.model.opt.timestep)
