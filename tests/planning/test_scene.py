@@ -161,3 +161,33 @@ def test_moving_obstacle_update_changes_sigma_and_pose():
     assert ps.sigmas["m"] == pytest.approx(s0 + 0.1)
     ind = IndependentClearance(scene_of([replace(p, position=np.array([0.5, 0.3, 0.0]))]))
     assert ps.distances(r.home)["m"] == pytest.approx(ind.at(r.home)["m"], abs=1e-9)
+
+
+def test_an_escapes_relaxation_survives_an_obstacle_update():
+    """An escape lowers the requirement of the obstacle the arm is already inside; an update that
+    changes another obstacle's sigma (a tracked mover's speed) must not restore it mid-escape (it
+    did: every escape out of a held track's inflation was stopped at the first tracker update)."""
+    from dataclasses import replace
+
+    r = robot()
+    q = r.home
+    # a tall post beside the tool, moved until home is 1 cm from it (inside its 2 cm inflation)
+    post = Primitive(id="post", label="box", shape="box", position=np.zeros(3), dims=(0.1, 0.1, 1.0))
+    tcp = build_planning_scene([post], r, SafetyMargins(0.02)).tcp_position(q)
+    gap = 0.10
+    for _ in range(4):
+        post = replace(post, position=np.array([tcp[0] + 0.05 + gap, tcp[1], 0.0]))
+        d = build_planning_scene([post], r, SafetyMargins(0.02)).distances(q)["post"]
+        gap -= d - 0.01
+    mover = Primitive(id="mover", label="box", shape="box", position=np.array([0.5, -0.6, 0.0]), dims=(0.1, 0.1, 0.1))
+    ps = build_planning_scene([post, mover], r, SafetyMargins(0.02, moving_horizon_s=1.0))
+    d = ps.distances(q)["post"]
+    assert 0.005 < d < ps.sigmas["post"]
+    assert not ps.is_valid(q)
+    ps.relax({0: d - 0.001})
+    assert ps.is_valid(q)
+    ps.update_obstacles([replace(mover, velocity=np.array([0.0, 0.1, 0.0]))])
+    assert ps.sigmas["mover"] > 0.02
+    assert ps.is_valid(q), "the update restored the relaxed obstacle's full inflation"
+    ps.relax(None)
+    assert not ps.is_valid(q)

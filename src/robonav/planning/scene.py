@@ -279,6 +279,8 @@ class PlanningScene:
         refine = self._is_proxy[:, None] | self._is_proxy[None, :]
         self._refine = refine
         self._speed = np.zeros(len(self.obstacles))
+        #: obstacle index -> lowered requirement [m] of the escape under way (``relax``), or None
+        self._relaxed: dict[int, float] | None = None
         # the same model with margins = requirements (no look-ahead): a cheap yes/no check
         self._quick_model = copy.copy(self.model)
         self._quick_data = mujoco.MjData(self._quick_model)
@@ -431,6 +433,7 @@ class PlanningScene:
             self._speed[i] = float(p.speed)
         if changed:
             self._apply_requirements()
+            self._apply_relax()
 
     def set_obstacle_positions(self, positions: dict[int, np.ndarray]) -> None:
         """Fast path for prediction: move obstacles (by index) to support points [m], sigma unchanged."""
@@ -449,12 +452,20 @@ class PlanningScene:
 
         Used only for the escape motion out of an inflation zone the robot already is in (a
         stopped arm that a moving obstacle approached): the motion must not get closer than it is.
+        The relaxation holds until the next ``relax``: an obstacle update during the escape that
+        changes some sigma recomputes the requirements and lowers these again.
         """
+        self._relaxed = dict(required_m) if required_m else None
         if not required_m:
             self._apply_requirements()
             return
+        self._apply_relax()
+
+    def _apply_relax(self) -> None:
+        if not self._relaxed:
+            return
         req = self._req.copy()
-        for i, r in required_m.items():
+        for i, r in self._relaxed.items():
             o = self.obstacles[i]
             for g in {o.geom_id, o.proxy_geom_id}:
                 req[g, :] = np.minimum(req[g, :], r)
