@@ -154,3 +154,31 @@ def test_unseen_tracks_are_the_confirmed_ones_no_frame_measured_lately():
     assert [p.id for p in out] == ["track:new1", "p7"]
     assert out[0].shape == "cylinder" and np.allclose(out[0].dims, (0.08, 0.14)) and np.allclose(out[0].position[:2], (0.5, -0.3))
 
+
+
+def test_a_held_track_reacquired_far_away_gets_the_mean_velocity_not_a_jump():
+    """A track unseen for longer than it may coast is held at rest with the covariance it had. When
+    it is measured again 0.3 m from there 5 s later, the filter restarts there with the mean velocity
+    (0.06 m/s) -- a Kalman update across the gap made one step's velocity of the whole distance --
+    and while held its predicted uncertainty carries no velocity over the horizon (it is asserted at rest)."""
+    from robonav.execution.perception_tracker import MAX_COAST_S, MEAS_STD_M, REACQUIRE_VEL_STD
+
+    tr = Track(1, np.array([0.4, 0.8, 0.0, -0.06]), np.diag([0.01 ** 2] * 2 + [0.09 ** 2] * 2), t=3.0,
+               hits=10, last_seen=3.0)
+    tr.predict(3.0 + MAX_COAST_S + 0.2)
+    assert tr.held and np.allclose(tr.x[2:], 0.0)
+    pos_std = float(np.sqrt(max(tr.P[0, 0], tr.P[1, 1])))
+    assert tr.std_at(1.0) == pytest.approx(pos_std, rel=1e-6)
+    tr.predict(8.0)
+    z = np.array([0.4, 0.5])
+    tr.update(z)
+    assert not tr.held and tr.last_seen == 8.0
+    assert np.allclose(tr.x[:2], z)
+    assert np.allclose(tr.x[2:], (0.0, -0.06), atol=1e-9)
+    # the velocity's uncertainty is its own size (it may have stopped): 0.06 m/s, not a new track's 0.15
+    assert np.allclose(np.sqrt(np.diag(tr.P)), (MEAS_STD_M, MEAS_STD_M, 0.06, 0.06))
+    # re-measured where it was lost: at rest, with the least velocity uncertainty
+    tr2 = Track(2, np.array([0.4, 0.8, 0.0, 0.0]), np.diag([0.05 ** 2] * 4), t=3.0, hits=10, last_seen=3.0)
+    tr2.predict(8.0)
+    tr2.update(np.array([0.401, 0.8]))
+    assert np.hypot(*tr2.x[2:]) < 1e-3 and np.sqrt(tr2.P[2, 2]) == pytest.approx(REACQUIRE_VEL_STD)

@@ -27,7 +27,10 @@ model keeps its full-resolution metric noise per pixel, no averaging credit) and
 6. **filters** each track with a constant-velocity Kalman filter on the floor plane (state x, y,
    vx, vy [m, m/s]; white-acceleration process noise ``ACCEL_STD`` m/s^2; measurement noise
    ``MEAS_STD_M``), giving position, velocity and their covariance; an unseen track coasts for
-   ``MAX_COAST_S``, then is held at rest (its uncertainty frozen: a limitation).
+   ``MAX_COAST_S``, then is held at rest: its covariance frozen, its predicted uncertainty that of
+   its position alone (no velocity carried over the horizon for an object asserted at rest). Seen
+   again, a held track is re-acquired (``Track.reacquire``): the filter restarts at the measurement
+   with the mean velocity since it was lost, not a filter step across the gap.
 
 Output (``update()``): every tracked primitive at the centre of its predicted sweep over the
 margins' horizon H (position + v H / 2) with ``track_std_m`` = the filter's 1-sigma position
@@ -78,6 +81,8 @@ MAX_COAST_S = 1.0
 #: fg pixels within this many pixels of the robot are dropped unless clearly in front of it
 ROBOT_PAD_PX = 3
 VEL0_STD = 0.15
+#: least 1-sigma velocity uncertainty [m/s] of a held track measured again (``Track.reacquire``)
+REACQUIRE_VEL_STD = 0.03
 #: position std [m] of a track started from a perceived primitive (the object moved before it was seen to)
 LINK_POS_STD_M = 0.10
 #: a track not seen for this long whose prediction left the region of interest is dropped [s]
@@ -226,7 +231,18 @@ class Track:
             self.P = F @ self.P @ F.T + _Q(dt, accel_std)
             self.t = t
 
+    @property
+    def held(self) -> bool:
+        """Unseen for more than ``MAX_COAST_S`` at its last prediction: held at rest where it was lost."""
+        return self.t - self.last_seen > MAX_COAST_S
+
     def update(self, z: np.ndarray, meas_std: float = MEAS_STD_M) -> None:
+        """Kalman update with the measured position ``z`` (2,) [m]. A held track is re-acquired
+        instead (:meth:`reacquire`): its state is the one it had when it was lost, and a filter update
+        across the gap would turn the distance gone unseen into one step's velocity."""
+        if self.held:
+            self.reacquire(z, meas_std)
+            return
         H = np.zeros((2, 4))
         H[0, 0] = H[1, 1] = 1.0
         S = H @ self.P @ H.T + meas_std ** 2 * np.eye(2)
@@ -234,6 +250,20 @@ class Track:
         self.x = self.x + K @ (z - H @ self.x)
         self.P = (np.eye(4) - K @ H) @ self.P
         self.P = 0.5 * (self.P + self.P.T)
+        self.hits += 1
+        self.last_seen = self.t
+
+    def reacquire(self, z: np.ndarray, meas_std: float = MEAS_STD_M) -> None:
+        """Start the filter again at the measured position ``z`` (2,) [m]. The velocity is the mean one
+        since the track was lost (distance / time unseen); its 1-sigma uncertainty is that speed (the
+        object may have stopped, or be going twice as fast), at least ``REACQUIRE_VEL_STD`` and at
+        most the new-track ``VEL0_STD``."""
+        z = np.asarray(z, dtype=float)
+        gap = max(self.t - self.last_seen, 1e-6)
+        v = (z - self.x[:2]) / gap
+        sv = float(np.clip(np.hypot(*v), REACQUIRE_VEL_STD, VEL0_STD))
+        self.x = np.array([z[0], z[1], v[0], v[1]])
+        self.P = np.diag([meas_std ** 2] * 2 + [sv ** 2] * 2)
         self.hits += 1
         self.last_seen = self.t
 
@@ -245,7 +275,7 @@ class Track:
         ``horizon_s`` ahead (largest axis): the estimate's covariance carried forward. Manoeuvres
         within the horizon are not in it: the filter's process noise absorbs them update by update
         and the executor re-checks the remaining motion at every update."""
-        F = _F(horizon_s)
+        F = _F(0.0 if self.held else horizon_s)
         P = F @ self.P @ F.T
         return float(np.sqrt(max(np.linalg.eigvalsh(P[:2, :2]).max(), 0.0)))
 
