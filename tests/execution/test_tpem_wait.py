@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 from tpem_helpers import GOAL_LEFT, INTRUDER_SIZE, fresh, independent_min_clearance, make_scene, request, truth_prims
 
+from robonav.execution.crossing import STEP_S
 from robonav.limits import DEFAULT_LIMITS
 from robonav.world.scene import BoxObject, Motion
 
@@ -57,3 +58,21 @@ def test_a_goal_a_mover_only_passes_through_is_judged_by_when_the_arm_gets_there
     out = tpem2.plan_and_execute(truth_prims(still, world2), still.goal(0), request("RRTConnect", 0.5, 0.02, seed=0))
     assert out.status == "refused" and out.failure.kind.value == "goal_in_collision"
     assert len(out.executed_q) == 0
+
+
+def test_a_wait_sized_by_the_predicted_crossing_ends_with_the_corridor_clear():
+    """``TPEM.crossing_wait_s``: with a box crossing the arm's corridor to the goal, the predicted
+    time until it is past is positive; after holding that long (the oracle moving it truly), the same
+    prediction finds nothing left in the corridor."""
+    sc = crossing_scene(speed=0.2)
+    world, tpem = fresh(sc, tracker="oracle")
+    prims = truth_prims(sc, world)
+    assert tpem.crossing_wait_s(GOAL_LEFT) is None          # no call has run a tracker yet
+    tpem.hold(prims, 0.2)
+    wait = tpem.crossing_wait_s(GOAL_LEFT)
+    assert wait is not None and 0.0 < wait <= DEFAULT_LIMITS.max_wait_s
+    out = tpem.hold(prims, wait)
+    assert not out.collided
+    # what is left: the last tracker update came up to one period (0.1 s) before the hold's end, and
+    # the prediction's grid step
+    assert tpem.crossing_wait_s(GOAL_LEFT) <= 0.1 + STEP_S + 1e-9

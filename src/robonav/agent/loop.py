@@ -363,17 +363,32 @@ class DecisionAgent:
             return False
         return self.plan_tool.tpem.moving_obstacles() > 0
 
+    def _wait_duration_s(self) -> tuple[float, str]:
+        """How long a wait holds [s], and why: until the tracked movers are predicted past the arm's
+        corridor to the goal (``TPEM.crossing_wait_s``), at least ``wait_s`` and at most
+        TPEM's ``Limits.max_wait_s`` (the longest, while a crossing goes on beyond it); ``wait_s`` when no
+        mover is in the corridor."""
+        tpem = self.plan_tool.tpem
+        longest = max(tpem.limits.max_wait_s, self.wait_s)
+        clear = tpem.crossing_wait_s(self.goal_xyz)
+        if clear is None:
+            return longest, "a predicted crossing lasts beyond the longest wait"
+        if clear <= self.wait_s:
+            return self.wait_s, "no predicted crossing of the arm's corridor beyond the default wait"
+        return min(clear, longest), "until the predicted crossing has passed"
+
     def _do_wait(self, st: AgentState, rec: StepRecord) -> None:
-        """Hold the arm for ``wait_s`` of simulated time (the movers move, the tracker runs); look again."""
+        """Hold the arm (the movers move, the tracker runs) for :meth:`_wait_duration_s`; look again."""
         t0 = time.perf_counter()
-        o = self.plan_tool.tpem.hold(st.primitives, self.wait_s)
+        wait_s, why = self._wait_duration_s()
+        o = self.plan_tool.tpem.hold(st.primitives, wait_s)
         st.outcomes.append(o)
         st.motion_tools.append("wait")
         st.waits += 1
         st.waited_at = len(st.attempts)
         st.scene_fresh = False
         st.q = np.asarray(self.world.q, dtype=float)
-        rec.input = {"wait_s": round(self.wait_s, 3)}
+        rec.input = {"wait_s": round(wait_s, 3), "why": why}
         rec.output = {"waited_s": round(o.execution_time_s, 4), "collided": bool(o.collided),
                       "min_true_clearance_m": round(float(o.min_true_clearance_m), 4),
                       "moving_obstacles": self.plan_tool.tpem.moving_obstacles(), "waits_left": self.max_waits - st.waits}

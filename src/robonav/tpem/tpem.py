@@ -31,6 +31,7 @@ from typing import Sequence
 
 import numpy as np
 
+from robonav.execution.crossing import crossing_clear_s
 from robonav.execution.perception_tracker import PARK_M, unseen_tracks
 from robonav.execution.tracking import TRACK_ID_PREFIX, TRACKERS, TrueClearance, make_tracker
 from robonav.failures import Failure, FailureKind, OutcomeStatus
@@ -182,6 +183,19 @@ class TPEM:
             return sum(1 for tr in st.tracks if float(np.hypot(tr.x[2], tr.x[3])) > MOVING_SPEED_MPS)
         out = self.last_outcome
         return int(((out.plan or {}).get("tracker") or {}).get("tracks", 0)) if out is not None else 0
+
+    def crossing_wait_s(self, goal_xyz) -> float | None:
+        """Seconds until the moving obstacles the last call's tracker follows are predicted past the
+        arm's corridor to ``goal_xyz`` (3,) [m] and to the tool where it stands
+        (:func:`robonav.execution.crossing.crossing_clear_s`, each mover inflated as the base margins
+        inflate it): 0.0 when none is in it; None when the crossing does not end within
+        ``Limits.max_wait_s``, or no call has run a tracker yet."""
+        tracker = self._last_tracker
+        if tracker is None:
+            return None
+        tcp, _ = self.kin.fk(self.world.q)
+        return crossing_clear_s(tracker.tracked(), np.asarray(goal_xyz, dtype=float)[:2], tcp[:2],
+                                self.base_margins.sigma, self.limits.max_wait_s)
 
     def unseen_tracks(self) -> list[Primitive]:
         """The tracked objects no tracker frame has measured lately (perception tracker:
