@@ -33,11 +33,12 @@ each documented where it is enforced:
   observe move was tried since, and the episode's observe budget is not used up. ``observe``
   takes no parameters (velocity, margin and planner are the framework's, within the same ranges),
   does not need ``mem`` first (memory is about the goal, not the viewpoint) and is not a plan
-  attempt (not in ``planner_used`` / ``replans``). ``wait`` (hold the arm while the moving obstacles move and the tracker runs -- until the
-  tracked movers are predicted past the arm's corridor to the goal, between the framework's wait
-  time and ``Limits.max_wait_s`` -- then re-perceive) only when the latest
-  plan stopped or was refused while the tracker follows a moving obstacle, and the episode's wait
-  budget is not used up; it takes no parameters and is not a plan attempt.
+  attempt (not in ``planner_used`` / ``replans``). ``wait`` (hold the arm while the moving
+  obstacles move and the tracker runs -- until the tracked movers are predicted past the arm's
+  corridor to the goal, between the framework's wait time and ``Limits.max_wait_s`` -- then
+  re-perceive) only when the latest plan stopped or was refused while the tracker follows a moving
+  obstacle, and the episode's wait budget is not used up; it takes no parameters and is not a plan
+  attempt.
 The numbers are the agent's limits, :class:`robonav.limits.AgentLimits` (``ctx.limits``, derived
 from TPEM's :class:`robonav.limits.Limits` in one place; defaults in brackets):
 
