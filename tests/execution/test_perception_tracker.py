@@ -182,3 +182,32 @@ def test_a_held_track_reacquired_far_away_gets_the_mean_velocity_not_a_jump():
     tr2.predict(8.0)
     tr2.update(np.array([0.401, 0.8]))
     assert np.hypot(*tr2.x[2:]) < 1e-3 and np.sqrt(tr2.P[2, 2]) == pytest.approx(REACQUIRE_VEL_STD)
+
+
+def test_a_lost_track_is_not_tied_to_an_object_that_stood_still_all_along():
+    """A held track's re-tie gate grows with how far its object could have gone (up to 0.5 m). An
+    object the last call's frames held static is not the lost one turning up there: beyond
+    ``RELINK_M`` it is not tied to the track (S5 seed 0 #0: a lost tote's track took a static cup
+    0.41 m away, and the cup "moved" at 5 cm/s). An object that did not stand there is tied."""
+    from robonav.execution.perception_tracker import MAX_COAST_S, RELINK_M, TrackerState
+
+    cup = BoxObject(id="cup", label="box", shape="box", position=(0.45, 0.30, 0.0), size=(0.10, 0.10, 0.12))
+    sc = make_scene("lost", [cup])
+
+    def tracker_after_loss(stood_still: bool):
+        world, _ = fresh(sc)
+        prims = truth_prims(sc, world)
+        # a track of a like-sized object, lost 0.3 m from the cup for 6 s at 0.1 m/s
+        held = Track(1, np.array([0.45, 0.0, 0.0, 0.0]), np.diag([0.03 ** 2] * 2 + [0.05 ** 2] * 2), t=5.0,
+                     hits=10, last_seen=5.0 - MAX_COAST_S - 5.0, slot=0, radius_m=0.09, height_m=0.14,
+                     lost_speed=0.1)
+        st = TrackerState(rng=np.random.default_rng(0), tracks=[held], next_id=2)
+        st.background = np.zeros((120, 160), np.float32)
+        st.static_xy = np.array([[0.45, 0.30]]) if stood_still else np.zeros((0, 2))
+        world.t_exec = 5.0
+        PerceptionTracker(world, prims, rate_hz=RATE_HZ, state=st)
+        return held
+
+    assert np.hypot(0.0, 0.30) > RELINK_M
+    assert tracker_after_loss(stood_still=True).link is None
+    assert tracker_after_loss(stood_still=False).link == "cup"

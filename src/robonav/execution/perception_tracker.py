@@ -92,8 +92,11 @@ DROP_AFTER_S = 0.5
 ABSENT_FRAMES = 3
 #: a kept track is tied to a newly perceived object within this distance of its estimate [m]
 RELINK_M = 0.15
-#: ... or its 3-sigma radius plus how far it may have gone unseen, at most this [m]
+#: ... or its 3-sigma radius plus how far it may have gone unseen, at most this [m] -- beyond
+#: ``RELINK_M``, never to an object within ``STOOD_STILL_M`` [m] of one the last call's frames saw
+#: standing still (it was there all along: not the lost object turning up elsewhere)
 RELINK_MAX_M = 0.5
+STOOD_STILL_M = 0.06
 #: ... and of a footprint radius and top height within this factor of the track's object
 SIZE_RATIO = 2.0
 #: ... judged on at least this many of its inside points with a depth (robot pixels included) ...
@@ -295,6 +298,8 @@ class TrackerState:
     slot_overflow: int = 0
     #: tracks dropped as absent (seen through): time [s], track id
     dropped: list[dict] = field(default_factory=list)
+    #: (N, 2) [m] centres of the perceived objects the last frame held static (none linked to a track)
+    static_xy: np.ndarray | None = None
 
 
 def unseen_tracks(state: TrackerState, t: float, min_unseen_s: float = MAX_COAST_S) -> list[Primitive]:
@@ -420,7 +425,7 @@ class PerceptionTracker:
                 if p.kind != "object" or not _size_matches(tr, p):   # a belief box is no object to move
                     continue
                 d = float(np.linalg.norm(p.centroid[:2] - est))
-                if d < gate:
+                if d < gate and not (d > RELINK_M and self._stood_still(p)):
                     pairs.append((d, tr.tid, tr, p))
         taken: set[str] = set()
         done: set[int] = set()
@@ -437,6 +442,12 @@ class PerceptionTracker:
                 tr.predict(float(self.world.t_exec))
                 tr.update(np.asarray(p.position, dtype=float)[:2], meas_std=max(MEAS_STD_M, p.uncertainty_m))
         self._assign_slots()
+
+    def _stood_still(self, p: Primitive) -> bool:
+        """``p`` stands where the last call's frames held a perceived object static."""
+        prev = self.state.static_xy
+        return prev is not None and len(prev) > 0 and \
+            float(np.min(np.linalg.norm(prev - np.asarray(p.centroid[:2]), axis=1))) < STOOD_STILL_M
 
     def _static(self) -> list[Primitive]:
         moving = {tr.link for tr in self.state.tracks if tr.link is not None} | self.lost
@@ -515,6 +526,7 @@ class PerceptionTracker:
                      if not (t - tr.last_seen > DROP_AFTER_S and np.hypot(*tr.x[:2]) > ROI_RADIUS_M)
                      and not (tr.link is None and tr.hits < CONFIRM_HITS and t - tr.last_seen > 0)]
         self._assign_slots()
+        st.static_xy = np.array([p.centroid[:2] for p in self._static() if p.kind == "object"]).reshape(-1, 2)
         # background: raise it wherever this frame sees farther (what was there moved away)
         bg = st.background
         up = valid & ~fg & ((bg <= 0) | (depth > bg + thr))
