@@ -187,8 +187,8 @@ def test_a_held_track_reacquired_far_away_gets_the_mean_velocity_not_a_jump():
 def test_a_lost_track_is_not_tied_to_an_object_that_stood_still_all_along():
     """A held track's re-tie gate grows with how far its object could have gone (up to 0.5 m). An
     object the last call's frames held static is not the lost one turning up there: beyond
-    ``RELINK_M`` it is not tied to the track (S5 seed 0 #0: a lost tote's track took a static cup
-    0.41 m away, and the cup "moved" at 5 cm/s). An object that did not stand there is tied."""
+    ``RELINK_M`` it is not tied to the track (S5 seed 0 #0: a lost moving ball's track took a static
+    ball 0.41 m away, which then "moved" at 5 cm/s). An object that did not stand there is tied."""
     from robonav.execution.perception_tracker import MAX_COAST_S, RELINK_M, TrackerState
 
     cup = BoxObject(id="cup", label="box", shape="box", position=(0.45, 0.30, 0.0), size=(0.10, 0.10, 0.12))
