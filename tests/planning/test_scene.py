@@ -191,3 +191,31 @@ def test_an_escapes_relaxation_survives_an_obstacle_update():
     assert ps.is_valid(q), "the update restored the relaxed obstacle's full inflation"
     ps.relax(None)
     assert not ps.is_valid(q)
+
+
+def test_a_cylinder_resized_by_an_update_checks_like_one_built_at_that_size():
+    """A tracker's reserved cylinder takes the size of the object it follows through
+    ``update_obstacles``. Every check then agrees with a scene built at that size, the broad phase
+    included: before its bounding box moved with the size, a grown cylinder's new part was never
+    reported (14 of 3000 random configurations inside it were valid). A box cannot change size."""
+    from dataclasses import replace
+
+    r = robot()
+    rng = np.random.default_rng(7)
+    cyl = Primitive(id="slot", label="tracked object", shape="cylinder", position=np.array([0.45, 0.1, 0.0]),
+                    dims=(0.05, 0.2))
+    box = Primitive(id="b", label="box", shape="box", position=np.array([0.3, -0.4, 0.0]), dims=(0.1, 0.1, 0.2))
+    ps = build_planning_scene([cyl, box], r, SafetyMargins(0.02))
+    for dims in [(0.2, 0.9), (0.35, 2.0), (0.03, 0.1), (0.05, 0.2)]:
+        sized = replace(cyl, dims=dims)
+        ps.update_obstacles([sized])
+        built = build_planning_scene([sized, box], r, SafetyMargins(0.02))
+        inside = 0
+        for q in rng.uniform(r.q_lower, r.q_upper, size=(800, 7)):
+            valid = built.is_valid(q)
+            inside += not valid
+            assert ps.is_valid(q) == valid and ps.quick_violation(q) == built.quick_violation(q)
+            assert ps.clearance(q) == pytest.approx(built.clearance(q), abs=1e-9)
+        assert inside > 50     # the size matters in the sample
+    with pytest.raises(ValueError, match="size of a box"):
+        ps.update_obstacles([replace(box, dims=(0.2, 0.1, 0.2))])

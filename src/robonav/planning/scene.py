@@ -410,10 +410,13 @@ class PlanningScene:
         return self.obstacles[self._obstacle_index[obstacle_id]]
 
     def update_obstacles(self, primitives: Sequence[Primitive]) -> None:
-        """Move existing obstacles (same ids, shapes and sizes) to new poses / velocities.
+        """Move existing obstacles (same ids and shapes) to new poses / velocities; a cylinder may
+        also change its radius and height (a tracker's reserved cylinders take the size of the object
+        they follow).
 
         sigma_i is recomputed (a moving obstacle's speed changes it). Raises ``KeyError`` for an
-        unknown id and ``ValueError`` for a changed shape: build a new scene for those.
+        unknown id and ``ValueError`` for a changed shape, or a changed size of a box or sphere:
+        build a new scene for those.
         """
         m = self.model
         changed = False
@@ -421,8 +424,12 @@ class PlanningScene:
         for p in primitives:
             i = self._obstacle_index[p.id]
             o = self.obstacles[i]
-            if p.shape != o.primitive.shape or tuple(p.dims) != tuple(o.primitive.dims):
-                raise ValueError(f"obstacle {p.id}: shape or size changed; rebuild the planning scene")
+            if p.shape != o.primitive.shape:
+                raise ValueError(f"obstacle {p.id}: shape changed ({o.primitive.shape} -> {p.shape}); rebuild the planning scene")
+            if tuple(p.dims) != tuple(o.primitive.dims):
+                if p.shape != "cylinder":
+                    raise ValueError(f"obstacle {p.id}: size of a {p.shape} changed; rebuild the planning scene")
+                self._resize_cylinder(o, *p.dims)
             for mm in (m, self._quick_model):
                 mm.body_pos[o.body_id] = np.asarray(p.position, dtype=float)
                 mm.body_quat[o.body_id] = _yaw_quat(p.yaw if p.shape == "box" else 0.0)
@@ -434,6 +441,30 @@ class PlanningScene:
         if changed:
             self._apply_requirements()
             self._apply_relax()
+
+    def _resize_cylinder(self, o: PlanningObstacle, radius: float, height: float) -> None:
+        """Give cylinder obstacle ``o`` (its real geom and its capsule proxy, in both models) radius
+        and height [m]: sizes, centres, bounding radii and boxes, and its body's bounding-volume node."""
+        r, hh = float(radius), 0.5 * float(height)
+        if not (r > 0.0 and hh > 0.0):
+            raise ValueError(f"obstacle {o.id}: cylinder radius and height must be > 0, got {radius}, {height}")
+        for mm in (self.model, self._quick_model):
+            for g, rbound, half_z in ((o.geom_id, math.hypot(r, hh), hh), (o.proxy_geom_id, r + hh, r + hh)):
+                mm.geom_size[g, :2] = (r, hh)
+                mm.geom_pos[g] = (0.0, 0.0, hh)
+                mm.geom_rbound[g] = rbound
+                mm.geom_aabb[g] = (0.0, 0.0, 0.0, r, r, half_z)
+            # the body's one colliding geom is the proxy: its leaf box, in the body's inertial
+            # frame (the broad phase places it there), is the proxy's box
+            b = o.body_id
+            R = np.zeros(9)
+            mujoco.mju_quat2Mat(R, mm.body_iquat[b])
+            R = R.reshape(3, 3)
+            centre = R.T @ (np.array([0.0, 0.0, hh]) - mm.body_ipos[b])
+            half = np.abs(R.T) @ np.array([r, r, r + hh])
+            for node in range(int(mm.body_bvhadr[b]), int(mm.body_bvhadr[b] + mm.body_bvhnum[b])):
+                if int(mm.bvh_nodeid[node]) == o.proxy_geom_id:
+                    mm.bvh_aabb[node] = np.concatenate([centre, half])
 
     def set_obstacle_positions(self, positions: dict[int, np.ndarray]) -> None:
         """Fast path for prediction: move obstacles (by index) to support points [m], sigma unchanged."""
