@@ -211,3 +211,34 @@ def test_a_lost_track_is_not_tied_to_an_object_that_stood_still_all_along():
     assert np.hypot(0.0, 0.30) > RELINK_M
     assert tracker_after_loss(stood_still=True).link is None
     assert tracker_after_loss(stood_still=False).link == "cup"
+
+
+def test_a_mover_coming_out_of_the_arms_shadow_is_its_held_track_and_its_slot_its_size():
+    """A mover the arm hid is seen less and less, its track slows, then is held where it was lost.
+    Seen again 0.36 m away 5 s later -- beyond the filter's gate, within how far it could have gone
+    at its speed when lost plus its velocity uncertainty -- it is that track re-acquired, not a new
+    track beside a ghost that the arm's own place keeps (S5 seed 3 #8: the ghost put the arm's start
+    106 mm inside its inflation to the end of the episode). Its reserved cylinder has the track's
+    size (radius and top plus 2 cm), not a fixed one; the unused slots stay parked."""
+    from robonav.execution.perception_tracker import GATE_M, MAX_COAST_S, SLOT_PARK_DIMS, TrackerState, slot_id
+
+    tote = BoxObject(id="tote", label="tote", shape="box", position=(0.45, -0.30, 0.0), size=(0.16, 0.14, 0.12))
+    sc = make_scene("reappear", [tote])
+    world, _ = fresh(sc)
+    world.t_exec = 10.0
+    held = Track(1, np.array([0.45, 0.05, 0.0, 0.0]), np.diag([0.03 ** 2] * 2 + [0.05 ** 2] * 2), t=10.0,
+                 hits=40, last_seen=10.0 - MAX_COAST_S - 4.0, slot=0, radius_m=0.12, height_m=0.14, lost_speed=0.06)
+    assert held.held and 0.35 > held.gate_m() > GATE_M
+    st = TrackerState(rng=np.random.default_rng(0), tracks=[held], next_id=2)
+    st.background = np.zeros((120, 160), np.float32)   # unknown: the static scene (nothing) decides
+    tracker = PerceptionTracker(world, [], rate_hz=RATE_HZ, state=st)
+    assert [tr.tid for tr in st.tracks] == [1], "the mover started a new track"
+    assert held.last_seen == 10.0 and not held.held
+    assert np.linalg.norm(held.x[:2] - (0.45, -0.30)) < 0.10
+    assert held.x[3] < -0.03                           # it went -y while unseen
+    prims = {p.id: p for p in tracker.primitives}
+    slot = prims[slot_id(0)]
+    assert slot.dims == (round(held.radius_m, 4), round(held.height_m, 4))
+    assert 0.10 < slot.dims[0] < 0.2 and 0.12 < slot.dims[1] < 0.2
+    assert all(prims[slot_id(i)].dims == SLOT_PARK_DIMS for i in (1, 2, 3))
+

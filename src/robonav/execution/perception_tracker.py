@@ -103,9 +103,14 @@ SIZE_RATIO = 2.0
 ABSENT_MIN_POINTS = 5
 #: ... of which at least this share see through it
 ABSENT_SHARE = 0.8
-#: reserved primitives for objects perception never reported: (radius [m], height [m]) each
-SLOTS = ((0.15, 0.5), (0.15, 0.5), (0.35, 2.0), (0.35, 2.0))
+#: reserved primitives for objects perception never reported: vertical cylinders, parked far away
+#: at (radius [m], height [m]) ``SLOT_PARK_DIMS`` until a track takes one; it then has the track's
+#: size (``Track.radius_m``, ``Track.height_m``: its fitted cylinder plus 2 cm)
+N_SLOTS = 4
+SLOT_PARK_DIMS = (0.15, 0.5)
 PARK_M = np.array([50.0, 50.0, 0.0])
+#: a cluster with a point in the image's top rows [px] may go on above the view
+TOP_ROWS_PX = 2.0
 SLOT_PREFIX = "track:new"
 
 
@@ -214,9 +219,13 @@ class Track:
 
     def relink_gate_m(self, t: float) -> float:
         """How far [m] from the estimate a newly perceived object may be to be this track's: ``RELINK_M``,
-        its 3-sigma radius, or (held at rest, unseen) how far it could have gone since, at most ``RELINK_MAX_M``."""
-        gone = self.lost_speed * max(0.0, t - self.last_seen)
-        return min(RELINK_MAX_M, max(RELINK_M, 3.0 * float(np.sqrt(max(self.P[0, 0], self.P[1, 1]))) + gone))
+        its 3-sigma radius, or (held at rest, unseen) how far it could have gone since -- at its speed
+        when lost plus its 1-sigma velocity uncertainty then (a mover the arm hides is seen less and
+        less: its last velocities are too low) -- at most ``RELINK_MAX_M``."""
+        reach = 0.0
+        if self.lost_speed > 0.0:
+            reach = (self.lost_speed + float(np.sqrt(max(self.P[2, 2], self.P[3, 3])))) * max(0.0, t - self.last_seen)
+        return min(RELINK_MAX_M, max(RELINK_M, 3.0 * float(np.sqrt(max(self.P[0, 0], self.P[1, 1]))) + reach))
 
     def predict(self, t: float, accel_std: float = ACCEL_STD) -> None:
         """Constant-velocity prediction to ``t`` [s]; a track unseen for ``MAX_COAST_S`` is held at
@@ -353,9 +362,9 @@ class PerceptionTracker:
         self.camera_position = self._T[:3, 3].copy()
         self._since = (len(self.state.processing_s), len(self.state.errors))
         self.base = {p.id: p for p in primitives}
-        self.slot_ids = [slot_id(i) for i in range(len(SLOTS))]
-        slots = [Primitive(id=sid, label="tracked object", shape="cylinder", position=PARK_M.copy(), dims=dims,
-                           track_std_m=0.0) for sid, dims in zip(self.slot_ids, SLOTS)]
+        self.slot_ids = [slot_id(i) for i in range(N_SLOTS)]
+        slots = [Primitive(id=sid, label="tracked object", shape="cylinder", position=PARK_M.copy(), dims=SLOT_PARK_DIMS,
+                           track_std_m=0.0) for sid in self.slot_ids]
         self.base.update({s.id: s for s in slots})
         self.order = [p.id for p in primitives] + self.slot_ids
         #: ids of this call's primitives whose track was lost and whose perceived place is seen empty
@@ -507,7 +516,8 @@ class PerceptionTracker:
         for tr, pieces in assigned.items():
             P = np.concatenate(pieces)
             if tr.link is not None:
-                z = fit_translation(self.base[tr.link], P, tr.x[:2])
+                # a held track may be picked up far from where it was lost: fit from the points
+                z = fit_translation(self.base[tr.link], P, P[:, :2].mean(axis=0) if tr.held else tr.x[:2])
                 if z is not None:
                     tr.update(z)
             else:
@@ -591,7 +601,11 @@ class PerceptionTracker:
         st.tracks = keep
 
     def _associate(self, clusters: list[np.ndarray]):
+        """Each cluster to the nearest track gating it (``Track.gate_m``); only when none does, to the
+        nearest track held at rest unseen that could have gone there since (``Track.relink_gate_m``,
+        from its estimate): a mover the arm hid coming out of its shadow is that mover, not a new one."""
         tracks = self.state.tracks
+        t = float(self.world.t_exec)
         assigned: dict = {}
         free = []
         for c in clusters:
@@ -601,6 +615,13 @@ class PerceptionTracker:
                 d = float(np.linalg.norm(z - tr.x[:2]))
                 if d < tr.gate_m() and d < best_d:
                     best, best_d = tr, d
+            if best is None:
+                for tr in tracks:
+                    if not tr.held or tr.lost_speed <= 0.0 or tr.hits < CONFIRM_HITS:
+                        continue
+                    d = float(np.linalg.norm(z - self._estimate_xy(tr)))
+                    if d < tr.relink_gate_m(t) and d < best_d:
+                        best, best_d = tr, d
             if best is None:
                 free.append(c)
             else:
@@ -641,7 +662,9 @@ class PerceptionTracker:
 
     def _fit_slot(self, tr: Track, P: np.ndarray) -> None:
         """A vertical cylinder around the visible points: the centre pushed away from the camera
-        (a convex object's visible side is the near one), radius and height from the points."""
+        (a convex object's visible side is the near one), radius and height from the points -- the
+        height up to ``ROI_TOP_M`` when the points reach the top of the image (the object goes on
+        above the view: a person)."""
         cam = self.camera_position
         c = P[:, :2].mean(axis=0)
         away = c - cam[:2]
@@ -650,33 +673,25 @@ class PerceptionTracker:
         centre = c + 0.64 * r * away
         tr.radius_m = max(tr.radius_m, float(np.max(np.linalg.norm(P[:, :2] - centre, axis=1))) + 0.02)
         tr.height_m = max(tr.height_m, float(P[:, 2].max()) + 0.02)
+        _, v, _ = project(P, self.intr, self._T)
+        if len(v) and float(np.min(v)) < TOP_ROWS_PX:
+            tr.height_m = max(tr.height_m, ROI_TOP_M)
 
     def _assign_slots(self) -> None:
-        """Confirmed unlinked tracks get a slot: the one they have if it still fits, else the smallest
-        free one that fits, else the largest free one."""
+        """Confirmed unlinked tracks get a slot: the one they have, else the first free one (a slot
+        takes its track's size, :meth:`_output`)."""
         tracks = self.state.tracks
         for tr in tracks:
             if tr.link is not None or tr.hits < CONFIRM_HITS:
                 tr.slot = None
-
-        def fits(i, tr):
-            return SLOTS[i][0] >= tr.radius_m and SLOTS[i][1] >= tr.height_m
-
-        used = set()
-        for tr in tracks:
-            if tr.slot is not None and fits(tr.slot, tr):
-                used.add(tr.slot)
-            else:
-                tr.slot = None
-        biggest = max(r for r, _ in SLOTS)
+        used = {tr.slot for tr in tracks if tr.slot is not None}
         for tr in tracks:
             if tr.link is not None or tr.hits < CONFIRM_HITS or tr.slot is not None:
                 continue
-            free = [i for i in range(len(SLOTS)) if i not in used]
-            pick = [i for i in free if fits(i, tr)] or [i for i in free if SLOTS[i][0] == biggest]
-            if pick:
-                tr.slot = pick[0]
-                used.add(pick[0])
+            free = [i for i in range(N_SLOTS) if i not in used]
+            if free:
+                tr.slot = free[0]
+                used.add(free[0])
             else:
                 self.state.slot_overflow += 1
 
@@ -702,6 +717,8 @@ class PerceptionTracker:
             v = np.array([tr.x[2], tr.x[3], 0.0])
             xy = self._estimate_xy(tr) + 0.5 * H * v[:2]
             base = by_id[pid]
+            if tr.link is None:     # a slot: the size of its track's object
+                base = replace(base, dims=(round(tr.radius_m, 4), round(tr.height_m, 4)))
             by_id[pid] = replace(base, position=np.array([xy[0], xy[1], float(base.position[2]) if tr.link else 0.0]),
                                  velocity=v, track_std_m=tr.std_at(H))
         return [by_id[i] for i in self.order]
