@@ -76,3 +76,27 @@ def test_a_wait_sized_by_the_predicted_crossing_ends_with_the_corridor_clear():
     # what is left: the last tracker update came up to one period (0.1 s) before the hold's end, and
     # the prediction's grid step
     assert tpem.crossing_wait_s(GOAL_LEFT) <= 0.1 + STEP_S + 1e-9
+
+
+def test_a_refusal_names_a_tracked_mover_that_stopped_in_the_way():
+    """What makes a ``wait`` worth it once nothing moves any more: a box seen sliding (the
+    perception tracker follows it) stops over the goal. The goal is refused naming the object the
+    tracker follows, though no tracked object is moving now: it may go on, so the agent may wait
+    (``AgentLoop._wait_useful``), where before only a moving track allowed it."""
+    from robonav.agent.observe import mentioned
+
+    goal = (0.45, -0.30, 0.15)
+    box = BoxObject(id="stopper", label="tote", shape="box", position=(0.45, -0.62, 0.0), size=(0.16, 0.14, 0.30),
+                    motion=Motion(velocity=(0.0, 0.10, 0.0), start_s=0.2, stop_s=3.4))
+    sc = make_scene("stopper", [box], [goal])
+    world, tpem = fresh(sc)                            # the perception tracker (the default)
+    prims = truth_prims(sc, world)                     # perceived before it moved
+    held = tpem.hold(prims, 5.0)
+    assert not held.collided
+    assert tpem.moving_obstacles() == 0
+    out = tpem.plan_and_execute(prims, sc.goal(0), request("RRTConnect", 0.5, 0.02, seed=0))
+    assert out.status == "refused" and out.failure.kind.value == "goal_in_collision", (out.status, out.failure)
+    assert len(out.executed_q) == 0
+    assert mentioned(tpem.tracked_ids(), out.failure.message), (tpem.tracked_ids(), out.failure.message)
+    # the same refusal does not name what the tracker does not follow
+    assert not mentioned({"stopper_elsewhere", "p9"}, out.failure.message)

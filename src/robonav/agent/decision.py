@@ -37,8 +37,9 @@ each documented where it is enforced:
   obstacles move and the tracker runs -- until the tracked movers are predicted past the arm's
   corridor to the goal, between the framework's wait time and ``Limits.max_wait_s`` -- then
   re-perceive) only when the latest plan stopped or was refused while the tracker follows a moving
-  obstacle, and the episode's wait budget is not used up; it takes no parameters and is not a plan
-  attempt.
+  obstacle (or the refusal / stop named an object the tracker follows: one stopped in the way, or
+  hidden by the arm), and the episode's wait budget is not used up; it takes no parameters and is
+  not a plan attempt.
 The numbers are the agent's limits, :class:`robonav.limits.AgentLimits` (``ctx.limits``, derived
 from TPEM's :class:`robonav.limits.Limits` in one place; defaults in brackets):
 
@@ -160,7 +161,7 @@ class GuardContext:
     observe_left: int = 0              # observe moves left in this episode's budget
     observe_useful: bool = False       # latest plan refused with unknown space near, no observe tried since
     waits_left: int = 0                # wait actions left in this episode's budget
-    wait_useful: bool = False          # latest plan stopped / refused while a moving obstacle is tracked
+    wait_useful: bool = False          # latest plan stopped / refused by or while a tracked mover
     recovery_pending: bool = False     # latest plan refused start_in_collision, not yet retried after a new view
     goal_blocked: bool = False         # latest plan refused goal_in_collision at the floor, no observe / wait since
 
@@ -226,7 +227,8 @@ def _why_not(action: str, ctx: GuardContext) -> str:
     if action == "wait":
         if ctx.waits_left <= 0:
             return "wait is refused: the wait budget of this episode is used up"
-        return "wait is refused: only after a stopped or refused plan while a moving obstacle is tracked"
+        return ("wait is refused: only after a plan stopped or refused while a moving obstacle is tracked, "
+                "or naming a tracked object")
     if action == "abort":
         if ctx.recovery_pending:
             return ("abort is refused: the start was refused start_in_collision once; re-perceive (env) and "

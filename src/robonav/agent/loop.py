@@ -59,7 +59,8 @@ from robonav.agent.backends.grammar import scene_analysis_grammar, scene_analysi
 from robonav.agent.decision import (ERROR_MAX_CHARS, RAW_MAX_CHARS, Decision, GuardContext, GuardrailError,
                                     allowed_actions, check_decision, parse_json_object)
 from robonav.agent.observe import (DEFAULT_MAX_OBSERVES, OBSERVE_KINDS, OBSERVE_TIME_BUDGET_S, OBSERVE_VELOCITY,
-                                   goal_inside_known, observe_planner, unknown_near, unseen_named, viewpoints)
+                                   goal_inside_known, mentioned, observe_planner, unknown_near, unseen_named,
+                                   viewpoints)
 from robonav.agent.prompts import (MAX_OBJECTS_IN_PROMPT, RISKS, SCENE_ANALYSIS_MAX_OBJECTS,
                                    compact_decision_messages, decision_messages, decision_signature,
                                    objects_for_prompt, scene_analysis_messages)
@@ -358,10 +359,12 @@ class DecisionAgent:
             waits_left=self.max_waits - st.waits, wait_useful=self._wait_useful(st))
 
     def _wait_useful(self, st: AgentState) -> bool:
-        """The latest plan stopped or was refused, no wait since, and the tracker follows a mover."""
+        """The latest plan stopped or was refused, no wait since, and the tracker follows a mover --
+        or the refusal / stop named an object the tracker follows, moving or not (one that stopped in
+        the way, or that the arm hides: it may go on)."""
         if not st.attempts or st.attempts[-1].status == "reached" or st.waited_at == len(st.attempts):
             return False
-        return self.plan_tool.tpem.moving_obstacles() > 0
+        return self.plan_tool.tpem.moving_obstacles() > 0 or st.refusal_tracked
 
     def _wait_duration_s(self) -> tuple[float, str]:
         """How long a wait holds [s], and why: until the tracked movers are predicted past the arm's
@@ -515,6 +518,8 @@ class DecisionAgent:
         st.motion_tools.append("plan")
         st.refusal_unseen = unseen_named(st.primitives, self.plan_tool.tpem.unseen_tracks(),
                                          o.failure.message if o.failure is not None else None)
+        st.refusal_tracked = bool(mentioned(self.plan_tool.tpem.tracked_ids(),
+                                            (o.failure.message if o.failure is not None else "") + " " + o.stop_detail))
         st.q = np.asarray(self.world.q, dtype=float)
         status, kind = o.status, o.failure_kind
         reached = o.success and not o.collided

@@ -92,6 +92,14 @@ def named(message: str | None) -> set[str]:
     return set(_NAMED.findall(str(message))) if message else set()
 
 
+def mentioned(ids, text: str | None) -> set[str]:
+    """Which of ``ids`` a TPEM message names as a whole word (``violates track:new3 (...``,
+    ``(p2 at sample 40)``, ``nearest: u3 by ...``)."""
+    if not text:
+        return set()
+    return {i for i in ids if re.search(rf"(?<![\w:]){re.escape(i)}(?![\w:])", text)}
+
+
 def unseen_named(primitives, unseen_tracks, message: str | None) -> list:
     """What a TPEM refusal names that the camera has not shown lately: unknown-space boxes, objects
     kept from an earlier view (``robonav.perception.scene_map.is_kept``) and tracked objects no

@@ -138,6 +138,7 @@ class AgentState:
     waited_at: int | None = None                      # len(attempts) at the latest wait step
     observed_at: int | None = None                    # len(attempts) at the latest observe step that moved the arm
     refusal_unseen: list = field(default_factory=list)   # what the latest refusal named that was not seen lately
+    refusal_tracked: bool = False   # the latest refusal / stop named an object the tracker follows
     outcomes_at_env: int = 0                          # len(outcomes) at the latest env step
 
     @property

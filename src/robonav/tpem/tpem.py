@@ -177,10 +177,12 @@ class TPEM:
 
     def moving_obstacles(self) -> int:
         """How many moving obstacles the tracker follows now (perception: confirmed tracks faster than
-        ``MOVING_SPEED_MPS``; oracle: the moving objects it linked at the last call)."""
+        ``MOVING_SPEED_MPS``, and tracks held at rest unseen that were that fast when lost -- the arm may
+        hide a mover that goes on; oracle: the moving objects it linked at the last call)."""
         st = self._tracker_state
         if st is not None:
-            return sum(1 for tr in st.tracks if float(np.hypot(tr.x[2], tr.x[3])) > MOVING_SPEED_MPS)
+            return sum(1 for tr in st.tracks
+                       if max(float(np.hypot(tr.x[2], tr.x[3])), tr.lost_speed if tr.held else 0.0) > MOVING_SPEED_MPS)
         out = self.last_outcome
         return int(((out.plan or {}).get("tracker") or {}).get("tracks", 0)) if out is not None else 0
 
@@ -218,6 +220,15 @@ class TPEM:
         if tracker is None:
             return set()
         return {pid for pid in tracker.links if not pid.startswith(TRACK_ID_PREFIX)}
+
+    def tracked_ids(self) -> set[str]:
+        """Ids of the last call's primitives its tracker follows now (perception: linked objects and
+        slots in use, moving or not; oracle: the moving objects it linked)."""
+        tracker = self._last_tracker
+        if tracker is None:
+            return set()
+        links = tracker.links
+        return {pid for pid, tid in links.items() if not (isinstance(tid, int) and tid == 0)}
 
     def hold(self, primitives: Sequence[Primitive], duration_s: float) -> TPEMOutcome:
         """Hold the arm where it is for ``duration_s`` [s] (clamped to (0, ``Limits.max_wait_s``]) of
