@@ -242,3 +242,29 @@ def test_a_mover_coming_out_of_the_arms_shadow_is_its_held_track_and_its_slot_it
     assert 0.10 < slot.dims[0] < 0.2 and 0.12 < slot.dims[1] < 0.2
     assert all(prims[slot_id(i)].dims == SLOT_PARK_DIMS for i in (1, 2, 3))
 
+
+def test_a_person_walking_in_gets_a_slot_as_tall_as_the_region_of_interest():
+    """A person's top is above the camera's view (it sees up to about 0.7 m over the workspace):
+    the visible points reach the image's top rows, so the slot's cylinder goes up to ``ROI_TOP_M``,
+    not to the highest point seen; its radius is the fitted one (0.2 m person: under 0.3 m). The arm
+    cuts the person in two in the image: one object, one track (the two pieces of its first frame
+    made two tracks, the second coasting 20 cm ahead of the person)."""
+    from robonav.execution.perception_tracker import ROI_TOP_M, slot_id
+    from robonav.world.scene import CylinderObject
+
+    person = CylinderObject(id="person", label="person", shape="cylinder", position=(0.85, 0.9, 0.0), radius=0.2,
+                            height=1.7, motion=Motion(velocity=(0.0, -0.4, 0.0), start_s=0.0, stop_s=3.0))
+    world, _ = fresh(make_scene("walker", [person]))
+    tracker = PerceptionTracker(world, [], rate_hz=RATE_HZ, seed=3)    # never perceived: a new object
+    every = int(round(1.0 / (RATE_HZ * world.model.opt.timestep)))
+    for k in range(1, int(round(2.0 / world.model.opt.timestep)) + 1):
+        world.step(robot().home, np.zeros(7))
+        if k % every == 0:
+            tracker.update()
+    prims = {p.id: p for p in tracker.primitives}
+    used = [prims[slot_id(tr.slot)] for tr in tracker.state.tracks if tr.slot is not None]
+    assert len(used) == 1, [(tr.tid, tr.slot, tr.hits) for tr in tracker.state.tracks]
+    r, h = used[0].dims
+    assert h == pytest.approx(ROI_TOP_M) and 0.15 < r < 0.3
+    truth = person.position_at(world.t_exec)[:2]
+    assert np.linalg.norm(np.asarray(used[0].position)[:2] - truth) < 0.3

@@ -148,6 +148,21 @@ def fit_translation(prim: Primitive, points: np.ndarray, xy0: np.ndarray, iters:
     return xy
 
 
+def _merge_near(clusters: list[np.ndarray], gate_m: float = GATE_M) -> list[np.ndarray]:
+    """Clusters of one frame whose floor-plane centroids lie within ``gate_m`` [m] of each other, as
+    one (an object the arm cuts in two in the image is one new object, not two tracks)."""
+    groups: list[list[np.ndarray]] = []
+    for c in clusters:
+        z = c[:, :2].mean(axis=0)
+        for g in groups:
+            if any(float(np.linalg.norm(z - o[:, :2].mean(axis=0))) < gate_m for o in g):
+                g.append(c)
+                break
+        else:
+            groups.append([c])
+    return [np.concatenate(g) for g in groups]
+
+
 def _F(dt: float) -> np.ndarray:
     F = np.eye(4)
     F[0, 2] = F[1, 3] = dt
@@ -524,7 +539,7 @@ class PerceptionTracker:
                 tr.update(P[:, :2].mean(axis=0))
                 self._fit_slot(tr, P)
         self._drop_absent(set(assigned), depth, t)
-        for c in free:
+        for c in _merge_near(free):
             if len(c) >= 2 * MIN_CLUSTER_PX:
                 z = c[:, :2].mean(axis=0)
                 tr = Track(st.next_id, np.array([z[0], z[1], 0.0, 0.0]),
