@@ -79,6 +79,24 @@ def test_adapts_after_each_failure_kind():
     assert decide(st, memory=True).action == "abort"
 
 
+def test_a_stop_by_a_movers_predicted_path_keeps_velocity_and_margin():
+    """Stopped because the remaining path met a tracked mover's predicted sweep: another planner at
+    the same velocity and margin (the wait before it lets the mover pass). Slower and wider, as after
+    too little clearance to what stands still, kept the arm longer and nearer in the mover's way: S5
+    seed 2 #25 went 0.4 -> 0.1 and 3 -> 6 cm over four stops, each after under 3 s of motion."""
+    st = state_with(make_report(4, 0.1))
+    st.mem_since_env = True
+    st.attempts.append(Attempt(planner="BiTRRT", velocity_scale=0.4, safety_margin_m=0.03, status="stopped",
+                               kind="stopped"))
+    st.stopped_by_mover = True
+    d = decide(st, memory=True)
+    assert d.action == "plan" and d.planner != "BiTRRT"
+    assert (d.velocity_scale, d.safety_margin_m) == (0.4, 0.03)
+    st.stopped_by_mover = False                        # a clearance stop: slower, wider
+    d = decide(st, memory=True)
+    assert d.velocity_scale < 0.4 and d.safety_margin_m > 0.03
+
+
 def test_stale_scene_reperceived_and_budget_ends_in_abort():
     st = state_with(make_report(4, 0.1), fresh=False)
     st.attempts.append(Attempt(planner="RRTConnect", velocity_scale=0.7, safety_margin_m=0.03, status="stopped",

@@ -73,6 +73,7 @@ from robonav.memory.entry import Attempt, MemoryEntry, Recovery, SafetyContext
 from robonav.memory.store import MemoryUnavailable
 from robonav.numeric import finite_or_none
 from robonav.planning.planners import PLANNERS
+from robonav.planning.validation import UNCERTIFIED
 from robonav.record import concatenate_executed
 from robonav.robot.kinematics import tcp_position
 from robonav.text import capped, printable, redact
@@ -520,6 +521,10 @@ class DecisionAgent:
                                          o.failure.message if o.failure is not None else None)
         st.refusal_tracked = bool(mentioned(self.plan_tool.tpem.tracked_ids(),
                                             (o.failure.message if o.failure is not None else "") + " " + o.stop_detail))
+        # a stop because the remaining path met a tracked object's predicted sweep (or could not be
+        # certified against it): the mover's doing, not too little clearance to what stands still
+        st.stopped_by_mover = o.status == OutcomeStatus.STOPPED and o.stop_reason == "path_invalid" and \
+            (st.refusal_tracked or UNCERTIFIED in o.stop_detail)
         st.q = np.asarray(self.world.q, dtype=float)
         status, kind = o.status, o.failure_kind
         reached = o.success and not o.collided

@@ -139,6 +139,7 @@ class AgentState:
     observed_at: int | None = None                    # len(attempts) at the latest observe step that moved the arm
     refusal_unseen: list = field(default_factory=list)   # what the latest refusal named that was not seen lately
     refusal_tracked: bool = False   # the latest refusal / stop named an object the tracker follows
+    stopped_by_mover: bool = False  # the latest plan was stopped by a tracked object's predicted motion
     outcomes_at_env: int = 0                          # len(outcomes) at the latest env step
 
     @property

@@ -47,6 +47,8 @@ MAX_STATES_PER_MOTION = 20000
 #: Near a segment end the uncertified threshold shrinks to this fraction of the travel left to the
 #: end (see :func:`check_segment`), never below ``MIN_ADVANCE_M``.
 APPROACH_FRACTION = 0.1
+#: the reason of a state no certificate covers (conservative advancement stagnated, or gave up)
+UNCERTIFIED = "uncertified"
 
 
 @dataclass(frozen=True)
@@ -62,7 +64,7 @@ class ValidationReport:
             believed clearance to the inflated obstacles; capped at the look-ahead).
         failed_index: index of the segment / sample where validation failed (None if ok).
         failed_q: the configuration where it failed (None if ok).
-        reason: what failed (an obstacle id, "floor", "self", "limits", "uncertified"), "" if ok.
+        reason: what failed (an obstacle id, "floor", "self", "limits", ``UNCERTIFIED``), "" if ok.
     """
 
     ok: bool
@@ -114,7 +116,7 @@ class _Tally:
             min_clearance_m=float(min(self.min_clear, la)) if self.n else la,
             failed_index=None if ok else index,
             failed_q=None if ok else (self.bad_q if self.bad_q is not None else (None if q is None else np.asarray(q, dtype=float))),
-            reason="" if ok else (reason or self.reason or "uncertified"))
+            reason="" if ok else (reason or self.reason or UNCERTIFIED))
 
 
 class CertifiedSegments:
@@ -212,11 +214,11 @@ class _Segment:
                     to_end = min(s, 1.0 - s) * rmax
                     if travel < max(MIN_ADVANCE_M, APPROACH_FRACTION * to_end) or to_end * APPROACH_FRACTION >= min_adv:
                         if tally is not None and not tally.reason:
-                            tally.reason, tally.bad_q = "uncertified", q
+                            tally.reason, tally.bad_q = UNCERTIFIED, q
                         return False
             if n > MAX_STATES_PER_MOTION:
                 if tally is not None and not tally.reason:
-                    tally.reason, tally.bad_q = "uncertified", q
+                    tally.reason, tally.bad_q = UNCERTIFIED, q
                 return False
             if lo < s - ds:
                 gaps.append((lo, s - ds))
@@ -414,7 +416,7 @@ def check_curve(scene: PlanningScene, fn: Callable[[float], np.ndarray], deriv_b
             return True
         if du * rmax < scene.min_advance_m or n > MAX_STATES_PER_MOTION:
             if tally is not None and not tally.reason:
-                tally.reason, tally.bad_q = "uncertified", q
+                tally.reason, tally.bad_q = UNCERTIFIED, q
             return False
         u = min(1.0, u + du) if u + du < 1.0 else 1.0
         n += 1

@@ -34,7 +34,10 @@ It follows the paper's Decision-Making Prompt with explicit rules over the same 
      perception error a new view may correct: the map fuses it, the fit is bounded again), abort
      only when that retry fails too -- also when the first try was at the floor because memory
      said so (a remembered margin is a starting point, not a reason to skip recovery);
-     ``unreachable_goal`` -> abort (no parameter changes reachability);
+     ``unreachable_goal`` -> abort (no parameter changes reachability); stopped because the remaining
+     path met a tracked mover's predicted sweep (``AgentState.stopped_by_mover``) -> ``BiTRRT`` (or the
+     next planner) at the same velocity and margin: the wait before it lets the mover pass, and a
+     slower arm with a wider berth stays longer in its way;
    * never a (planner, velocity, margin) that already failed in this episode.
 
 Planner ladder: ``RRTConnect``, ``LazyRRTConnect`` (when registered; it solved 38 of 42 hard-suite
@@ -214,6 +217,13 @@ class RulesBackend:
                 margin = max(floor, round(last.safety_margin_m - 0.01, 4))
                 budget = min(lim.time_budget_range_s[1], 2 * budget * (1 + len(state.failures) // 2))
                 reasons.append(f"no plan with {last.planner}: switch to {planner}, margin {margin:g} m, budget {budget:g} s")
+            elif getattr(state, "stopped_by_mover", False):
+                # the remaining path met a tracked object's predicted sweep: slower and wider would
+                # only keep the arm longer, and nearer, in the mover's way
+                planner = "BiTRRT" if last.planner != "BiTRRT" and "BiTRRT" in ctx.planners else self._next(order, last.planner)
+                velocity, margin = last.velocity_scale, last.safety_margin_m
+                reasons.append(f"stopped by a moving obstacle's predicted path: {planner}, same velocity ({velocity:g}) "
+                               f"and margin ({margin:g} m)")
             else:  # stopped by the monitor
                 planner = "BiTRRT" if last.planner != "BiTRRT" and "BiTRRT" in ctx.planners else self._next(order, last.planner)
                 velocity = max(MIN_ADAPTED_VELOCITY, round(last.velocity_scale * STOP_VELOCITY_FACTOR, 3))
