@@ -18,9 +18,12 @@ model keeps its full-resolution metric noise per pixel, no averaging credit) and
    a cluster next to a static perceived object (never a box of the belief: unknown or occupied
    space does not move) makes that primitive a moving one (it leaves the
    static scene, its background pixels are forgotten and the frame is segmented again, so the
-   cluster is the whole visible object); a cluster next to nothing starts a new track, reported once
-   it has been seen ``CONFIRM_HITS`` times, as one of the reserved ``SLOTS`` (vertical cylinders of
-   fixed size parked far away until used: the planning scene's obstacles are fixed at its build);
+   cluster is the whole visible object); a cluster no track gates goes to a held track that could
+   have gone there since it was lost (a mover leaving the arm's shadow); clusters next to nothing
+   start one new track per group within ``GATE_M`` of each other, reported once it has been seen
+   ``CONFIRM_HITS`` times, as one of the ``N_SLOTS`` reserved vertical cylinders (parked far away
+   until used: the planning scene's obstacles are those of its build; a slot takes its track's
+   size, which the scene's cylinders may change);
 5. **measures** a track that moves a perceived primitive by fitting that primitive's shape to its
    cluster (:func:`fit_translation`: robust to the arm hiding part of it), a new object by its
    visible points' centroid;
