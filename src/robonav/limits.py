@@ -71,6 +71,11 @@ class Limits:
             remaining trajectory stops the arm only when the arm would reach it within this much
             time [s]; one farther ahead is re-judged at the next tracker update (at least the
             update period plus the worst braking time, 0.1 + 0.9 s, doubled).
+        track_hysteresis_m: while a planned motion executes, each tracked obstacle's requirement is
+            lower by up to this much [m] -- never more than its moving term (v H / 2 + k sigma): the
+            floor and the perception terms stay whole -- so a path planned against the full
+            inflation keeps that slack against the tracker's next estimates (their jitter of a few
+            mm stopped paths that grazed a mover's inflation at the first update).
     """
 
     margin_floor_m: float = 0.02
@@ -84,6 +89,7 @@ class Limits:
     stop_threshold_m: float = -0.005
     max_wait_s: float = 5.0
     conflict_horizon_s: float = 2.0
+    track_hysteresis_m: float = 0.01
 
     def __post_init__(self):
         own = type(self).__name__

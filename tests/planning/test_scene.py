@@ -219,3 +219,34 @@ def test_a_cylinder_resized_by_an_update_checks_like_one_built_at_that_size():
         assert inside > 50     # the size matters in the sample
     with pytest.raises(ValueError, match="size of a box"):
         ps.update_obstacles([replace(box, dims=(0.2, 0.1, 0.2))])
+
+
+def test_the_execution_hysteresis_lowers_only_a_tracked_obstacles_moving_term():
+    """``set_hysteresis(d)``: a tracked obstacle's requirement is lower by d, at most by its moving
+    term (v H / 2 + k sigma); an untracked obstacle, the floor and the perception terms keep theirs;
+    0 restores the full inflation."""
+    from dataclasses import replace
+
+    r = robot()
+    q = r.home
+    tcp = build_planning_scene([], r, SafetyMargins(0.02)).tcp_position(q)
+    post = Primitive(id="post", label="box", shape="box", position=np.array([tcp[0] + 0.12, tcp[1], 0.0]),
+                     dims=(0.1, 0.1, 1.0))
+    slow = replace(post, id="slow", position=np.array([tcp[0] - 0.3, tcp[1] + 0.5, 0.0]), track_std_m=0.002)
+    fast = replace(post, id="fast", position=np.array([tcp[0] - 0.3, tcp[1] - 0.5, 0.0]), track_std_m=0.01,
+                   velocity=np.array([0.1, 0.0, 0.0]))
+    ps = build_planning_scene([post, slow, fast], r, SafetyMargins(0.02, moving_horizon_s=1.0))
+    d = ps.distances(q)
+    full = {k: d[k] - ps.sigmas[k] for k in ("post", "slow", "fast")}
+
+    ps.set_hysteresis(0.01)
+    req = {o.id: ps._requirement(o) for o in ps.obstacles}
+    assert req["post"] == pytest.approx(ps.sigmas["post"])                  # not tracked
+    assert req["slow"] == pytest.approx(ps.sigmas["slow"] - 2 * 0.002)     # its moving term only: 2 sigma
+    assert req["fast"] == pytest.approx(ps.sigmas["fast"] - 0.01)
+    assert min(req.values()) >= DEFAULT_LIMITS.margin_floor_m
+    assert ps.clearance(q) == pytest.approx(min(full.values()), abs=1e-9)   # the post is the nearest
+    ps.set_hysteresis(0.0)
+    assert all(ps._requirement(o) == o.sigma_m for o in ps.obstacles)
+    with pytest.raises(ValueError, match="hysteresis"):
+        ps.set_hysteresis(-0.01)

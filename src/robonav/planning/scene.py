@@ -281,6 +281,8 @@ class PlanningScene:
         self._speed = np.zeros(len(self.obstacles))
         #: obstacle index -> lowered requirement [m] of the escape under way (``relax``), or None
         self._relaxed: dict[int, float] | None = None
+        #: how much lower a tracked obstacle's requirement is while a motion executes [m] (``set_hysteresis``)
+        self._hysteresis_m = 0.0
         # the same model with margins = requirements (no look-ahead): a cheap yes/no check
         self._quick_model = copy.copy(self.model)
         self._quick_data = mujoco.MjData(self._quick_model)
@@ -381,7 +383,7 @@ class PlanningScene:
             elif r == -2:
                 req_geom[g] = floor_m
             elif r >= 0:
-                req_geom[g] = self.obstacles[r].sigma_m
+                req_geom[g] = self._requirement(self.obstacles[r])
         # requirement of a pair = the larger of the two (robot-robot: SELF; robot-x: x's)
         self._req = np.maximum(req_geom[:, None], req_geom[None, :])
         robot_margin = 0.5 * (self_m + la)
@@ -404,6 +406,26 @@ class PlanningScene:
         mq.body_margin[:] = body_margin
         self._sigma = np.array([o.sigma_m for o in self.obstacles])
         self._build_pair_table()
+
+    def _requirement(self, o: PlanningObstacle) -> float:
+        """Obstacle ``o``'s requirement [m]: sigma, less the hysteresis for a tracked one (at most its
+        moving term)."""
+        if self._hysteresis_m <= 0.0 or o.primitive.track_std_m is None:
+            return o.sigma_m
+        return o.sigma_m - min(self._hysteresis_m, float(o.terms.get("moving", 0.0)))
+
+    def set_hysteresis(self, delta_m: float) -> None:
+        """Lower every tracked obstacle's requirement (``Primitive.track_std_m`` set) by up to
+        ``delta_m`` [m], never more than its moving term (v H / 2 + k sigma: the floor and the
+        perception terms stay whole), until the next call (0: full sigma again). TPEM sets it while
+        a motion planned and certified against the full inflation executes: the tracker's next
+        estimates jitter by millimetres, which stopped paths that grazed a mover's inflation at
+        the first update. An escape's relaxation (``relax``) still applies on top."""
+        if not (math.isfinite(delta_m) and delta_m >= 0.0):
+            raise ValueError(f"hysteresis must be a finite number >= 0 [m], got {delta_m!r}")
+        self._hysteresis_m = float(delta_m)
+        self._apply_requirements()
+        self._apply_relax()
 
     # ------------------------------------------------------------------ obstacle updates
     def obstacle(self, obstacle_id: str) -> PlanningObstacle:

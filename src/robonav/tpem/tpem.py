@@ -357,9 +357,15 @@ class TPEM:
             segments.append(Segment(wait, settle_s=0.0))
         segments.append(Segment(traj))
         ts = time.perf_counter()
-        motion = run_motion(world, segments, scene, tracker, stop_threshold_m=req.stop_threshold_m,
-                            monitor_period_steps=self._monitor_steps(dt), control=self.control,
-                            conflict_horizon_s=self.limits.conflict_horizon_s)
+        # planned and certified against the full inflation; executed with the tracked obstacles'
+        # hysteresis, so the tracker's next estimates do not stop a path that grazes one
+        scene.set_hysteresis(self.limits.track_hysteresis_m)
+        try:
+            motion = run_motion(world, segments, scene, tracker, stop_threshold_m=req.stop_threshold_m,
+                                monitor_period_steps=self._monitor_steps(dt), control=self.control,
+                                conflict_horizon_s=self.limits.conflict_horizon_s)
+        finally:
+            scene.set_hysteresis(0.0)
         stats["deferred_conflicts"] = sum(r.n_deferred_conflicts for r in motion.results)
         if escape is not None and motion.results[0].completed:
             stats["escape_end_error_rad"] = float(np.max(np.abs(motion.results[0].q[-1] - res.path[0])))
