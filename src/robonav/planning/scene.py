@@ -676,7 +676,8 @@ class PlanningScene:
         return r is None or min(r[0]) >= 0.0
 
     def clearance(self, q: np.ndarray) -> float:
-        """phi(q) = min_i (d_i - sigma_i) [m] over the obstacles only (capped at ``lookahead_m``)."""
+        """phi(q) = min_i (d_i - sigma_i) [m] over the obstacles only (capped at ``lookahead_m``); with a
+        hysteresis set (``set_hysteresis``) or an escape's relaxation, against those lower requirements."""
         r = self.evaluate(np.asarray(q, dtype=float))
         if r is None:
             return self.lookahead_m
