@@ -517,10 +517,9 @@ class DecisionAgent:
         out = call.output
         st.outcomes.append(o)
         st.motion_tools.append("plan")
-        st.refusal_unseen = unseen_named(st.primitives, self.plan_tool.tpem.unseen_tracks(),
-                                         o.failure.message if o.failure is not None else None)
-        st.refusal_tracked = bool(mentioned(self.plan_tool.tpem.tracked_ids(),
-                                            (o.failure.message if o.failure is not None else "") + " " + o.stop_detail))
+        message = o.failure.message if o.failure is not None else None
+        st.refusal_unseen = unseen_named(st.primitives, self.plan_tool.tpem.unseen_tracks(), message)
+        st.refusal_tracked = bool(mentioned(self.plan_tool.tpem.tracked_ids(), f"{message or ''} {o.stop_detail}"))
         # a stop because the remaining path met a tracked object's predicted sweep (or could not be
         # certified against it): the mover's doing, not too little clearance to what stands still
         st.stopped_by_mover = o.status == OutcomeStatus.STOPPED and o.stop_reason == "path_invalid" and \

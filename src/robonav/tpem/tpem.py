@@ -227,8 +227,7 @@ class TPEM:
         tracker = self._last_tracker
         if tracker is None:
             return set()
-        links = tracker.links
-        return {pid for pid, tid in links.items() if not (isinstance(tid, int) and tid == 0)}
+        return {pid for pid, tid in tracker.links.items() if tid != 0}     # 0: a parked slot
 
     def hold(self, primitives: Sequence[Primitive], duration_s: float) -> TPEMOutcome:
         """Hold the arm where it is for ``duration_s`` [s] (clamped to (0, ``Limits.max_wait_s``]) of

@@ -217,18 +217,18 @@ class RulesBackend:
                 margin = max(floor, round(last.safety_margin_m - 0.01, 4))
                 budget = min(lim.time_budget_range_s[1], 2 * budget * (1 + len(state.failures) // 2))
                 reasons.append(f"no plan with {last.planner}: switch to {planner}, margin {margin:g} m, budget {budget:g} s")
-            elif getattr(state, "stopped_by_mover", False):
-                # the remaining path met a tracked object's predicted sweep: slower and wider would
-                # only keep the arm longer, and nearer, in the mover's way
-                planner = "BiTRRT" if last.planner != "BiTRRT" and "BiTRRT" in ctx.planners else self._next(order, last.planner)
-                velocity, margin = last.velocity_scale, last.safety_margin_m
-                reasons.append(f"stopped by a moving obstacle's predicted path: {planner}, same velocity ({velocity:g}) "
-                               f"and margin ({margin:g} m)")
             else:  # stopped by the monitor
                 planner = "BiTRRT" if last.planner != "BiTRRT" and "BiTRRT" in ctx.planners else self._next(order, last.planner)
-                velocity = max(MIN_ADAPTED_VELOCITY, round(last.velocity_scale * STOP_VELOCITY_FACTOR, 3))
-                margin = min(lim.stop_margin_max_m, round(last.safety_margin_m + 0.01, 4))
-                reasons.append(f"stopped ({kind}): {planner}, slower ({velocity:g}), wider margin ({margin:g} m)")
+                if getattr(state, "stopped_by_mover", False):
+                    # the remaining path met a tracked object's predicted sweep: slower and wider
+                    # would only keep the arm longer, and nearer, in the mover's way
+                    velocity, margin = last.velocity_scale, last.safety_margin_m
+                    reasons.append(f"stopped by a moving obstacle's predicted path: {planner}, same velocity "
+                                   f"({velocity:g}) and margin ({margin:g} m)")
+                else:
+                    velocity = max(MIN_ADAPTED_VELOCITY, round(last.velocity_scale * STOP_VELOCITY_FACTOR, 3))
+                    margin = min(lim.stop_margin_max_m, round(last.safety_margin_m + 0.01, 4))
+                    reasons.append(f"stopped ({kind}): {planner}, slower ({velocity:g}), wider margin ({margin:g} m)")
         for cand_planner in [planner] + [p for p in order if p != planner]:
             params = (cand_planner, round(float(velocity), 4), round(float(margin), 4))
             if params not in ctx.failed_params:
