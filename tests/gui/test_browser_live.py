@@ -53,7 +53,8 @@ def _stop(gui):
 
 
 def test_a_streamed_run_shows_its_steps_and_cancel_stops_the_arm(chromium_path, tmp_path_factory):
-    gui = _server("--scenario", "S4", "--seed", "3", "--agent", "rules", "--max-runs", "1", "--realtime", "0.2")
+    # paced to a tenth of real time: the ~6 s motion lasts about a minute, well past the checks before Cancel
+    gui = _server("--scenario", "S4", "--seed", "3", "--agent", "rules", "--max-runs", "1", "--realtime", "0.1")
     pw, ctx = _browser(chromium_path, tmp_path_factory)
     try:
         other = _open(ctx, gui.url)     # a second tab, loaded before the run
@@ -67,6 +68,13 @@ def test_a_streamed_run_shows_its_steps_and_cancel_stops_the_arm(chromium_path, 
         pg.locator("#robonav-decisions", has_text="env").wait_for(timeout=120_000)
         pg.locator("#robonav-decisions", has_text="plan").wait_for(timeout=120_000)
         assert "Result:" not in result.inner_text()
+        # a second tab meanwhile: the server's run limit (1 here) says no, clearly
+        other.bring_to_front()          # a background tab runs no animation frames: Playwright waits on them
+        other.get_by_role("button", name="Plan & execute").dispatch_event("click")
+        other.locator("#robonav-status", has_text="its limit").wait_for(timeout=20_000)
+        assert "No run yet" in other.locator("#robonav-result").inner_text()
+        other.close()
+        pg.bring_to_front()
         pg.wait_for_function("() => { const e = document.querySelector('#robonav-live');"
                              " return e && parseInt(e.dataset.samples) >= 10; }", timeout=120_000)
         live = pg.locator("#robonav-live")
@@ -75,13 +83,6 @@ def test_a_streamed_run_shows_its_steps_and_cancel_stops_the_arm(chromium_path, 
         n2, t2 = int(live.get_attribute("data-samples")), float(live.get_attribute("data-t"))
         assert n2 > n1 and t2 > t1, (n1, n2, t1, t2)       # the arm moves, the plot grows
         assert "Result:" not in result.inner_text()
-        # a second tab meanwhile: the server's run limit (1 here) says no, clearly
-        other.bring_to_front()          # a background tab runs no animation frames: Playwright waits on them
-        other.get_by_role("button", name="Plan & execute").dispatch_event("click")
-        other.locator("#robonav-status", has_text="its limit").wait_for(timeout=20_000)
-        assert "No run yet" in other.locator("#robonav-result").inner_text()
-        other.close()
-        pg.bring_to_front()
         # Cancel: the arm brakes, the record says cancelled, no contact
         pg.get_by_role("button", name="Cancel").click()
         result.filter(has_text="Result:").wait_for(timeout=60_000)
