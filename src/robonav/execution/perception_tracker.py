@@ -27,16 +27,25 @@ model keeps its full-resolution metric noise per pixel, no averaging credit) and
 5. **measures** a track that moves a perceived primitive by fitting that primitive's shape to its
    cluster (:func:`fit_translation`: robust to the arm hiding part of it), a new object by its
    visible points' centroid;
-6. **filters** each track with a constant-velocity Kalman filter on the floor plane (state x, y,
-   vx, vy [m, m/s]; white-acceleration process noise ``ACCEL_STD`` m/s^2; measurement noise
-   ``MEAS_STD_M``), giving position, velocity and their covariance; an unseen track coasts for
-   ``MAX_COAST_S``, then is held at rest: its covariance frozen, its predicted uncertainty that of
-   its position alone (no velocity carried over the horizon for an object asserted at rest). Seen
-   again, a held track is re-acquired (``Track.reacquire``): the filter restarts at the measurement
-   with the mean velocity since it was lost, not a filter step across the gap.
+6. **filters** each track on the floor plane (state x, y, vx, vy [m, m/s]; measurement noise
+   ``MEAS_STD_M``) with two constant-velocity Kalman filters, an interacting multiple model: a
+   manoeuvring one (white-acceleration process noise ``ACCEL_STD`` m/s^2: it follows starts, stops
+   and reversals; its prediction gates and associates) and a quiet one (``QUIET_ACCEL_STD``: an
+   object at rest or gliding steadily, whose velocity it knows far better), switching at
+   ``MODEL_SWITCH_RATE`` each way, the models weighted by how well each predicted the measurements.
+   The output is their mixture: position, velocity and covariance (the models' spread included).
+   At rest the manoeuvring filter alone keeps a 1-sigma velocity uncertainty of about 3 cm/s (4 cm
+   of position predicted a second ahead); the mixture's is about 1.7 cm, and a start is followed
+   within 0.3-0.6 s, as the manoeuvring filter follows it. An unseen track coasts for
+   ``MAX_COAST_S``, then is held at rest: the models collapse into their mixture (a still object
+   the arm hides keeps the quiet model's small uncertainty), the covariance is frozen and the
+   predicted uncertainty is that of its position alone (no velocity carried over the horizon for
+   an object asserted at rest). Seen again, a held track is re-acquired (``Track.reacquire``): the
+   filter restarts at the measurement with the mean velocity since it was lost, not a filter step
+   across the gap.
 
 Output (``update()``): every tracked primitive at the centre of its predicted sweep over the
-margins' horizon H (position + v H / 2) with ``track_std_m`` = the filter's 1-sigma position
+margins' horizon H (position + v H / 2) with ``track_std_m`` = the mixture's 1-sigma position
 uncertainty predicted at H (largest eigenvalue), so :class:`robonav.planning.margins.SafetyMargins`
 inflates it by v H / 2 + k track_std_m: the predicted swept volume plus the uncertainty.
 
@@ -79,6 +88,12 @@ FIT_INLIER_M = 0.06
 CONFIRM_HITS = 2
 MEAS_STD_M = 0.01
 ACCEL_STD = 0.25
+#: the quiet model's white-acceleration process noise [m/s^2]: an object at rest or gliding steadily
+QUIET_ACCEL_STD = 0.02
+#: rate [1/s] of a switch between the quiet and the manoeuvring model, each way (mean stay 1 / rate)
+MODEL_SWITCH_RATE = 0.2
+#: probability of the quiet model for a new or re-acquired track
+QUIET_PRIOR = 0.5
 #: an unseen track coasts this long [s], then is held at rest
 MAX_COAST_S = 1.0
 #: fg pixels within this many pixels of the robot are dropped unless clearly in front of it
@@ -178,6 +193,18 @@ def _Q(dt: float, accel_std: float) -> np.ndarray:
     return q * np.array([[a, 0, b, 0], [0, a, 0, b], [b, 0, c, 0], [0, b, 0, c]])
 
 
+def _kf_update(x: np.ndarray, P: np.ndarray, z: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Kalman update of a (x, y, vx, vy) state with a measured position ``z``; the updated state and
+    covariance, and the measurement's log-likelihood under the prediction."""
+    r = z - x[:2]
+    S = P[:2, :2] + R
+    Si = np.linalg.inv(S)
+    K = P[:, :2] @ Si
+    P = P - K @ P[:2, :]
+    loglik = -0.5 * float(r @ Si @ r) - 0.5 * float(np.log(np.linalg.det(S)))
+    return x + K @ r, 0.5 * (P + P.T), loglik
+
+
 def _footprint(p: Primitive) -> tuple[float, float]:
     """(footprint radius, top height) [m] of a primitive standing at its support point."""
     r = float(np.hypot(p.dims[0], p.dims[1])) / 2 if p.shape == "box" else float(p.dims[0])
@@ -222,6 +249,15 @@ class Track:
     absent: int = 0
     #: speed [m/s] the track had when it was held at rest (unseen): how far the object may have gone
     lost_speed: float = 0.0
+    #: the quiet model (``QUIET_ACCEL_STD``): state, covariance and probability (the interacting
+    #: multiple model's second filter; ``x``, ``P`` are the manoeuvring one, ``ACCEL_STD``)
+    xq: np.ndarray | None = None
+    Pq: np.ndarray | None = None
+    mu_quiet: float = QUIET_PRIOR
+
+    def __post_init__(self):
+        if self.xq is None:
+            self.xq, self.Pq = self.x.copy(), self.P.copy()
 
     @property
     def planning_id(self) -> str | None:
@@ -250,16 +286,36 @@ class Track:
         rest where it was predicted, its uncertainty no longer growing (else it grows without bound)."""
         dt = t - self.t
         if dt > 0 and t - self.last_seen > MAX_COAST_S:
-            if self.x[2:].any():
+            if self.x[2:].any():        # held from now on: the models' mixture, then at rest
+                self.x, self.P = self._mixture(0.0)
                 self.lost_speed = float(np.hypot(self.x[2], self.x[3]))
             self.x[2:] = 0.0
             self.t = t
             return
         if dt > 0:
             F = _F(dt)
+            self._mix_quiet(dt)
+            self.xq = F @ self.xq
+            self.Pq = F @ self.Pq @ F.T + _Q(dt, QUIET_ACCEL_STD)
             self.x = F @ self.x
             self.P = F @ self.P @ F.T + _Q(dt, accel_std)
             self.t = t
+
+    def _mix_quiet(self, dt: float) -> None:
+        """The interacting-multiple-model mixing, for the quiet filter: its prior is its own estimate
+        and the manoeuvring one's, weighted by the chance that each model held before a switch in
+        ``dt`` (``MODEL_SWITCH_RATE``), their spread included; the model probability is predicted.
+        The manoeuvring filter is not mixed: it follows every manoeuvre on its own (its gate and its
+        association stay those of a plain constant-velocity filter)."""
+        p_switch = 1.0 - float(np.exp(-MODEL_SWITCH_RATE * dt))
+        stay, come = self.mu_quiet * (1.0 - p_switch), (1.0 - self.mu_quiet) * p_switch
+        c = stay + come
+        w_q, w_a = stay / c, come / c
+        x0 = w_q * self.xq + w_a * self.x
+        dq, da = self.xq - x0, self.x - x0
+        self.Pq = w_q * (self.Pq + np.outer(dq, dq)) + w_a * (self.P + np.outer(da, da))
+        self.xq = x0
+        self.mu_quiet = c
 
     @property
     def held(self) -> bool:
@@ -273,13 +329,12 @@ class Track:
         if self.held:
             self.reacquire(z, meas_std)
             return
-        H = np.zeros((2, 4))
-        H[0, 0] = H[1, 1] = 1.0
-        S = H @ self.P @ H.T + meas_std ** 2 * np.eye(2)
-        K = self.P @ H.T @ np.linalg.inv(S)
-        self.x = self.x + K @ (z - H @ self.x)
-        self.P = (np.eye(4) - K @ H) @ self.P
-        self.P = 0.5 * (self.P + self.P.T)
+        R = meas_std ** 2 * np.eye(2)
+        self.x, self.P, la = _kf_update(self.x, self.P, z, R)
+        self.xq, self.Pq, lq = _kf_update(self.xq, self.Pq, z, R)
+        # the models' probabilities by how well each predicted z (log-likelihoods, kept off 0 and 1)
+        q = self.mu_quiet * np.exp(min(lq - la, 50.0))
+        self.mu_quiet = float(np.clip(q / (q + 1.0 - self.mu_quiet), 1e-4, 1.0 - 1e-4))
         self.hits += 1
         self.last_seen = self.t
 
@@ -294,6 +349,7 @@ class Track:
         sv = float(np.clip(np.hypot(*v), REACQUIRE_VEL_STD, VEL0_STD))
         self.x = np.array([z[0], z[1], v[0], v[1]])
         self.P = np.diag([meas_std ** 2] * 2 + [sv ** 2] * 2)
+        self.xq, self.Pq, self.mu_quiet = self.x.copy(), self.P.copy(), QUIET_PRIOR
         self.hits += 1
         self.last_seen = self.t
 
@@ -305,9 +361,37 @@ class Track:
         ``horizon_s`` ahead (largest axis): the estimate's covariance carried forward. Manoeuvres
         within the horizon are not in it: the filter's process noise absorbs them update by update
         and the executor re-checks the remaining motion at every update."""
-        F = _F(0.0 if self.held else horizon_s)
-        P = F @ self.P @ F.T
-        return float(np.sqrt(max(np.linalg.eigvalsh(P[:2, :2]).max(), 0.0)))
+        return self.estimate(horizon_s)[2]
+
+    @property
+    def position(self) -> np.ndarray:
+        """(x, y) [m] now: the models' estimates weighted by their probabilities."""
+        return self.estimate(0.0)[0]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """(vx, vy) [m/s] now (0 held at rest): the models' weighted."""
+        return self.estimate(0.0)[1]
+
+    def estimate(self, horizon_s: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """Position (2,) [m] and velocity (2,) [m/s] now, and the 1-sigma position uncertainty [m]
+        (largest axis) of the prediction ``horizon_s`` ahead: the two models' mixture (means weighted
+        by the model probabilities, covariance with their spread). Held at rest: the manoeuvring
+        filter's position alone, its uncertainty not carried forward."""
+        if self.held:
+            P = self.P[:2, :2]
+            return self.x[:2].copy(), np.zeros(2), float(np.sqrt(max(np.linalg.eigvalsh(P).max(), 0.0)))
+        now = self.mu_quiet * self.xq + (1.0 - self.mu_quiet) * self.x
+        _, P = self._mixture(horizon_s)
+        return now[:2], now[2:], float(np.sqrt(max(np.linalg.eigvalsh(P[:2, :2]).max(), 0.0)))
+
+    def _mixture(self, horizon_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The two models' mixture predicted ``horizon_s`` [s] ahead: state (4,) and covariance (4, 4)."""
+        F = _F(horizon_s)
+        models = ((self.mu_quiet, self.xq, self.Pq), (1.0 - self.mu_quiet, self.x, self.P))
+        ahead = [(w, F @ x, F @ P @ F.T) for w, x, P in models]
+        m = sum(w * x for w, x, _ in ahead)
+        return m, sum(w * (P + np.outer(x - m, x - m)) for w, x, P in ahead)
 
 
 @dataclass
@@ -566,7 +650,8 @@ class PerceptionTracker:
         """The track's object at its filtered position now (a slot track: its fitted cylinder)."""
         if tr.link is not None:
             base = self.base[tr.link]
-            return replace(base, position=np.array([tr.x[0], tr.x[1], float(base.position[2])]))
+            xy = tr.position
+            return replace(base, position=np.array([xy[0], xy[1], float(base.position[2])]))
         xy = self._estimate_xy(tr)
         return Primitive(id="track", label="tracked object", shape="cylinder", position=np.array([xy[0], xy[1], 0.0]),
                          dims=tr.cylinder_dims)
@@ -715,12 +800,13 @@ class PerceptionTracker:
 
     def _estimate_xy(self, tr: Track) -> np.ndarray:
         """The tracked object's centre (x, y) [m] now."""
+        xy = tr.position
         if tr.link is not None:
-            return tr.x[:2].copy()
+            return xy
         cam = self.camera_position
-        away = tr.x[:2] - cam[:2]
+        away = xy - cam[:2]
         away /= max(float(np.linalg.norm(away)), 1e-9)
-        return tr.x[:2] + 0.64 * max(tr.radius_m - 0.02, 0.0) * away
+        return xy + 0.64 * max(tr.radius_m - 0.02, 0.0) * away
 
     def _output(self) -> list[Primitive]:
         H = self.horizon_s
@@ -732,7 +818,7 @@ class PerceptionTracker:
             pid = tr.planning_id
             if pid is None or pid not in by_id:
                 continue
-            v = np.array([tr.x[2], tr.x[3], 0.0])
+            v = np.array([*tr.velocity, 0.0])
             xy = self._estimate_xy(tr) + 0.5 * H * v[:2]
             base = by_id[pid]
             if tr.link is None:     # a slot: the size of its track's object
@@ -756,7 +842,7 @@ class PerceptionTracker:
             if d > 0.5:
                 self.state.errors.append({"t": round(t, 3), "track": tr.tid, "matched": None})
                 continue
-            ve = float(np.linalg.norm(obj.velocity_at(t)[:2] - tr.x[2:]))
+            ve = float(np.linalg.norm(obj.velocity_at(t)[:2] - tr.velocity))
             self.state.first_seen.setdefault(obj.id, round(t, 3))
             self.state.errors.append({"t": round(t, 3), "track": tr.tid, "object": obj.id, "pos_err_m": round(d, 4),
                                       "vel_err_mps": round(ve, 4), "std_m": round(tr.std_at(0.0), 4)})

@@ -182,7 +182,7 @@ class TPEM:
         st = self._tracker_state
         if st is not None:
             return sum(1 for tr in st.tracks
-                       if max(float(np.hypot(tr.x[2], tr.x[3])), tr.lost_speed if tr.held else 0.0) > MOVING_SPEED_MPS)
+                       if max(float(np.hypot(*tr.velocity)), tr.lost_speed if tr.held else 0.0) > MOVING_SPEED_MPS)
         out = self.last_outcome
         return int(((out.plan or {}).get("tracker") or {}).get("tracks", 0)) if out is not None else 0
 
