@@ -131,3 +131,24 @@ def test_decimation_keeps_surfaces_apart_and_the_pinhole_model():
     full = organised_points(np.full((480, 640), 1.5, np.float32), intr, T)
     half = organised_points(np.full((240, 320), 1.5, np.float32), decimated_intrinsics(intr, 2), T)
     assert np.allclose(half[10, 20], full[20:22, 40:42].reshape(-1, 3).mean(axis=0), atol=1e-5)
+
+
+def test_two_objects_side_by_side_behind_a_nearer_one_stay_two(robot):
+    """A tall box and a bottle of nearly its height stand 12 cm apart behind a nearer box that hides
+    both their lower parts (S5 seed 4's o1, o3, o9). The occlusion repair merged them into one
+    0.35 m box around the goal's space; the camera sees the floor far behind between them, which an
+    occluder that cut one object in two would have covered: three objects, each near its truth."""
+    from robonav.world.scene import BoxObject, CylinderObject
+
+    near = BoxObject(id="near", label="box", shape="box", position=(0.1602, 0.277, 0.0), size=(0.201, 0.165, 0.227), yaw=0.405)
+    tall = BoxObject(id="tall", label="box", shape="box", position=(0.5322, 0.4762, 0.0), size=(0.196, 0.079, 0.297), yaw=-1.089)
+    bottle = CylinderObject(id="bottle", label="bottle", shape="cylinder", position=(0.4376, 0.2416, 0.0), radius=0.032, height=0.276)
+    p, _ = perceive_scene(make_scene([near, tall, bottle]), robot, seed=0)
+    objs = p.report.objects
+    assert len(objs) == 3, [(o.shape, o.position, o.dims) for o in objs]
+    for truth in (near, tall, bottle):
+        d = [float(np.hypot(*(np.asarray(o.position[:2]) - truth.position[:2]))) for o in objs]
+        o = objs[int(np.argmin(d))]
+        assert min(d) < 0.02 and o.shape == truth.shape, (truth.id, o.shape, o.position)
+        top = o.size[2] if o.shape == "box" else o.height
+        assert top == pytest.approx(truth.position[2] + (truth.size[2] if truth.shape == "box" else truth.height), abs=0.02)

@@ -53,6 +53,14 @@ MERGE_TOP_TOL_M = 0.02
 MERGE_MAX_EXTENT_M = 0.45
 STACK_GAP_M = 0.03
 CREASE_XY_M = 0.04
+#: Separate objects, not one split by an occluder: the camera sees past both between them along
+#: more than this share of the lines across their gap (``_seen_between``), of at most
+#: ``GAP_LINES`` lines, within ``GAP_NEAR_PX`` [px] of the narrowest, a pixel ``GAP_BEYOND_M`` [m]
+#: deeper than both ends
+OPEN_GAP_SHARE = 0.5
+GAP_LINES = 40
+GAP_NEAR_PX = 3.0
+GAP_BEYOND_M = 0.05
 #: Visible floor grid for the free-space test: cell size [m].
 FLOOR_CELL_M = 0.01
 
@@ -167,6 +175,45 @@ def _floor_cells_inside(grid_info, centre, ext, yaw, shrink_m: float = 0.015) ->
     return int(np.sum((np.abs(lx) <= ax) & (np.abs(ly) <= ay)))
 
 
+def _seen_between(a: np.ndarray, b: np.ndarray, ia: int, ib: int, lab: np.ndarray, frame: DetectorInput) -> float:
+    """Share of the image lines across the gap between clusters ``a`` and ``b`` (flat pixel
+    indices; ``ia``, ``ib`` their labels in ``lab``) along which the camera sees past both: a
+    pixel between them deeper than both ends (by ``GAP_BEYOND_M`` plus 3 sigma). An occluder that
+    cut one object in two fills the gap with nearer pixels; two objects side by side show what is
+    behind them. The lines join each pixel of ``a`` (subsampled) to its nearest of ``b``, those
+    within 1.5 x the least such distance + ``GAP_NEAR_PX``; lines with no pixel between count as
+    closed."""
+    shape = frame.depth_m.shape
+    w = shape[1]
+    pa = np.column_stack(np.divmod(a[:: max(1, len(a) // 400)], w)).astype(float)
+    pb = np.column_stack(np.divmod(b, w)).astype(float)
+    d, k = cKDTree(pb).query(pa)
+    near = d <= 1.5 * d.min() + GAP_NEAR_PX
+    starts, ends = pa[near], pb[k[near]]
+    if len(starts) > GAP_LINES:
+        pick = np.linspace(0, len(starts) - 1, GAP_LINES).round().astype(int)
+        starts, ends = starts[pick], ends[pick]
+    depth, sigma = frame.depth_m, frame.sigma_m
+    lflat = lab.reshape(shape)
+    open_lines = 0
+    for s, e in zip(starts, ends):
+        n = int(np.ceil(np.abs(e - s).max()))
+        if n < 2:
+            continue
+        f = np.linspace(0.0, 1.0, n + 1)[1:-1, None]
+        vu = np.unique(np.round(s + f * (e - s)).astype(int), axis=0)
+        v, u = vu[:, 0], vu[:, 1]
+        between = (lflat[v, u] != ia) & (lflat[v, u] != ib)
+        v, u = v[between], u[between]
+        if len(v) == 0:
+            continue
+        far = max(depth[int(s[0]), int(s[1])], depth[int(e[0]), int(e[1])])
+        dz = depth[v, u]
+        beyond = (dz > 0) & (dz > far + GAP_BEYOND_M + 3.0 * sigma[v, u])
+        open_lines += int(beyond.sum() >= 2)
+    return open_lines / max(len(starts), 1)
+
+
 def _ring(idx: np.ndarray, shape: tuple[int, int], width: int) -> tuple[np.ndarray, np.ndarray]:
     """Flat pixel indices within ``width`` of the pixels ``idx`` but not among them."""
     h, w = shape
@@ -250,6 +297,8 @@ def _merge_occlusion_splits(clusters: list[np.ndarray], frame: DetectorInput) ->
             if grid_info is None:
                 grid_info = _floor_grid(frame)
             if _floor_cells_inside(grid_info, centre, ext, yaw) > 3:
+                continue
+            if _seen_between(clusters[i], clusters[j], i, j, lab, frame) > OPEN_GAP_SHARE:
                 continue
             parent[root(j)] = root(i)
     groups: dict[int, list[np.ndarray]] = {}
