@@ -97,6 +97,25 @@ def test_a_stop_by_a_movers_predicted_path_keeps_velocity_and_margin():
     assert d.velocity_scale < 0.4 and d.safety_margin_m > 0.03
 
 
+def test_a_plan_a_mover_stopped_gives_its_call_back_up_to_the_wait_budget():
+    """Five plans an episode, but a plan a tracked mover stopped was sound when planned: it does
+    not use one, at most four times (the waits' budget). S5 seed 2 #13 was stopped five times by
+    three movers, each stop followed by a wait, then aborted with the budget used up."""
+    st = state_with(make_report(4, 0.1))
+    for k in range(6):
+        st.attempts.append(Attempt(planner="BiTRRT", velocity_scale=0.4, safety_margin_m=0.03, status="stopped",
+                                   kind="stopped"))
+        st.mover_stops += 1
+        assert st.plans_left(5, 4) == 5 + min(k + 1, 4) - (k + 1)
+    assert st.plans_left(5, 4) == 3
+    st.attempts += [Attempt(planner="PRM", velocity_scale=0.4, safety_margin_m=0.03, status="failed", kind="no_plan")] * 3
+    assert st.plans_left(5, 4) == 0                 # 9 plans: the moving world's most
+    assert st.plans_left(5, 0) == -4                # no waits: no plan given back
+    calm = state_with(make_report(4, 0.1))
+    calm.attempts = st.attempts[:5]
+    assert calm.plans_left(5, 4) == 0               # five clearance stops use the five plans
+
+
 def test_stale_scene_reperceived_and_budget_ends_in_abort():
     st = state_with(make_report(4, 0.1), fresh=False)
     st.attempts.append(Attempt(planner="RRTConnect", velocity_scale=0.7, safety_margin_m=0.03, status="stopped",

@@ -353,7 +353,7 @@ class DecisionAgent:
             scene_unsafe=bool(st.situation is not None and not st.situation.safe_to_move),
             scene_unobservable=bool(st.situation is not None and not st.situation.observable),
             failed_params={(a.planner, round(a.velocity_scale, 4), round(a.safety_margin_m, 4)) for a in st.failures},
-            plans_left=self.max_plans - len(st.attempts),
+            plans_left=st.plans_left(self.max_plans, self.max_waits),
             observe_left=self.max_observes - st.observes, observe_useful=bool(self._observe_near(st)),
             recovery_pending=st.start_recovery_pending(self.limits.margin_floor_m),
             goal_blocked=st.goal_blocked_at_floor(self.limits.margin_floor_m),
@@ -524,6 +524,7 @@ class DecisionAgent:
         # certified against it): the mover's doing, not too little clearance to what stands still
         st.stopped_by_mover = o.status == OutcomeStatus.STOPPED and o.stop_reason == "path_invalid" and \
             (st.refusal_tracked or UNCERTIFIED in o.stop_detail)
+        st.mover_stops += int(st.stopped_by_mover)
         st.q = np.asarray(self.world.q, dtype=float)
         status, kind = o.status, o.failure_kind
         reached = o.success and not o.collided

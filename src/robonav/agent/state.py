@@ -140,7 +140,15 @@ class AgentState:
     refusal_unseen: list = field(default_factory=list)   # what the latest refusal named that was not seen lately
     refusal_tracked: bool = False   # the latest refusal / stop named an object the tracker follows
     stopped_by_mover: bool = False  # the latest plan was stopped by a tracked object's predicted motion
+    mover_stops: int = 0            # plans stopped so (each gives its plan back, up to the wait budget)
     outcomes_at_env: int = 0                          # len(outcomes) at the latest env step
+
+    def plans_left(self, max_plans: int, max_waits: int) -> int:
+        """Plan calls left of the episode's ``max_plans``: a plan a tracked mover stopped gives its
+        call back (it was sound when planned; the world moved into it), at most ``max_waits`` of
+        them. A moving world gets up to ``max_plans + max_waits`` plans, each such stop normally
+        followed by a wait."""
+        return int(max_plans) + min(self.mover_stops, int(max_waits)) - len(self.attempts)
 
     @property
     def moved_since_env(self) -> bool:

@@ -36,7 +36,8 @@ def register(app: typer.Typer) -> None:
         on_llm_failure: Annotated[str, typer.Option("--on-llm-failure", help="rules: the rules policy takes the step; abort: refuse safely (failure llm_unavailable)")] = "rules",
         scene_analysis: Annotated[bool, typer.Option("--scene-analysis/--no-scene-analysis", help="LLM backends: also ask the paper's Scene Analysis Prompt after each perception (advisory, recorded)")] = False,
         max_steps: Annotated[int, typer.Option("--max-steps", help="decision step budget")] = 20,
-        max_plans: Annotated[int, typer.Option("--max-plans", help="plan calls per episode")] = 5,
+        max_plans: Annotated[int, typer.Option("--max-plans", help="plan calls per episode (a plan a tracked mover "
+                                                "stopped gives its call back, up to 4 times: the waits budget)")] = 5,
         kappa_threshold: Annotated[float | None, typer.Option("--kappa-threshold", help="memory retrieval threshold on kappa (default 0.5)")] = None,
         unknown_space: Annotated[bool, typer.Option("--unknown-space/--no-unknown-space", help="treat space hidden from the camera as occupied (default); --no-unknown-space plans on the detections alone (ablation)")] = True,
         tracker: Annotated[str, typer.Option("--tracker", help="moving obstacles during execution: perception (the camera, default) | oracle (ablation: the simulator's truth)")] = "perception",
