@@ -140,7 +140,7 @@ class AgentState:
     refusal_unseen: list = field(default_factory=list)   # what the latest refusal named that was not seen lately
     refusal_tracked: bool = False   # the latest refusal / stop named an object the tracker follows
     stopped_by_mover: bool = False  # the latest plan was stopped by a tracked object's predicted motion
-    mover_stops: int = 0            # plans stopped so (each gives its plan back, up to the wait budget)
+    mover_stops: int = 0            # plans a tracked mover stopped (each gives its call back: plans_left)
     outcomes_at_env: int = 0                          # len(outcomes) at the latest env step
 
     def plans_left(self, max_plans: int, max_waits: int) -> int:

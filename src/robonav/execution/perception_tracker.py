@@ -358,9 +358,9 @@ class Track:
 
     def std_at(self, horizon_s: float) -> float:
         """1-sigma horizontal position uncertainty [m] of the constant-velocity prediction
-        ``horizon_s`` ahead (largest axis): the estimate's covariance carried forward. Manoeuvres
-        within the horizon are not in it: the filter's process noise absorbs them update by update
-        and the executor re-checks the remaining motion at every update."""
+        ``horizon_s`` ahead (largest axis): the two models' mixture carried forward (:meth:`estimate`).
+        Manoeuvres within the horizon are not in it: the filters' process noise absorbs them update
+        by update and the executor re-checks the remaining motion at every update."""
         return self.estimate(horizon_s)[2]
 
     @property
@@ -370,7 +370,7 @@ class Track:
 
     @property
     def velocity(self) -> np.ndarray:
-        """(vx, vy) [m/s] now (0 held at rest): the models' weighted."""
+        """(vx, vy) [m/s] now (0 held at rest): the models' velocities weighted by their probabilities."""
         return self.estimate(0.0)[1]
 
     def estimate(self, horizon_s: float) -> tuple[np.ndarray, np.ndarray, float]:

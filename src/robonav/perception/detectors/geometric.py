@@ -17,8 +17,10 @@ Pipeline, on the measured frame only (never the simulator's segmentation):
    threshold there), are dropped: correlated depth noise on the floor makes such low blobs.
 4. Occlusion repair: a nearer occluder (the arm, another object) can cut one object's image in
    two. Two clusters are merged when both border the same occluder region in the image, their tops
-   are at the same height, and the footprint of the union covers no visible floor (free space
-   seen through it would prove they are separate objects).
+   are at the same height, the footprint of the union covers no visible floor (free space
+   seen through it would prove they are separate objects), and the camera does not see past both
+   between them on most lines across their gap (``_seen_between``: an occluder fills that gap with
+   nearer pixels; two objects side by side show what is behind them).
 
 5. Crease repair: far away (sparse points, edge dropouts along the top edge) a box's top face can
    come apart from its sides. A *floating* cluster (its low end ``STACK_GAP_M`` above the other's)
