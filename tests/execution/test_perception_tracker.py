@@ -270,10 +270,10 @@ def test_a_person_walking_in_gets_a_slot_as_tall_as_the_region_of_interest():
     assert np.linalg.norm(np.asarray(used[0].position)[:2] - truth) < 0.3
 
 
-def _filtered(path: np.ndarray, seed: int = 0, noise_m: float = 0.01, dt: float = 0.1) -> list[tuple]:
-    """A track fed ``path`` (N, 2) [m] measured every ``dt`` [s] with ``noise_m`` white noise; per
-    step after the first: (time, the track's position / velocity / std_at(1 s), the manoeuvring
-    filter's alone: velocity, std at 1 s, its quiet-model probability)."""
+def _filtered(path: np.ndarray, seed: int = 0, noise_m: float = 0.01, dt: float = 0.1) -> tuple[Track, list[tuple]]:
+    """A track fed ``path`` (N, 2) [m] measured every ``dt`` [s] with ``noise_m`` white noise: the
+    track, and per step after the first (time, the track's position / velocity / std_at(1 s), the
+    manoeuvring filter's alone: velocity, std at 1 s, its quiet-model probability)."""
     from robonav.execution.perception_tracker import VEL0_STD, _F
 
     rng = np.random.default_rng(seed)
@@ -287,7 +287,7 @@ def _filtered(path: np.ndarray, seed: int = 0, noise_m: float = 0.01, dt: float 
         pos, vel, std = tr.estimate(1.0)
         std_a = float(np.sqrt(np.linalg.eigvalsh((F @ tr.P @ F.T)[:2, :2]).max()))
         out.append((k * dt, pos, vel, std, tr.x[2:].copy(), std_a, tr.mu_quiet))
-    return out
+    return tr, out
 
 
 def test_the_two_model_filter_knows_a_still_object_better_and_sees_it_start():
@@ -299,7 +299,7 @@ def test_the_two_model_filter_knows_a_still_object_better_and_sees_it_start():
     n = 80
     still = np.tile([0.5, -0.3], (n, 1))
     for seed in range(5):
-        rows = _filtered(still, seed)[30:]
+        rows = _filtered(still, seed)[1][30:]
         mix_std = np.median([r[3] for r in rows])
         agile_std = np.median([r[5] for r in rows])
         assert mix_std < 0.6 * agile_std, (mix_std, agile_std)
@@ -309,7 +309,7 @@ def test_the_two_model_filter_knows_a_still_object_better_and_sees_it_start():
     start = 30
     moving = np.array([[0.5 + 0.012 * max(k - start, 0), -0.3] for k in range(n)])
     for seed in range(5):
-        rows = _filtered(moving, seed)
+        _, rows = _filtered(moving, seed)
         k = start + 6 - 1          # 0.6 s after the start (rows begin at step 1)
         t, pos, vel, std, vel_a, std_a, mu = rows[k]
         assert mu < 0.5 and abs(vel[0] - 0.12) < 0.05 and abs(vel_a[0] - 0.12) < 0.05, (mu, vel, vel_a)
@@ -317,7 +317,7 @@ def test_the_two_model_filter_knows_a_still_object_better_and_sees_it_start():
     glide = np.array([[0.3 + 0.006 * k, -0.3] for k in range(n + 10)])
     covered = total = 0
     for seed in range(5):
-        rows = _filtered(glide[:n], seed)
+        _, rows = _filtered(glide[:n], seed)
         for t, pos, vel, std, *_ in rows[20:]:
             k = int(round(t / 0.1))
             centre, radius = pos + 0.5 * vel, 0.5 * np.hypot(*vel) + 2.0 * std
@@ -332,13 +332,9 @@ def test_a_still_object_the_arm_hides_is_held_with_the_quiet_models_uncertainty(
     models' mixture, not the manoeuvring filter's coasted uncertainty alone (S5 seed 2 #28: a tote
     the arm hid was held at sigma 7.9 cm and refused the goal beside it). The mixture still carries
     the manoeuvring model's share: about 3 cm here against its 4.7 cm."""
-    from robonav.execution.perception_tracker import MAX_COAST_S, VEL0_STD, _F
+    from robonav.execution.perception_tracker import MAX_COAST_S, _F
 
-    rng = np.random.default_rng(1)
-    tr = Track(1, np.array([0.5, -0.3, 0.0, 0.0]), np.diag([1e-4] * 2 + [VEL0_STD ** 2] * 2), t=0.0, last_seen=0.0)
-    for k in range(1, 41):
-        tr.predict(0.1 * k)
-        tr.update(np.array([0.5, -0.3]) + rng.normal(0.0, 0.01, 2))
+    tr, _ = _filtered(np.tile([0.5, -0.3], (41, 1)), seed=1)
     coast = _F(MAX_COAST_S + 0.1)
     agile_coasted = float(np.sqrt(np.linalg.eigvalsh((coast @ tr.P @ coast.T)[:2, :2]).max()))
     for k in range(1, 16):

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from perception_helpers import box, make_scene, perceive_scene
+from perception_helpers import box, cylinder, make_scene, perceive_scene
 
 from robonav.errors import InputError
 
@@ -138,11 +138,9 @@ def test_two_objects_side_by_side_behind_a_nearer_one_stay_two(robot):
     both their lower parts (S5 seed 4's o1, o3, o9). The occlusion repair merged them into one
     0.35 m box around the goal's space; the camera sees the floor far behind between them, which an
     occluder that cut one object in two would have covered: three objects, each near its truth."""
-    from robonav.world.scene import BoxObject, CylinderObject
-
-    near = BoxObject(id="near", label="box", shape="box", position=(0.1602, 0.277, 0.0), size=(0.201, 0.165, 0.227), yaw=0.405)
-    tall = BoxObject(id="tall", label="box", shape="box", position=(0.5322, 0.4762, 0.0), size=(0.196, 0.079, 0.297), yaw=-1.089)
-    bottle = CylinderObject(id="bottle", label="bottle", shape="cylinder", position=(0.4376, 0.2416, 0.0), radius=0.032, height=0.276)
+    near = box("near", 0.1602, 0.277, (0.201, 0.165, 0.227), yaw=0.405)
+    tall = box("tall", 0.5322, 0.4762, (0.196, 0.079, 0.297), yaw=-1.089)
+    bottle = cylinder("bottle", 0.4376, 0.2416, 0.032, 0.276, label="bottle")
     p, _ = perceive_scene(make_scene([near, tall, bottle]), robot, seed=0)
     objs = p.report.objects
     assert len(objs) == 3, [(o.shape, o.position, o.dims) for o in objs]

@@ -366,24 +366,28 @@ class Track:
     @property
     def position(self) -> np.ndarray:
         """(x, y) [m] now: the models' estimates weighted by their probabilities."""
-        return self.estimate(0.0)[0]
+        return self._now()[:2]
 
     @property
     def velocity(self) -> np.ndarray:
         """(vx, vy) [m/s] now (0 held at rest): the models' velocities weighted by their probabilities."""
-        return self.estimate(0.0)[1]
+        return self._now()[2:]
 
     def estimate(self, horizon_s: float) -> tuple[np.ndarray, np.ndarray, float]:
         """Position (2,) [m] and velocity (2,) [m/s] now, and the 1-sigma position uncertainty [m]
         (largest axis) of the prediction ``horizon_s`` ahead: the two models' mixture (means weighted
         by the model probabilities, covariance with their spread). Held at rest: the manoeuvring
         filter's position alone, its uncertainty not carried forward."""
-        if self.held:
-            P = self.P[:2, :2]
-            return self.x[:2].copy(), np.zeros(2), float(np.sqrt(max(np.linalg.eigvalsh(P).max(), 0.0)))
-        now = self.mu_quiet * self.xq + (1.0 - self.mu_quiet) * self.x
-        _, P = self._mixture(horizon_s)
+        now = self._now()
+        P = self.P if self.held else self._mixture(horizon_s)[1]
         return now[:2], now[2:], float(np.sqrt(max(np.linalg.eigvalsh(P[:2, :2]).max(), 0.0)))
+
+    def _now(self) -> np.ndarray:
+        """The state (4,) now: the models' mixture; held at rest, the held position with no velocity
+        (the covariance is not needed for it: :meth:`estimate` computes that only when asked)."""
+        if self.held:
+            return np.array([self.x[0], self.x[1], 0.0, 0.0])
+        return self.mu_quiet * self.xq + (1.0 - self.mu_quiet) * self.x
 
     def _mixture(self, horizon_s: float) -> tuple[np.ndarray, np.ndarray]:
         """The two models' mixture predicted ``horizon_s`` [s] ahead: state (4,) and covariance (4, 4)."""
