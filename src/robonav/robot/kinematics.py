@@ -55,6 +55,8 @@ class Kinematics:
         self._site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, TCP_SITE)
         self._qadr = np.array([self.model.jnt_qposadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)]
                                for j in ARM_JOINTS])
+        self._dofadr = np.array([self.model.jnt_dofadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+                                 for j in ARM_JOINTS])
 
     # ----------------------------------------------------------------- forward kinematics
     def fk(self, q) -> tuple[np.ndarray, np.ndarray]:
@@ -70,6 +72,20 @@ class Kinematics:
         if quat[0] < 0:
             quat = -quat
         return pos, quat
+
+    def tcp_jacobian(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """TCP position (3,) [m], rotation matrix (3, 3) and the 6 x 7 Jacobian of the arm joints
+        (rows: linear velocity [m/rad], then angular velocity [rad/rad], both in the base frame)."""
+        q = np.asarray(q, dtype=float)
+        self.data.qpos[self._qadr] = q
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
+        jp = np.zeros((3, self.model.nv))
+        jr = np.zeros((3, self.model.nv))
+        mujoco.mj_jacSite(self.model, self.data, jp, jr, self._site)
+        cols = self._dofadr
+        return (self.data.site_xpos[self._site].copy(), self.data.site_xmat[self._site].reshape(3, 3).copy(),
+                np.vstack([jp[:, cols], jr[:, cols]]))
 
     # ----------------------------------------------------------------- inverse kinematics
     def ik(self, position, quat_wxyz=None, start=None, n_seeds: int = 8, max_solutions: int = 4,
