@@ -4,6 +4,8 @@ intruder's path under it makes no contact (a stop, holds while the tracker runs,
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from planning_helpers import robot
@@ -342,3 +344,64 @@ def test_a_still_object_the_arm_hides_is_held_with_the_quiet_models_uncertainty(
     assert tr.held and np.allclose(tr.x[2:], 0.0) and np.allclose(tr.velocity, 0.0)
     assert tr.std_at(1.0) < 0.75 * agile_coasted, (tr.std_at(1.0), agile_coasted)
     assert np.hypot(*(tr.position - (0.5, -0.3))) < 0.02
+
+
+def test_a_fit_to_a_box_top_alone_is_uncertain_where_it_stands_and_the_filter_barely_moves():
+    """The shape fit's covariance (S5 seed 2 #28: a box at rest the arm left 5-7 pixels of, all on
+    its top, was measured 3-10 cm off; trusted at 1 cm, the filter saw it move at 6-12 cm/s and
+    stopped two motions). Points on two side faces pin the box down to millimetres; points on its top
+    face alone leave where it stands open (the fit's sigma beyond 5 cm), and a track fed such a
+    measurement 8 cm off moves by less than a centimetre; re-acquired from it, a held track's
+    position sigma is at most its footprint radius."""
+    from robonav.execution.perception_tracker import fit_translation
+
+    box = Primitive(id="p0", label="box", shape="box", position=np.array([0.5, 0.0, 0.0]), dims=(0.12, 0.12, 0.12),
+                    zone="inside")
+    rng = np.random.default_rng(3)
+    u, h = rng.uniform(-0.05, 0.05, 40), rng.uniform(0.01, 0.11, 40)
+    sides = np.concatenate([np.column_stack([np.full(20, 0.44), u[:20], h[:20]]),           # its -x face
+                            np.column_stack([0.5 + u[20:], np.full(20, -0.06), h[20:]])])   # its -y face
+    xy, cov = fit_translation(box, sides + rng.normal(0, 0.002, sides.shape), np.array([0.52, 0.02]))
+    assert np.hypot(*(xy - (0.5, 0.0))) < 0.005
+    assert np.sqrt(np.linalg.eigvalsh(cov).max()) < 0.005
+    top = np.column_stack([0.5 + rng.uniform(-0.02, 0.02, 7), rng.uniform(-0.02, 0.02, 7), np.full(7, 0.12)])
+    fit = fit_translation(box, top, np.array([0.58, 0.0]))
+    assert fit is not None
+    z, cov_top = fit
+    assert np.sqrt(np.linalg.eigvalsh(cov_top).min()) > 0.05
+    tr, _ = _filtered(np.tile([0.5, 0.0], (31, 1)), seed=2)
+    before = tr.position.copy()
+    tr.predict(3.1)
+    tr.update(z, fit_cov=cov_top)
+    assert np.hypot(*(tr.position - before)) < 0.01, (tr.position, before, z)
+    held = Track(2, np.array([0.5, 0.0, 0.0, 0.0]), np.diag([0.01 ** 2] * 4), t=3.0, hits=10, last_seen=3.0, radius_m=0.1)
+    held.predict(6.0)
+    held.update(z, fit_cov=cov_top)
+    assert np.sqrt(np.linalg.eigvalsh(held.P[:2, :2]).max()) <= 0.1 + 1e-9
+
+
+def test_a_mover_that_has_settled_rejoins_the_static_scene_at_the_next_view():
+    """The tote stops at 2.7 s, in full view. Watched on to 7.5 s, its track has settled (at
+    rest, measured, for ``SETTLED_S``; the quiet model takes 2-3 s to win after a stop); the next
+    call, whose view perceives it there, ends the track and plans around it as a static object (no
+    moving term: S5 seed 2 #13, a box at rest beside the arm stopped five motions as a track).
+    Still moving at 2 s, the next call ties it to its track as before."""
+    from robonav.execution.perception_tracker import SETTLED_S
+
+    box = BoxObject(id="mover", label="tote", shape="box", position=(0.45, -0.62, 0.0), size=(0.16, 0.14, 0.12),
+                    motion=Motion(velocity=SPEED, start_s=0.2, stop_s=2.7))
+    sc = make_scene("settles", [box])
+    for duration, settled in ((7.5, True), (2.0, False)):
+        world, tracker, _ = _watch(sc, duration)
+        [tr] = [tr for tr in tracker.state.tracks if tr.link == "mover"]
+        assert tr.settled(world.t_exec) is settled
+        if settled:
+            assert world.t_exec - tr.rest_since >= SETTLED_S and np.hypot(*tr.velocity) < 0.01
+        prims = [replace(p, points=500) for p in truth_prims(sc, world)]
+        nxt = PerceptionTracker(world, prims, rate_hz=RATE_HZ, state=tracker.state, seed=3)
+        mover = {p.id: p for p in nxt.primitives}["mover"]
+        if settled:
+            assert nxt.state.released == 1 and "mover" not in nxt.links
+            assert mover.speed == 0.0 and mover.track_std_m is None
+        else:
+            assert nxt.state.released == 0 and "mover" in nxt.links and mover.track_std_m is not None

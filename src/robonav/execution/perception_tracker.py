@@ -42,7 +42,11 @@ model keeps its full-resolution metric noise per pixel, no averaging credit) and
    predicted uncertainty is that of its position alone (no velocity carried over the horizon for
    an object asserted at rest). Seen again, a held track is re-acquired (``Track.reacquire``): the
    filter restarts at the measurement with the mean velocity since it was lost, not a filter step
-   across the gap.
+   across the gap. A linked track's measurement noise adds the shape fit's own covariance, so the
+   few top-face pixels the arm leaves of an object barely move it;
+7. **releases** a track whose object has settled (at rest for ``SETTLED_S``, measured lately) when
+   the next TPEM call perceives that object: it is a static object again, inflated as perception
+   inflates it and watched for change like every static one (it moves again: a new track).
 
 Output (``update()``): every tracked primitive at the centre of its predicted sweep over the
 margins' horizon H (position + v H / 2) with ``track_std_m`` = the mixture's 1-sigma position
@@ -85,6 +89,18 @@ GATE_M = 0.20
 LINK_DIST_M = 0.06
 #: points within this distance [m] of a linked primitive's surface are fitted to it
 FIT_INLIER_M = 0.06
+#: least RMS distance [m] of a fit's points to the surface in its covariance (depth noise, pixels
+#: mixing edges at 160 x 120) ...
+FIT_POINT_STD_M = 0.005
+#: ... and the information (in points' worth) a fit has in every direction (keeps the
+#: covariance of a direction no point constrains finite: about 0.5 m 1-sigma at ``FIT_POINT_STD_M``)
+FIT_PRIOR_INFO = 1e-4
+#: a start's minimum whose truncated cost is within this many point variances of the best one is
+#: as good an explanation: their spread joins the fit's covariance
+FIT_AMBIGUOUS_CHI2 = 9.0
+#: ... and so is the fit moved by these steps [m] along each of 8 directions while the cost stays
+#: within it: the longest such step is uncertainty of the fit in that direction
+FIT_PROBE_STEPS_M = (0.01, 0.02, 0.04, 0.08)
 CONFIRM_HITS = 2
 MEAS_STD_M = 0.01
 ACCEL_STD = 0.25
@@ -108,6 +124,15 @@ DROP_AFTER_S = 0.5
 #: a track whose predicted volume the camera sees through (depth beyond its inside) in this many
 #: consecutive frames is dropped: the object is not where the filter says (lost, not hidden)
 ABSENT_FRAMES = 3
+#: a track whose object has settled -- seen lately, the quiet model at least ``SETTLED_QUIET``
+#: likely, the estimated speed below ``SETTLED_SPEED_MPS`` [m/s], for ``SETTLED_S`` [s] on end -- is
+#: released when a new view perceives its object: the object is static again (watched for change
+#: like every static one: if it moves again, a new track takes it)
+SETTLED_SPEED_MPS = 0.01
+SETTLED_QUIET = 0.9
+SETTLED_S = 1.5
+#: ... and measured within this long [s] (a track the arm hides is not known to stay put)
+SETTLED_SEEN_S = 0.3
 #: a kept track is tied to a newly perceived object within this distance of its estimate [m]
 RELINK_M = 0.15
 #: ... or its 3-sigma radius plus how far it may have gone unseen, at most this [m] -- beyond
@@ -137,33 +162,84 @@ def slot_id(i: int) -> str:
     return f"{SLOT_PREFIX}{i + 1}"
 
 
-def fit_translation(prim: Primitive, points: np.ndarray, xy0: np.ndarray, iters: int = 6,
-                    inlier_m: float = FIT_INLIER_M) -> np.ndarray | None:
-    """Support point (x, y) [m] that puts ``prim``'s surface through ``points`` (N, 3) [m] best
-    (least squares on the signed distance, Gauss-Newton from ``xy0``, points farther than
-    ``inlier_m`` from the surface ignored); None with fewer than ``MIN_CLUSTER_PX`` inliers. Unlike
-    the visible points' centroid, it does not move when part of the object is hidden."""
-    xy = np.asarray(xy0, dtype=float).copy()
+def fit_translation(prim: Primitive, points: np.ndarray, starts: np.ndarray, iters: int = 8,
+                    inlier_m: float = FIT_INLIER_M) -> tuple[np.ndarray, np.ndarray] | None:
+    """Support point (x, y) [m] that puts ``prim``'s surface through ``points`` (N, 3) [m] best, and
+    its 2 x 2 covariance [m^2]; None with fewer than ``MIN_CLUSTER_PX`` inliers. Unlike the visible
+    points' centroid, it does not move when part of the object is hidden.
+
+    Least squares on the signed distance (points farther than ``inlier_m`` from the surface ignored),
+    Gauss-Newton from each of ``starts`` ((2,) or (K, 2) [m]: the prediction, guesses from the
+    points); the result with the least truncated cost (sum of min(d^2, inlier_m^2) over every
+    point) wins. One start alone can settle in a wrong minimum -- the box's faces matched to other
+    faces of its points, the fit drifting with the prediction it started from. Other minima within
+    ``FIT_AMBIGUOUS_CHI2`` point variances of the best add their spread to the covariance.
+
+    The covariance is the fit's own, s^2 (J^T J)^-1 (s: the inliers' RMS distance to the surface,
+    at least ``FIT_POINT_STD_M``), plus the steps along 8 directions (``FIT_PROBE_STEPS_M``) the
+    fit can be moved without its cost rising by the same bound: points that do not constrain a
+    direction, or only on one side, leave it uncertain.
+    Points on a box's top face or a cylinder's top disc say nothing of where it stands; a few of
+    them, all the arm leaves in view, give a measurement the filter should barely move for."""
     z0 = float(prim.position[2])
     eps = 1e-3
-    for _ in range(iters):
+
+    def sdf(xy):
+        return primitive_sdf(points, prim.shape, np.array([xy[0], xy[1], z0]), prim.dims, prim.yaw)
+
+    def linearised(xy):
         pos = np.array([xy[0], xy[1], z0])
-        d = primitive_sdf(points, prim.shape, pos, prim.dims, prim.yaw)
+        d = sdf(xy)
         keep = np.abs(d) < inlier_m
         if int(keep.sum()) < MIN_CLUSTER_PX:
             return None
         Pk, dk = points[keep], d[keep]
         gx = (primitive_sdf(Pk, prim.shape, pos + [eps, 0, 0], prim.dims, prim.yaw) - dk) / eps
         gy = (primitive_sdf(Pk, prim.shape, pos + [0, eps, 0], prim.dims, prim.yaw) - dk) / eps
-        J = np.stack([gx, gy], axis=1)
-        step = np.linalg.solve(J.T @ J + 1e-4 * np.eye(2), -J.T @ dk)
-        n = float(np.linalg.norm(step))
-        if n > 0.05:
-            step *= 0.05 / n
-        xy += step
-        if n < 1e-4:
-            break
-    return xy
+        return np.stack([gx, gy], axis=1), dk
+
+    results = []
+    for xy0 in np.asarray(starts, dtype=float).reshape(-1, 2):
+        xy = xy0.copy()
+        for _ in range(iters):
+            lin = linearised(xy)
+            if lin is None:
+                break
+            J, dk = lin
+            step = np.linalg.solve(J.T @ J + 1e-4 * np.eye(2), -J.T @ dk)
+            n = float(np.linalg.norm(step))
+            if n > 0.05:
+                step *= 0.05 / n
+            xy = xy + step
+            if n < 1e-4:
+                break
+        results.append((float(np.sum(np.minimum(sdf(xy) ** 2, inlier_m ** 2))), xy))
+    best_cost, best = min(results, key=lambda r: r[0])
+    lin = linearised(best)
+    if lin is None:
+        return None
+    J, dk = lin
+    s2 = max(float(np.mean(dk ** 2)), FIT_POINT_STD_M ** 2)
+    cov = s2 * np.linalg.inv(J.T @ J + FIT_PRIOR_INFO * np.eye(2))
+    flat = FIT_AMBIGUOUS_CHI2 * s2
+    # another start's minimum that explains the points about as well: the fit cannot tell them apart
+    for cost, xy in results:
+        if cost - best_cost < flat:
+            cov = cov + np.outer(xy - best, xy - best)
+    # a direction the points do not pin down at a step's scale (top-face points slide freely inside
+    # the footprint, up to its edge): the longest such step joins the covariance
+    for u in _PROBE_DIRECTIONS:
+        reach = 0.0
+        for step in FIT_PROBE_STEPS_M:
+            if float(np.sum(np.minimum(sdf(best + step * u) ** 2, inlier_m ** 2))) - best_cost >= flat:
+                break
+            reach = step
+        if reach > 0.0:
+            cov = cov + reach ** 2 * np.outer(u, u)
+    return best, 0.5 * (cov + cov.T)
+
+
+_PROBE_DIRECTIONS = np.array([[np.cos(a), np.sin(a)] for a in np.arange(8) * np.pi / 4])
 
 
 def _merge_near(clusters: list[np.ndarray], gate_m: float = GATE_M) -> list[np.ndarray]:
@@ -254,6 +330,8 @@ class Track:
     xq: np.ndarray | None = None
     Pq: np.ndarray | None = None
     mu_quiet: float = QUIET_PRIOR
+    #: since when [s] the estimate has been settled (None: it is not; see ``SETTLED_SPEED_MPS``)
+    rest_since: float | None = None
 
     def __post_init__(self):
         if self.xq is None:
@@ -322,14 +400,16 @@ class Track:
         """Unseen for more than ``MAX_COAST_S`` at its last prediction: held at rest where it was lost."""
         return self.t - self.last_seen > MAX_COAST_S
 
-    def update(self, z: np.ndarray, meas_std: float = MEAS_STD_M) -> None:
-        """Kalman update with the measured position ``z`` (2,) [m]. A held track is re-acquired
-        instead (:meth:`reacquire`): its state is the one it had when it was lost, and a filter update
-        across the gap would turn the distance gone unseen into one step's velocity."""
+    def update(self, z: np.ndarray, meas_std: float = MEAS_STD_M, fit_cov: np.ndarray | None = None) -> None:
+        """Kalman update with the measured position ``z`` (2,) [m]; its noise is ``meas_std`` [m] per
+        axis plus ``fit_cov`` (2 x 2 [m^2], the shape fit's own covariance, :func:`fit_translation`).
+        A held track is re-acquired instead (:meth:`reacquire`): its state is the one it had when it
+        was lost, and a filter update across the gap would turn the distance gone unseen into one
+        step's velocity."""
+        R = meas_std ** 2 * np.eye(2) + (0.0 if fit_cov is None else np.asarray(fit_cov, dtype=float))
         if self.held:
-            self.reacquire(z, meas_std)
+            self.reacquire(z, R)
             return
-        R = meas_std ** 2 * np.eye(2)
         self.x, self.P, la = _kf_update(self.x, self.P, z, R)
         self.xq, self.Pq, lq = _kf_update(self.xq, self.Pq, z, R)
         # the models' probabilities by how well each predicted z (log-likelihoods, kept off 0 and 1)
@@ -337,19 +417,36 @@ class Track:
         self.mu_quiet = float(np.clip(q / (q + 1.0 - self.mu_quiet), 1e-4, 1.0 - 1e-4))
         self.hits += 1
         self.last_seen = self.t
+        still = self.mu_quiet >= SETTLED_QUIET and float(np.hypot(*self.velocity)) < SETTLED_SPEED_MPS
+        self.rest_since = (self.t if self.rest_since is None else self.rest_since) if still else None
 
-    def reacquire(self, z: np.ndarray, meas_std: float = MEAS_STD_M) -> None:
-        """Start the filter again at the measured position ``z`` (2,) [m]. The velocity is the mean one
-        since the track was lost (distance / time unseen); its 1-sigma uncertainty is that speed (the
-        object may have stopped, or be going twice as fast), at least ``REACQUIRE_VEL_STD`` and at
-        most the new-track ``VEL0_STD``."""
+    def settled(self, t: float) -> bool:
+        """The object has stood still for ``SETTLED_S`` and a frame measured it lately (see
+        ``SETTLED_SPEED_MPS``): it may rejoin the static scene."""
+        return (self.rest_since is not None and t - self.rest_since >= SETTLED_S
+                and t - self.last_seen <= SETTLED_SEEN_S)
+
+    def reacquire(self, z: np.ndarray, R: np.ndarray | None = None) -> None:
+        """Start the filter again at the measured position ``z`` (2,) [m] with its noise ``R`` (2 x 2
+        [m^2], default ``MEAS_STD_M`` per axis) as the position covariance, each principal variance
+        at most the track's footprint radius squared (a fit that constrains a direction poorly still
+        has its points on the object). The velocity is the mean one since the track was lost
+        (distance / time unseen); its 1-sigma uncertainty is that speed (the object may have stopped,
+        or be going twice as fast), at least ``REACQUIRE_VEL_STD`` and at most the new-track
+        ``VEL0_STD``."""
         z = np.asarray(z, dtype=float)
+        R = MEAS_STD_M ** 2 * np.eye(2) if R is None else np.asarray(R, dtype=float)
+        w, V = np.linalg.eigh(R)
+        R = (V * np.minimum(w, max(self.radius_m, MEAS_STD_M) ** 2)) @ V.T
         gap = max(self.t - self.last_seen, 1e-6)
         v = (z - self.x[:2]) / gap
         sv = float(np.clip(np.hypot(*v), REACQUIRE_VEL_STD, VEL0_STD))
         self.x = np.array([z[0], z[1], v[0], v[1]])
-        self.P = np.diag([meas_std ** 2] * 2 + [sv ** 2] * 2)
+        self.P = np.zeros((4, 4))
+        self.P[:2, :2] = R
+        self.P[2, 2] = self.P[3, 3] = sv ** 2
         self.xq, self.Pq, self.mu_quiet = self.x.copy(), self.P.copy(), QUIET_PRIOR
+        self.rest_since = None
         self.hits += 1
         self.last_seen = self.t
 
@@ -415,6 +512,8 @@ class TrackerState:
     dropped: list[dict] = field(default_factory=list)
     #: (N, 2) [m] centres of the perceived objects the last frame held static (none linked to a track)
     static_xy: np.ndarray | None = None
+    #: tracks ended because their object settled and a new view perceived it (``Track.settled``)
+    released: int = 0
 
 
 def unseen_tracks(state: TrackerState, t: float, min_unseen_s: float = MAX_COAST_S) -> list[Primitive]:
@@ -521,15 +620,17 @@ class PerceptionTracker:
         return {"kind": self.kind, "frames": len(st.processing_s) - i, "tracks": len(st.tracks),
                 "processing_ms": [round(1e3 * v, 2) for v in st.processing_s[i:]],
                 "errors": list(st.errors[j:]), "first_seen_s": dict(st.first_seen), "slot_overflow": st.slot_overflow,
-                "dropped_absent": len(st.dropped)}
+                "dropped_absent": len(st.dropped), "released_settled": st.released}
 
     # ------------------------------------------------------------------ internals
     def _relink(self, primitives: list[Primitive]) -> None:
         """Tie the kept tracks to this call's perceived objects: nearest pairs first, each within the
         track's gate (:meth:`Track.relink_gate_m`) of its estimate, and of a
         size like the track's object (:func:`_size_matches`: a fragment or a bigger object is
-        another object). One measured in this call's view updates the track."""
+        another object). One measured in this call's view updates the track -- or, when the track has
+        settled (:meth:`Track.settled`), ends it: the object stays in the static scene."""
         tracks = self.state.tracks
+        t = float(self.world.t_exec)
         for tr in tracks:
             tr.link = None
         pairs = []
@@ -544,18 +645,25 @@ class PerceptionTracker:
                     pairs.append((d, tr.tid, tr, p))
         taken: set[str] = set()
         done: set[int] = set()
+        released: set[int] = set()
         for _, tid, tr, p in sorted(pairs, key=lambda x: (x[0], x[1])):
             if tid in done or p.id in taken:
                 continue
             done.add(tid)
             taken.add(p.id)
+            if p.points > 0 and not is_kept(p) and tr.settled(t):
+                released.add(tid)
+                continue
             tr.link, tr.slot = p.id, None
             _take_size(tr, p)
             if p.points > 0 and not is_kept(p):
                 # measured in this call's view: a measurement of the track (the arm may have hidden
                 # it from the tracker's frames; the fresh fit ends the coasting)
-                tr.predict(float(self.world.t_exec))
+                tr.predict(t)
                 tr.update(np.asarray(p.position, dtype=float)[:2], meas_std=max(MEAS_STD_M, p.uncertainty_m))
+        if released:
+            self.state.tracks = [tr for tr in tracks if tr.tid not in released]
+            self.state.released += len(released)
         self._assign_slots()
 
     def _stood_still(self, p: Primitive) -> bool:
@@ -623,9 +731,9 @@ class PerceptionTracker:
             P = np.concatenate(pieces)
             if tr.link is not None:
                 # a held track may be picked up far from where it was lost: fit from the points
-                z = fit_translation(self.base[tr.link], P, P[:, :2].mean(axis=0) if tr.held else tr.x[:2])
-                if z is not None:
-                    tr.update(z)
+                fit = fit_translation(self.base[tr.link], P, self._fit_starts(tr, P))
+                if fit is not None:
+                    tr.update(fit[0], fit_cov=fit[1])
             else:
                 tr.update(P[:, :2].mean(axis=0))
                 self._fit_slot(tr, P)
@@ -766,6 +874,17 @@ class PerceptionTracker:
             st.tracks.append(tr)
             linked = True
         return linked
+
+    def _fit_starts(self, tr: Track, P: np.ndarray) -> np.ndarray:
+        """Starts of a linked track's shape fit (:func:`fit_translation`): its prediction (not for a
+        held track: it may be picked up far from where it was lost), the visible points' centroid,
+        and that centroid pushed away from the camera by the object's footprint radius (the visible
+        side of a convex object is the near one)."""
+        c = P[:, :2].mean(axis=0)
+        away = c - self.camera_position[:2]
+        away /= max(float(np.linalg.norm(away)), 1e-9)
+        behind = c + _footprint(self.base[tr.link])[0] * away
+        return np.array([c, behind] if tr.held else [tr.x[:2], c, behind])
 
     def _fit_slot(self, tr: Track, P: np.ndarray) -> None:
         """A vertical cylinder around the visible points: the centre pushed away from the camera
