@@ -114,3 +114,32 @@ def test_same_seed_same_scene_and_labels_realistic(scenes):
     for scene in scenes.values():
         for o in scene.objects:
             assert o.label and o.footprint_radius < 0.2 and o.height < 0.35
+
+
+def test_park_movers_come_to_rest_and_goals_keep_clear_of_every_place_they_pass():
+    """PARK (issue 14): two movers per scene, each resting in the workspace at least 4 s (for good,
+    or going on afterwards); every goal keeps 3 cm from every position a mover passes through (an
+    independent re-check: IK + the swept copies' clearance), and the arm at home 5 cm from them."""
+    from robonav.robot.kinematics import Kinematics
+    from robonav.robot.model import load_robot
+    from robonav.world.scene_tools import ClearanceChecker, swept_copies
+
+    robot = load_robot()
+    kin = Kinematics(robot)
+    for s in (0, 1):
+        scene = generate_scenario("PARK", s)
+        assert generate_scenario("PARK", s) == scene
+        movers = scene.moving_objects
+        assert len(movers) == 2
+        for o in movers:
+            pieces = o.motion.pieces()
+            rests = [(t0, t1) for t0, t1, v in pieces if not np.any(v)] + [(pieces[-1][1], np.inf)]
+            assert any(t1 - t0 >= 4.0 and ws.point_in_workspace(o.position_at(t0 + 1e-3)) for t0, t1 in rests), \
+                (s, o.id, pieces)
+        swept = ClearanceChecker([c for o in movers for c in swept_copies(o)], "park_swept")
+        assert swept.clearance(robot.home) >= 0.05 - 1e-6
+        rng = np.random.default_rng(2)
+        for g in scene.goals[:10]:
+            res = kin.ik(np.array(g), start=robot.home, n_seeds=8, max_solutions=4, rng=rng)
+            assert res.reachable, g
+            assert max(swept.clearance(q) for q in res.solutions) >= 0.03 - 0.01, (s, g)

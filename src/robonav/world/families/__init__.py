@@ -30,10 +30,10 @@ class Family:
     goal_clearance_m: float
 
 
-# issue 11's families, issue 14's MOVERS and issue 12's S6 (everyday meshes) (each module: NAME, DESCRIPTION, generate, GOAL_CLEARANCE_M; they do not
+# issue 11's families, issue 14's MOVERS and PARK, and issue 12's S6 (everyday meshes) (each module: NAME, DESCRIPTION, generate, GOAL_CLEARANCE_M; they do not
 # import this package, so the registry has no import cycle)
-from robonav.world.families import behind, everyday, gaps, many, movers, shelf  # noqa: E402
+from robonav.world.families import behind, everyday, gaps, many, movers, parking, shelf  # noqa: E402
 
 #: name -> Family (the built-in S1-S5 are in robonav.world.scenarios)
 FAMILIES: dict[str, Family] = {
-    m.NAME: Family(m.NAME, m.DESCRIPTION, m.generate, m.GOAL_CLEARANCE_M) for m in (gaps, shelf, behind, many, movers, everyday)}
+    m.NAME: Family(m.NAME, m.DESCRIPTION, m.generate, m.GOAL_CLEARANCE_M) for m in (gaps, shelf, behind, many, movers, parking, everyday)}

@@ -121,12 +121,14 @@ def _footprint(obj) -> float:
     return float(obj.footprint_radius)
 
 
-def _movers(rng, kinds: list[str], home: np.ndarray, tries: int = 40):
-    """Movers of ``kinds`` (and their swept copies) meeting the module's rules; ([], []) if none found."""
+def _movers(rng, kinds: list[str], home: np.ndarray, tries: int = 40, make=None):
+    """Movers of ``kinds`` (``make(rng, kind, oid)``, default this module's) and their swept copies
+    meeting the module's rules; ([], []) if none found."""
+    make = make or _mover
     movers, paths = [], []
     for k, kind in enumerate(kinds):
         for _ in range(tries):
-            obj = _mover(rng, kind, f"m{k + 1}")
+            obj = make(rng, kind, f"m{k + 1}")
             if any(_closest_approach(obj, m) < _footprint(obj) + _footprint(m) + 0.10 for m in movers):
                 continue
             copies = swept_copies(obj)
@@ -152,6 +154,15 @@ def generate(seed: int, n_goals: int) -> Scene:
             break
     else:
         raise RuntimeError(f"{NAME} seed {seed}: no two compatible mover paths")
+    return scene_with_movers(rng, robot, movers, paths, n_goals, NAME, f"movers_seed{seed}")
+
+
+def scene_with_movers(rng, robot, movers: list, paths: list, n_goals: int, family: str, name: str) -> Scene:
+    """The scene around ``movers`` (their swept copies ``paths``): sparse static clutter (3-6
+    objects inside the workspace, 0-2 outside) keeping 3 cm from every mover's path and 5 cm from
+    the arm at home, and ``n_goals`` goals keeping ``GOAL_CLEARANCE_M`` from every static object
+    and every position a mover passes through."""
+    home = robot.home
     swept = [c for p in paths for c in p]
     placed = [(np.array(c.position[:2]), _footprint(c) + GOAL_CLEARANCE_M) for c in swept]
     objects = []
@@ -177,9 +188,9 @@ def generate(seed: int, n_goals: int) -> Scene:
             placed.append((xy, fr))
             break
     objects.extend(movers)
-    checker = ClearanceChecker([o for o in objects if not o.moving] + swept, f"{NAME}_goals")
-    goals = sample_goals(rng, checker, robot, n_goals, GOAL_CLEARANCE_M, f"{NAME} seed {seed}")
-    return Scene(format="robonav-scene/1", name=f"movers_seed{seed}", start="home", goals=goals, objects=objects)
+    checker = ClearanceChecker([o for o in objects if not o.moving] + swept, f"{family}_goals")
+    goals = sample_goals(rng, checker, robot, n_goals, GOAL_CLEARANCE_M, f"{family} {name}")
+    return Scene(format="robonav-scene/1", name=name, start="home", goals=goals, objects=objects)
 
 
 DESCRIPTION = "two movers that start mid-motion, reverse, stop in the way, approach the arm, or walk through as a tall person"
