@@ -7,6 +7,7 @@ from agent_helpers import FLOOR, ctx_for, make_report, state_with
 
 from robonav.agent.backends.rules import RulesBackend
 from robonav.agent.decision import allowed_actions, check_decision
+from robonav.agent.state import STEPS_PER_RETURNED_PLAN
 from robonav.memory.entry import Attempt, MemoryEntry, MemoryHit, Recovery, SafetyContext
 
 rules = RulesBackend()
@@ -114,6 +115,17 @@ def test_a_plan_a_mover_stopped_gives_its_call_back_up_to_the_wait_budget():
     calm = state_with(make_report(4, 0.1))
     calm.attempts = st.attempts[:5]
     assert calm.plans_left(5, 4) == 0               # five clearance stops use the five plans
+
+
+def test_the_step_budget_grows_with_the_plans_a_movers_stop_gave_back():
+    """Each given-back plan needs its steps too (perceive, wait, plan): S5 seed 4 #10 and #29 ended
+    'step budget (20) used up after 6 / 7 plans' with plans left."""
+    st = state_with(make_report(4, 0.1))
+    assert st.steps_allowed(20, 4) == 20
+    for k in range(6):
+        st.mover_stops += 1
+        assert st.steps_allowed(20, 4) == 20 + STEPS_PER_RETURNED_PLAN * min(k + 1, 4)
+    assert st.steps_allowed(20, 0) == 20            # no waits: no plan given back, no steps either
 
 
 def test_stale_scene_reperceived_and_budget_ends_in_abort():

@@ -615,7 +615,9 @@ class DecisionAgent:
         first_report = None
         failure: Failure | None = None
         finished = False
-        for step in range(self.step_budget):
+        step = 0
+        # the step budget grows with the plans a mover's stop gave back (AgentState.steps_allowed)
+        while step < st.steps_allowed(self.step_budget, self.max_waits):
             if self._cancelled():
                 failure, finished = self._cancel_failure(st), True
                 break
@@ -657,6 +659,7 @@ class DecisionAgent:
             self._observe_step("finished", rec, st)
             if finished:
                 break
+            step += 1
         if not finished:
             failure = self._budget_failure(st)
         success = bool(st.reached and failure is None and not any(o.collided for o in st.outcomes))
@@ -704,7 +707,8 @@ class DecisionAgent:
         if st.failures:
             a = st.failures[-1]
             return Failure(FailureKind(a.kind or FailureKind.NO_PLAN),
-                           f"step budget ({self.step_budget}) used up after {len(st.attempts)} plan(s); "
+                           f"step budget ({st.steps_allowed(self.step_budget, self.max_waits)}) used up after "
+                           f"{len(st.attempts)} plan(s); "
                            f"last: {a.planner} {a.kind}")
         return Failure(FailureKind.STEP_BUDGET_EXHAUSTED, f"no plan within the step budget of {self.step_budget}")
 

@@ -29,6 +29,9 @@ from robonav.world.primitives import obstacle_distance
 
 DENSE_INSIDE_COUNT = 7
 LOW_CLEARANCE_M = 0.05
+#: steps a plan given back after a mover's stop needs (perceive again, wait, plan): see
+#: ``AgentState.steps_allowed``
+STEPS_PER_RETURNED_PLAN = 3
 @dataclass(frozen=True)
 class Situation:
     obstacle_count: int
@@ -149,6 +152,12 @@ class AgentState:
         them. A moving world gets up to ``max_plans + max_waits`` plans, each such stop normally
         followed by a wait."""
         return int(max_plans) + min(self.mover_stops, int(max_waits)) - len(self.attempts)
+
+    def steps_allowed(self, step_budget: int, max_waits: int) -> int:
+        """The episode's step budget with the steps a given-back plan needs (:meth:`plans_left`):
+        ``STEPS_PER_RETURNED_PLAN`` for each plan a tracked mover stopped, at most ``max_waits`` of
+        them. Without it the fixed budget ends a moving world's episode before its last plans."""
+        return int(step_budget) + STEPS_PER_RETURNED_PLAN * min(self.mover_stops, int(max_waits))
 
     @property
     def moved_since_env(self) -> bool:
