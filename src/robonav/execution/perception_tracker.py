@@ -101,6 +101,8 @@ FIT_AMBIGUOUS_CHI2 = 9.0
 #: ... and so is the fit moved by these steps [m] along each of 8 directions while the cost stays
 #: within it: the longest such step is uncertainty of the fit in that direction
 FIT_PROBE_STEPS_M = (0.01, 0.02, 0.04, 0.08)
+#: a linked track faster than this [m/s] is fitted from its prediction alone (``_fit_starts``)
+FIT_FOLLOW_SPEED_MPS = 0.02
 CONFIRM_HITS = 2
 MEAS_STD_M = 0.01
 ACCEL_STD = 0.25
@@ -876,15 +878,24 @@ class PerceptionTracker:
         return linked
 
     def _fit_starts(self, tr: Track, P: np.ndarray) -> np.ndarray:
-        """Starts of a linked track's shape fit (:func:`fit_translation`): its prediction (not for a
-        held track: it may be picked up far from where it was lost), the visible points' centroid,
-        and that centroid pushed away from the camera by the object's footprint radius (the visible
-        side of a convex object is the near one)."""
+        """Starts of a linked track's shape fit (:func:`fit_translation`). A track followed while it
+        moves (faster than ``FIT_FOLLOW_SPEED_MPS``) starts from its prediction alone: the fit stays
+        with the object it has followed (the points of a moving box partly hidden by the arm can be
+        fitted better a few cm off, where it is not: S5 seed 4 #29's tote, picked up 5 cm off and
+        followed there). A slow one also starts from the visible points' centroid and from that
+        centroid pushed away from the camera by the object's footprint radius (the visible side of
+        a convex object is the near one): a fit started only from a drifting prediction settled in
+        a wrong minimum beside a box at rest (S5 seed 2 #28). A held track, which may be picked up
+        far from where it was lost, starts from these two alone."""
         c = P[:, :2].mean(axis=0)
         away = c - self.camera_position[:2]
         away /= max(float(np.linalg.norm(away)), 1e-9)
         behind = c + _footprint(self.base[tr.link])[0] * away
-        return np.array([c, behind] if tr.held else [tr.x[:2], c, behind])
+        if tr.held:
+            return np.array([c, behind])
+        if float(np.hypot(*tr.velocity)) > FIT_FOLLOW_SPEED_MPS:
+            return tr.x[:2].reshape(1, 2)
+        return np.array([tr.x[:2], c, behind])
 
     def _fit_slot(self, tr: Track, P: np.ndarray) -> None:
         """A vertical cylinder around the visible points: the centre pushed away from the camera
