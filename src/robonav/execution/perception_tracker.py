@@ -189,6 +189,9 @@ def fit_translation(prim: Primitive, points: np.ndarray, starts: np.ndarray, ite
     def sdf(xy):
         return primitive_sdf(points, prim.shape, np.array([xy[0], xy[1], z0]), prim.dims, prim.yaw)
 
+    def truncated_cost(xy):
+        return float(np.sum(np.minimum(sdf(xy) ** 2, inlier_m ** 2)))
+
     def linearised(xy):
         pos = np.array([xy[0], xy[1], z0])
         d = sdf(xy)
@@ -215,7 +218,7 @@ def fit_translation(prim: Primitive, points: np.ndarray, starts: np.ndarray, ite
             xy = xy + step
             if n < 1e-4:
                 break
-        results.append((float(np.sum(np.minimum(sdf(xy) ** 2, inlier_m ** 2))), xy))
+        results.append((truncated_cost(xy), xy))
     best_cost, best = min(results, key=lambda r: r[0])
     lin = linearised(best)
     if lin is None:
@@ -233,7 +236,7 @@ def fit_translation(prim: Primitive, points: np.ndarray, starts: np.ndarray, ite
     for u in _PROBE_DIRECTIONS:
         reach = 0.0
         for step in FIT_PROBE_STEPS_M:
-            if float(np.sum(np.minimum(sdf(best + step * u) ** 2, inlier_m ** 2))) - best_cost >= flat:
+            if truncated_cost(best + step * u) - best_cost >= flat:
                 break
             reach = step
         if reach > 0.0:
@@ -887,27 +890,27 @@ class PerceptionTracker:
         a convex object is the near one): a fit started only from a drifting prediction settled in
         a wrong minimum beside a box at rest (S5 seed 2 #28). A held track, which may be picked up
         far from where it was lost, starts from these two alone."""
-        c = P[:, :2].mean(axis=0)
-        away = c - self.camera_position[:2]
-        away /= max(float(np.linalg.norm(away)), 1e-9)
-        behind = c + _footprint(self.base[tr.link])[0] * away
-        if tr.held:
-            return np.array([c, behind])
-        if float(np.hypot(*tr.velocity)) > FIT_FOLLOW_SPEED_MPS:
+        if not tr.held and float(np.hypot(*tr.velocity)) > FIT_FOLLOW_SPEED_MPS:
             return tr.x[:2].reshape(1, 2)
-        return np.array([tr.x[:2], c, behind])
+        c = P[:, :2].mean(axis=0)
+        behind = self._pushed_from_camera(c, _footprint(self.base[tr.link])[0])
+        return np.array([c, behind] if tr.held else [tr.x[:2], c, behind])
+
+    def _pushed_from_camera(self, xy: np.ndarray, dist_m: float) -> np.ndarray:
+        """(x, y) [m] moved ``dist_m`` away from the camera on the floor plane (the visible side of
+        a convex object is the near one: its centre lies beyond its visible points)."""
+        away = xy - self.camera_position[:2]
+        away /= max(float(np.linalg.norm(away)), 1e-9)
+        return xy + dist_m * away
 
     def _fit_slot(self, tr: Track, P: np.ndarray) -> None:
         """A vertical cylinder around the visible points: the centre pushed away from the camera
         (a convex object's visible side is the near one), radius and height from the points -- the
         height up to ``ROI_TOP_M`` when the points reach the top of the image (the object goes on
         above the view: a person)."""
-        cam = self.camera_position
         c = P[:, :2].mean(axis=0)
-        away = c - cam[:2]
-        away /= max(float(np.linalg.norm(away)), 1e-9)
         r = float(np.max(np.linalg.norm(P[:, :2] - c, axis=1)))
-        centre = c + 0.64 * r * away
+        centre = self._pushed_from_camera(c, 0.64 * r)
         tr.radius_m = max(tr.radius_m, float(np.max(np.linalg.norm(P[:, :2] - centre, axis=1))) + 0.02)
         tr.height_m = max(tr.height_m, float(P[:, 2].max()) + 0.02)
         _, v, _ = project(P, self.intr, self._T)
@@ -937,10 +940,7 @@ class PerceptionTracker:
         xy = tr.position
         if tr.link is not None:
             return xy
-        cam = self.camera_position
-        away = xy - cam[:2]
-        away /= max(float(np.linalg.norm(away)), 1e-9)
-        return xy + 0.64 * max(tr.radius_m - 0.02, 0.0) * away
+        return self._pushed_from_camera(xy, 0.64 * max(tr.radius_m - 0.02, 0.0))
 
     def _output(self) -> list[Primitive]:
         H = self.horizon_s

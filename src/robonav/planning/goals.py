@@ -124,15 +124,19 @@ def _violation(scene: PlanningScene, q: np.ndarray) -> float:
     return float(sum(min(s - REFINE_TARGET_SLACK_M, 0.0) for s in r[0]))
 
 
+def _rotation(quat_wxyz) -> np.ndarray:
+    """3 x 3 rotation matrix of a wxyz quaternion."""
+    m = np.zeros(9)
+    mujoco.mju_quat2Mat(m, np.asarray(quat_wxyz, dtype=float))
+    return m.reshape(3, 3)
+
+
 def _turn_error(R: np.ndarray) -> np.ndarray:
     """World-frame rotation vector (3,) from the TCP rotation ``R`` to the nearest default grasp
     turned about the vertical (its z part is the turn's own freedom: zero by construction)."""
-    R0 = np.zeros(9)
-    mujoco.mju_quat2Mat(R0, DEFAULT_TOOL_QUAT_WXYZ)
-    M = R @ R0.reshape(3, 3).T                                         # ~ Rz(theta)
+    M = R @ _rotation(DEFAULT_TOOL_QUAT_WXYZ).T                          # ~ Rz(theta)
     th = math.atan2(M[1, 0] - M[0, 1], M[0, 0] + M[1, 1])
-    target = np.array([[math.cos(th), -math.sin(th), 0.0], [math.sin(th), math.cos(th), 0.0], [0.0, 0.0, 1.0]]) @ R0.reshape(3, 3)
-    E = target @ R.T                                                   # rotation taking R to target
+    E = _rotation(turned_about_vertical(DEFAULT_TOOL_QUAT_WXYZ, th)) @ R.T   # rotation taking R to the target
     qe = np.zeros(4)
     mujoco.mju_mat2Quat(qe, E.reshape(-1))
     v = np.zeros(3)
