@@ -47,7 +47,7 @@ def test_object_hidden_by_the_arm_lies_in_unknown_space(robot):
 
     pts = sample_volume(hidden, 400, rng)
     assert _covered(m.obstacles, pts, 0.02).mean() >= 0.995
-    assert len(m.obstacles) == len(m.objects) + len(m.occupied) + len(m.unknown)
+    assert len(m.obstacles) == len(m.planned_objects) + len(m.occupied) + len(m.unknown)
     ps = build_planning_scene(m.obstacles)
     assert ps.is_valid(q), ps.violations(q)
 
@@ -138,3 +138,37 @@ def test_an_object_the_tracker_saw_move_is_forgotten_not_kept(robot):
         results[forget] = at_a(m.objects) + at_a(m.occupied)
     assert results[True] == []
     assert results[False], "the case the forgetting is for: without it the old place still holds the box"
+
+
+def test_a_shelf_is_planned_as_the_maps_cells_not_as_one_box(robot):
+    """SHELF seed 0: the shelf (two sides, a board, a can on it, a box under it) is fitted as one box
+    that is mostly space the map saw free: it stays in the report but planning avoids the map's
+    cells instead. The belief still covers every true part of it (grown by the 2 cm floor), the
+    seen-free gap the box enclosed is free again, and a solid box of the same scene stays a
+    primitive."""
+    from robonav.bench.perception_eval import sample_volume
+    from robonav.perception.belief import hollow
+
+    scene = generate_scenario("SHELF", 0)
+    world = SimWorld(scene)
+    q = scene.start_q(robot)
+    world.reset(q)
+    m = SceneMap(robot)
+    p = m.perceive_world(world, q, scene.goals[9], seed=0)
+    grid = m.occupancy.grid
+    shelf_parts = [o for o in scene.objects if o.id in ("o1", "o2", "o3", "o4", "o5")]
+    board = next(t for t in shelf_parts if t.id == "o3")
+    board_centre = np.asarray(board.position) + (0.0, 0.0, 0.01)
+    enclosing = [o for o in m.objects if o.signed_distance(board_centre[None])[0] < 0.0]
+    assert enclosing and all(hollow(grid, o) for o in enclosing)
+    assert {o.id for o in m.hollow} == {o.id for o in enclosing}
+    assert not {o.id for o in m.hollow} & {o.id for o in m.obstacles}
+    assert {o.id for o in m.hollow} <= {o.id for o in p.report.objects}          # still reported
+    assert any(o.kind == "object" and o.shape == "box" and not hollow(grid, o) for o in m.planned_objects)
+    rng = np.random.default_rng(0)
+    for part in shelf_parts:
+        assert _covered(m.obstacles, sample_volume(part, 400, rng), 0.02).mean() >= 0.995, part.id
+    gap = grid.centres(grid.labels == FREE)
+    in_box = np.min(np.stack([o.signed_distance(gap) for o in enclosing]), axis=0) < -0.03
+    assert in_box.sum() > 20
+    assert not _covered(m.obstacles, gap[in_box], 0.0).all()

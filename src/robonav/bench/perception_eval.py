@@ -20,7 +20,8 @@ For each scenario and seed the scene is generated, the arm is put at the scene's
   primitives; ``coverage_with_uncertainty`` adds each primitive's ``uncertainty_m`` (planning's
   lambda_i);
 * **belief coverage** (issue 11): fraction of each true object's volume inside the inflated
-  *belief* the planner avoids after the view -- the reported objects grown by 2 cm + their
+  *belief* the planner avoids after the view -- the reported objects (but the hollow ones, planned
+  as the map's cells: :func:`robonav.perception.belief.hollow`) grown by 2 cm + their
   ``uncertainty_m``, the occupied and unknown boxes of the volumetric map
   (:mod:`robonav.perception.belief`) grown by 2 cm -- for every true object (hidden ones too);
   ``belief_coverage_bare`` without the growth;
@@ -269,22 +270,23 @@ def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed:
     rng = np.random.default_rng([seed, 17])
     rows = []
     boxes = belief.occupied + belief.unknown
+    planned = {o.id for o in belief.planned_objects}
     for i, t in enumerate(truths):
         dims, yaw = true_dims(t)
         is_mesh = isinstance(t, MeshObject)
         t_shape = "box" if is_mesh else t.shape   # a mesh is judged on its bounding box
         tz = classify_zone(t_shape, t.position, dims, yaw, goal, tcp).zone
-        sd, sdu, sb = _belief_distances(sample_volume(t, COVERAGE_SAMPLES, rng), objs, boxes)
+        sd, sdu, bd, bdu = _belief_distances(sample_volume(t, COVERAGE_SAMPLES, rng), objs, boxes, planned)
         row = dict(kind="truth", scene=scene.name, id=t.id, shape=t.shape, label=t.label, visible=round(vis.get(t.id, 0.0), 4),
                    true_zone=tz, matched=i in pairs,
-                   belief_coverage=float(np.mean(np.minimum(sdu, sb) <= DEFAULT_INFLATION_M)),
-                   belief_coverage_bare=float(np.mean(np.minimum(sd, sb) <= 0.0)),
+                   belief_coverage=float(np.mean(bdu <= DEFAULT_INFLATION_M)),
+                   belief_coverage_bare=float(np.mean(bd <= 0.0)),
                    coverage=float(np.mean(sd <= DEFAULT_INFLATION_M)),
                    coverage_with_uncertainty=float(np.mean(sdu <= DEFAULT_INFLATION_M)),
                    coverage_bare=float(np.mean(sd <= 0.0)))
         if is_mesh:
-            sd_s, sdu_s, sb_s = _belief_distances(sample_surface(t, COVERAGE_SAMPLES, rng), objs, boxes)
-            row.update(belief_coverage_surface=float(np.mean(np.minimum(sdu_s, sb_s) <= DEFAULT_INFLATION_M)),
+            sd_s, _, _, bdu_s = _belief_distances(sample_surface(t, COVERAGE_SAMPLES, rng), objs, boxes, planned)
+            row.update(belief_coverage_surface=float(np.mean(bdu_s <= DEFAULT_INFLATION_M)),
                        coverage_surface=float(np.mean(sd_s <= DEFAULT_INFLATION_M)))
         if i in pairs:
             o = objs[pairs[i]]
@@ -325,17 +327,27 @@ def evaluate_scene(scene, detector: str = "geometric", noise: bool = True, seed:
     return frame, rows
 
 
-def _belief_distances(samples: np.ndarray, objs, boxes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Signed distances [m] of ``samples`` to the reported primitives (bare, minus each one's
-    ``uncertainty_m``) and to the belief's occupied / unknown boxes (inf where there are none)."""
+def _belief_distances(samples: np.ndarray, objs, boxes, planned: set[str]) -> tuple[np.ndarray, ...]:
+    """Signed distances [m] of ``samples``: to the reported primitives (bare, and minus each one's
+    ``uncertainty_m``), and to the belief planning avoids (the primitives of the objects in
+    ``planned`` -- all but the hollow ones, :func:`robonav.perception.belief.hollow` -- bare / minus
+    their uncertainty, and the occupied / unknown boxes): (sd, sdu, belief, belief_u); inf where
+    there is nothing."""
     sd = np.full(len(samples), np.inf)
     sdu = np.full(len(samples), np.inf)
+    bd = np.full(len(samples), np.inf)
+    bdu = np.full(len(samples), np.inf)
     for o in objs:
         d = primitive_sdf(samples, o.shape, o.position, o.dims, o.yaw)
         sd = np.minimum(sd, d)
         sdu = np.minimum(sdu, d - o.uncertainty_m)
-    sb = np.min(np.stack([b.signed_distance(samples) for b in boxes]), axis=0) if boxes else np.full(len(samples), np.inf)
-    return sd, sdu, sb
+        if o.id in planned:
+            bd = np.minimum(bd, d)
+            bdu = np.minimum(bdu, d - o.uncertainty_m)
+    if boxes:
+        sb = np.min(np.stack([b.signed_distance(samples) for b in boxes]), axis=0)
+        bd, bdu = np.minimum(bd, sb), np.minimum(bdu, sb)
+    return sd, sdu, bd, bdu
 
 
 def _mesh_kinds(truths: list[dict]) -> tuple[dict, list[dict]]:

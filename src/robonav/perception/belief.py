@@ -44,7 +44,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from robonav.perception.cloud import project
-from robonav.perception.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
+from robonav.perception.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from robonav.perception.robot_volume import RobotVolume
 from robonav.perception.visibility import UNKNOWN_LABEL
 from robonav.sensing.camera import CameraIntrinsics
@@ -70,6 +70,16 @@ NEAR_SPLIT = 2
 #: robot stands there without contact (its own volume and a thin shell around it are free).
 ROBOT_SHELL_M = 0.005
 OCCUPIED_LABEL = "occupied space (measured, no object fitted)"
+#: An object is *hollow* (:func:`hollow`) when at least this fraction of the map cells whose centre
+#: lies inside its primitive were seen free (first views of the generated scenes, seeds 0-5: solid
+#: boxes and cylinders at most 0.26, the SHELF family's shelves 0.47-0.71) ...
+HOLLOW_FREE_FRACTION = 0.4
+#: ... and its primitive is large enough for 2 cm cells to resolve what is free inside it: both
+#: horizontal extents (a cylinder's diameter) at least ``HOLLOW_MIN_EXTENT_M``, its height at least
+#: ``HOLLOW_MIN_HEIGHT_M`` [m] (thin boards, poles and low bowls stay primitives: their cells are
+#: mostly their boundary).
+HOLLOW_MIN_EXTENT_M = 0.08
+HOLLOW_MIN_HEIGHT_M = 0.10
 #: A cell is in the field of view when its centre projects this many pixels inside the image.
 VIEW_MARGIN_PX = 2.0
 
@@ -145,6 +155,33 @@ def merge_cells(mask: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
         prev = (z, x0, x1, y0, y1, z + 1)
     boxes.append(prev)
     return [(np.array([b[1], b[3], b[0]]), np.array([b[2], b[4], b[5]])) for b in boxes]
+
+
+def hollow(grid: OccupancyGrid, o: Primitive) -> bool:
+    """``o`` is mostly space the map has seen free (``HOLLOW_FREE_FRACTION`` of the cells inside its
+    primitive, for a primitive of at least ``HOLLOW_MIN_EXTENT_M`` x ``HOLLOW_MIN_EXTENT_M`` x
+    ``HOLLOW_MIN_HEIGHT_M``, inside the map box): a composite or open object (a shelf with its board, the objects on it
+    and the gap under it) that one box or cylinder encloses but does not model. Planning then
+    avoids the map's cells instead of the primitive: the measured surfaces as occupied boxes, the
+    unseen space as unknown boxes, and the free space between them stays free."""
+    if o.kind != "object" or o.shape == "sphere":
+        return False
+    extent = (o.dims[0], o.dims[1]) if o.shape == "box" else (2 * o.dims[0], 2 * o.dims[0])
+    if min(extent) < HOLLOW_MIN_EXTENT_M or o.height < HOLLOW_MIN_HEIGHT_M:
+        return False
+    r = 0.5 * float(np.hypot(*extent))
+    lo = np.asarray(o.position, dtype=float) - (r, r, 0.0)
+    hi = np.asarray(o.position, dtype=float) + (r, r, o.height)
+    i0 = np.floor((lo - grid.lo) / grid.resolution_m).astype(int)
+    i1 = np.ceil((hi - grid.lo) / grid.resolution_m).astype(int)
+    if np.any(i0 < 0) or np.any(i1 > np.asarray(grid.shape)):
+        return False                      # reaching beyond the map box: not judged
+    block = grid.labels[i0[0]:i1[0], i0[1]:i1[1], i0[2]:i1[2]]
+    idx = np.argwhere(np.ones(block.shape, bool))
+    inside = o.signed_distance(grid.lo + (idx + i0 + 0.5) * grid.resolution_m) < 0.0
+    if not inside.any():
+        return False
+    return float(np.mean(block.reshape(-1)[inside] == FREE)) >= HOLLOW_FREE_FRACTION
 
 
 def _explained(grid: OccupancyGrid, objects: list[Primitive], mask: np.ndarray) -> np.ndarray:

@@ -12,13 +12,17 @@ the arm at ``q``):
 * an object detected in an earlier view and not now is kept while the map has not seen its
   centre free (the arm moved in front of it, it did not vanish), or when it lies within
   ``ARM_NEAR_M`` of the robot;
+* an object whose primitive is mostly space the map has seen free (a shelf: its sides, its board,
+  the objects on it and the gap under it, enclosed by one box; :func:`robonav.perception.belief.hollow`)
+  stays in the scene report but is planned as the map's cells: it explains no cell of the belief;
 * the rest of the belief (:func:`robonav.perception.belief.belief_obstacles`): occupied cells no
-  object explains, and the unknown space of the fused map within the union of the views' fields
+  (planned) object explains, and the unknown space of the fused map within the union of the views' fields
   of view -- the arm's shadow (which a view from elsewhere reveals: ``observe``), the shadows
   objects cast from the fixed camera (which no view of that camera reveals), the inside of what
   was not seen.
 
-``obstacles`` = known objects + occupied boxes + unknown boxes: what planning must avoid.
+``obstacles`` = known objects (but the hollow ones) + occupied boxes + unknown boxes: what
+planning must avoid.
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from robonav.perception.belief import belief_obstacles, in_view, robot_shadow
+from robonav.perception.belief import belief_obstacles, hollow, in_view, robot_shadow
 from robonav.perception.occupancy import FREE, UNKNOWN, OccupancyMap
 from robonav.perception.pipeline import perceive_world
 from robonav.perception.robot_volume import RobotVolume
@@ -62,6 +66,7 @@ class SceneMap:
         self.occupancy = OccupancyMap(robot)
         self.view_mask: np.ndarray | None = None
         self.objects: list[Primitive] = []
+        self.hollow: list[Primitive] = []
         self.occupied: list[Primitive] = []
         self.unknown: list[Primitive] = []
         self.views = 0
@@ -124,7 +129,8 @@ class SceneMap:
             if grid.label_at(o.centroid[None])[0] != FREE or self._near_robot(o, vol):
                 kept.append(o if is_kept(o) else replace(o, id=f"{KEPT_PREFIX}{self.views}_{o.id}"))
         self.objects = current + kept
-        self.occupied, self.unknown = belief_obstacles(grid, self.objects, self.view_mask, vol,
+        self.hollow = [o for o in self.objects if hollow(grid, o)]
+        self.occupied, self.unknown = belief_obstacles(grid, self.planned_objects, self.view_mask, vol,
                                                        unknown=self.unknown_space,
                                                        shadow_mask=self.robot_shadow if self.shadows == "robot" else None)
         self.views += 1
@@ -133,13 +139,20 @@ class SceneMap:
         return self.obstacles
 
     @property
+    def planned_objects(self) -> list[Primitive]:
+        """The objects planning avoids as primitives (all known objects but the hollow ones)."""
+        gone = {o.id for o in self.hollow}
+        return [o for o in self.objects if o.id not in gone]
+
+    @property
     def obstacles(self) -> list[Primitive]:
-        return self.objects + self.occupied + self.unknown
+        return self.planned_objects + self.occupied + self.unknown
 
     def summary(self) -> dict:
         g = self.occupancy.grid
         out = {"views": self.views, "resolution_m": g.resolution_m, "unknown_boxes": len(self.unknown),
                "occupied_boxes": len(self.occupied),
+               "planned_as_cells": [o.id for o in self.hollow],
                "kept_from_earlier_views": sum(is_kept(o) for o in self.objects)}
         if self.view_mask is not None:
             k0 = g.floor_layer
