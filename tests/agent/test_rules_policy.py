@@ -179,3 +179,29 @@ def test_unobservable_scene_is_refused():
     d = decide(state_with(rep))
     assert d.action == "abort" and "not observable" in d.reasoning
 
+
+
+def test_a_view_that_revealed_space_frees_a_goal_refused_at_the_floor():
+    """Refused goal_in_collision at the floor: blocked while the scene is the one it was refused in;
+    a later view of the same camera that shows space the refused plan's view had not seen (the fused
+    map's unknown volume fell by REVEALED_MIN_M3 or more) lifts the block, and the rules plan at the
+    floor again with another planner. GAPS seed 2 #5 was aborted with such a view in hand (86 -> 69
+    unknown boxes) though the goal was free in it."""
+    from robonav.agent.state import REVEALED_MIN_M3
+
+    st = state_with(make_report(4, 0.1))
+    st.mem_since_env = True
+    st.unknown_volume_m3 = 0.257
+    st.unknown_at_attempt = st.unknown_volume_m3
+    st.attempts.append(Attempt(planner="BiTRRT", velocity_scale=0.4, safety_margin_m=FLOOR, status="refused",
+                               kind="goal_in_collision"))
+    st.scene_fresh = True                        # perceived again from the same place
+    st.unknown_volume_m3 = 0.257 - REVEALED_MIN_M3 / 2
+    assert not st.revealed_since_failure and st.goal_blocked_at_floor(FLOOR)
+    assert decide(st, memory=True).action == "abort"
+    st.unknown_volume_m3 = 0.257 - 2 * REVEALED_MIN_M3
+    assert st.revealed_since_failure and not st.goal_blocked_at_floor(FLOOR)
+    d = decide(st, memory=True)
+    assert d.action == "plan" and d.safety_margin_m == FLOOR and d.planner != "BiTRRT"
+    st.scene_fresh = False                       # a plan since: the reveal is spent
+    assert not st.revealed_since_failure

@@ -18,8 +18,9 @@ each documented where it is enforced:
   :func:`allowed_actions` says: ``env`` first (no ``plan`` before a scene exists), and again
   only once the arm has moved (the world changes only during execution); ``plan``
   needs a scene perceived after the last plan (after a failure or a stop the agent re-perceives),
-  and not after a ``goal_in_collision`` refusal at the margin floor until an observe move or a wait
-  has changed the scene (no planner or velocity can free that goal, and no margin is smaller);
+  and not after a ``goal_in_collision`` refusal at the margin floor until an observe move, a wait or
+  a view that revealed unseen space (``AgentState.revealed_since_failure``) has changed the scene
+  (no planner or velocity can free that goal, and no margin is smaller);
   under execution-critical conditions with memory available, ``mem`` must be consulted after
   the latest ``env`` before ``plan``; ``mem`` only when memory is available and not already
   consulted since the latest ``env``; nothing but ``abort`` when perception could not observe
@@ -163,7 +164,7 @@ class GuardContext:
     waits_left: int = 0                # wait actions left in this episode's budget
     wait_useful: bool = False          # latest plan stopped / refused by or while a tracked mover
     recovery_pending: bool = False     # latest plan refused start_in_collision, not yet retried after a new view
-    goal_blocked: bool = False         # latest plan refused goal_in_collision at the floor, no observe / wait since
+    goal_blocked: bool = False         # latest plan refused goal_in_collision at the floor, no observe / wait / revealing view since
 
     @property
     def margin_floor_m(self) -> float:
@@ -215,7 +216,7 @@ def _why_not(action: str, ctx: GuardContext) -> str:
             return "plan is refused: perception could not observe the workspace (view blocked or no floor)"
         if ctx.goal_blocked:
             return ("plan is refused: the goal was in collision at the margin floor and the scene has not changed "
-                    "since (no observe move, no wait): no planner or velocity frees it")
+                    "since (no observe move, no wait, no view that revealed unseen space): no planner or velocity frees it")
         return "plan is refused: execution-critical conditions, consult memory (mem) first"
     if action == "observe":
         if not ctx.scene_fresh:

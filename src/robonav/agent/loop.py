@@ -439,6 +439,7 @@ class DecisionAgent:
         st.scene_fresh, st.mem_since_env, st.memory_hits = True, False, []
         st.env_count += 1
         st.outcomes_at_env = len(st.outcomes)
+        st.unknown_volume_m3 = (out.get("unknown_space") or {}).get("unknown_volume_m3")
         out["execution_critical"] = st.critical_reasons()
         rec.output, rec.tool_time_s = out, dt
         if self.scene_analysis and getattr(self.backend, "is_llm", False) and not self.decider.circuit_open:
@@ -536,6 +537,7 @@ class DecisionAgent:
                 reached, status, kind = False, OutcomeStatus.FAILED, FailureKind.GOAL_NOT_REACHED
                 out["failure"] = Failure(kind, f"TPEM reported reached but the simulated TCP is {err:.4f} m from the "
                                                f"goal (> {tol} m)").to_dict()
+        st.unknown_at_attempt = st.unknown_volume_m3
         st.attempts.append(Attempt(planner=d.planner, velocity_scale=d.velocity_scale, safety_margin_m=d.safety_margin_m,
                                    status=OutcomeStatus.REACHED.value if reached else status.value,
                                    kind=None if reached else (kind.value if kind is not None else status.value),

@@ -32,6 +32,10 @@ LOW_CLEARANCE_M = 0.05
 #: steps a plan given back after a mover's stop needs (perceive again, wait, plan): see
 #: ``AgentState.steps_allowed``
 STEPS_PER_RETURNED_PLAN = 3
+#: a view after a refused plan *revealed* space when the fused map's unknown volume fell by at
+#: least this [m^3] (2 litres) since the view that plan was made on (see
+#: ``AgentState.revealed_since_failure``)
+REVEALED_MIN_M3 = 0.002
 @dataclass(frozen=True)
 class Situation:
     obstacle_count: int
@@ -145,6 +149,8 @@ class AgentState:
     stopped_by_mover: bool = False  # the latest plan was stopped by a tracked object's predicted motion
     mover_stops: int = 0            # plans a tracked mover stopped (each gives its call back: plans_left)
     outcomes_at_env: int = 0                          # len(outcomes) at the latest env step
+    unknown_volume_m3: float | None = None            # the fused map's unknown volume after the latest env step
+    unknown_at_attempt: float | None = None           # ... after the env step the latest plan was made on
 
     def plans_left(self, max_plans: int, max_waits: int) -> int:
         """Plan calls left of the episode's ``max_plans``: a plan a tracked mover stopped gives its
@@ -179,13 +185,24 @@ class AgentState:
         """The arm held for a moving obstacle (and time passed) after the latest plan."""
         return self.waited_at is not None and self.waited_at >= len(self.attempts) > 0
 
+    @property
+    def revealed_since_failure(self) -> bool:
+        """A view taken after the latest plan showed space the view that plan was made on had not:
+        the fused map's unknown volume fell by at least ``REVEALED_MIN_M3`` (a camera that looks
+        again from the same place still adds rays: its sparse rays interleave over views)."""
+        return (bool(self.attempts) and self.scene_fresh and self.unknown_at_attempt is not None
+                and self.unknown_volume_m3 is not None
+                and self.unknown_volume_m3 <= self.unknown_at_attempt - REVEALED_MIN_M3)
+
     def goal_blocked_at_floor(self, floor_m: float) -> bool:
         """The latest plan was refused ``goal_in_collision`` at the margin floor ``floor_m`` and
-        neither an observe move nor a wait came after it: the goal stays inside the inflated scene
-        whatever the planner or velocity, until a new view or time changes the scene."""
+        neither an observe move, a wait nor a view that revealed space came after it: the goal stays
+        inside the inflated scene whatever the planner or velocity, until a new view or time
+        changes the scene."""
         last = self.attempts[-1] if self.attempts else None
         return (last is not None and last.kind == "goal_in_collision" and last.safety_margin_m <= floor_m + 1e-9
-                and not self.observed_since_failure and not self.waited_since_failure)
+                and not self.observed_since_failure and not self.waited_since_failure
+                and not self.revealed_since_failure)
 
     def start_retried(self, floor_m: float) -> bool:
         """The latest two plans were refused ``start_in_collision``, the latest at the margin

@@ -28,8 +28,9 @@ It follows the paper's Decision-Making Prompt with explicit rules over the same 
      1 cm smaller (never below the floor), twice the time budget; stopped (``stopped_unsafe`` or
      status ``stopped``) -> ``BiTRRT`` (or the next planner), velocity x 0.6 (>= 0.1), margin
      1 cm larger (<= ``AgentLimits.stop_margin_max_m`` = 0.06 m); ``goal_in_collision`` -> margin
-     at the floor, else abort (after an observe move, the floor again with the next planner: the
-     scene is new); ``start_in_collision`` -> margin at the floor, and once more at the floor
+     at the floor, else abort (after an observe move, a wait, or a view that revealed space the
+     refused plan's view had not seen -- ``AgentState.revealed_since_failure`` -- the floor again
+     with the next planner: the scene is new); ``start_in_collision`` -> margin at the floor, and once more at the floor
      after the re-perception that follows it (a perceived object overlapping the arm is a
      perception error a new view may correct: the map fuses it, the fit is bounded again), abort
      only when that retry fails too -- also when the first try was at the floor because memory
@@ -204,13 +205,15 @@ class RulesBackend:
             if kind == "unreachable_goal":
                 return None
             if kind in ("goal_in_collision", "start_in_collision"):
-                observed = getattr(state, "observed_since_failure", False) or getattr(state, "waited_since_failure", False)
+                observed = (getattr(state, "observed_since_failure", False) or getattr(state, "waited_since_failure", False)
+                            or getattr(state, "revealed_since_failure", False))
                 retry = kind == "start_in_collision" and not state.start_retried(floor)
                 if last.safety_margin_m <= floor + 1e-9 and not observed and not retry:
                     return None
                 planner, velocity, margin = last.planner, last.velocity_scale, floor
                 reasons.append(f"{kind}: margin down to the floor {floor:g} m"
-                               + (" (after an observe move or a wait: the scene is new)" if observed else ""))
+                               + (" (after an observe move, a wait or a view that revealed space: the scene is new)"
+                                  if observed else ""))
             elif kind == "no_plan":
                 planner = self._next(order, last.planner)
                 velocity = last.velocity_scale
