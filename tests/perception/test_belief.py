@@ -160,11 +160,12 @@ def test_a_shelf_is_planned_as_the_maps_cells_not_as_one_box(robot):
     board = next(t for t in shelf_parts if t.id == "o3")
     board_centre = np.asarray(board.position) + (0.0, 0.0, 0.01)
     enclosing = [o for o in m.objects if o.signed_distance(board_centre[None])[0] < 0.0]
-    assert enclosing and all(hollow(grid, o) for o in enclosing)
+    assert enclosing and all(hollow(grid, o, p.frame, p.robot_mask) for o in enclosing)
     assert {o.id for o in m.hollow} == {o.id for o in enclosing}
     assert not {o.id for o in m.hollow} & {o.id for o in m.obstacles}
     assert {o.id for o in m.hollow} <= {o.id for o in p.report.objects}          # still reported
-    assert any(o.kind == "object" and o.shape == "box" and not hollow(grid, o) for o in m.planned_objects)
+    assert any(o.kind == "object" and o.shape == "box" and hollow(grid, o, p.frame, p.robot_mask) is False
+               for o in m.planned_objects)
     rng = np.random.default_rng(0)
     for part in shelf_parts:
         assert _covered(m.obstacles, sample_volume(part, 400, rng), 0.02).mean() >= 0.995, part.id

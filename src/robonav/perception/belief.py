@@ -71,15 +71,20 @@ NEAR_SPLIT = 2
 ROBOT_SHELL_M = 0.005
 OCCUPIED_LABEL = "occupied space (measured, no object fitted)"
 #: An object is *hollow* (:func:`hollow`) when at least this fraction of the map cells whose centre
-#: lies inside its primitive were seen free (first views of the generated scenes, seeds 0-5: solid
-#: boxes and cylinders at most 0.26, the SHELF family's shelves 0.47-0.71) ...
-HOLLOW_FREE_FRACTION = 0.4
+#: lies inside its primitive are free, in the map and in the latest view (first views of the
+#: generated scenes, seeds 0-5: solid boxes and cylinders of GAPS, BEHIND, MANY, S3-S6, MOVERS,
+#: PARK at most 0.06; the SHELF family's shelves 0.39-0.62) ...
+HOLLOW_FREE_FRACTION = 0.3
 #: ... and its primitive is large enough for 2 cm cells to resolve what is free inside it: both
 #: horizontal extents (a cylinder's diameter) at least ``HOLLOW_MIN_EXTENT_M``, its height at least
 #: ``HOLLOW_MIN_HEIGHT_M`` [m] (thin boards, poles and low bowls stay primitives: their cells are
 #: mostly their boundary).
 HOLLOW_MIN_EXTENT_M = 0.08
 HOLLOW_MIN_HEIGHT_M = 0.10
+#: A cell counts as free for :func:`hollow` only where the latest view sees this far beyond it [m]
+#: (a cell: not the cells just in front of a measured surface).
+HOLLOW_SEEN_THROUGH_M = 0.02
+HOLLOW_MIN_JUDGED_FRACTION = 0.5
 #: A cell is in the field of view when its centre projects this many pixels inside the image.
 VIEW_MARGIN_PX = 2.0
 
@@ -157,13 +162,21 @@ def merge_cells(mask: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     return [(np.array([b[1], b[3], b[0]]), np.array([b[2], b[4], b[5]])) for b in boxes]
 
 
-def hollow(grid: OccupancyGrid, o: Primitive) -> bool:
-    """``o`` is mostly space the map has seen free (``HOLLOW_FREE_FRACTION`` of the cells inside its
-    primitive, for a primitive of at least ``HOLLOW_MIN_EXTENT_M`` x ``HOLLOW_MIN_EXTENT_M`` x
-    ``HOLLOW_MIN_HEIGHT_M``, inside the map box): a composite or open object (a shelf with its board, the objects on it
-    and the gap under it) that one box or cylinder encloses but does not model. Planning then
-    avoids the map's cells instead of the primitive: the measured surfaces as occupied boxes, the
-    unseen space as unknown boxes, and the free space between them stays free."""
+def hollow(grid: OccupancyGrid, o: Primitive, frame=None, robot_mask: np.ndarray | None = None) -> bool | None:
+    """``o`` is mostly space seen free (``HOLLOW_FREE_FRACTION`` of the cells inside its primitive,
+    for a primitive of at least ``HOLLOW_MIN_EXTENT_M`` x ``HOLLOW_MIN_EXTENT_M`` x
+    ``HOLLOW_MIN_HEIGHT_M``, inside the map box): a composite or open object (a shelf with its
+    board, the objects on it and the gap under it) that one box or cylinder encloses but does not
+    model. Planning then avoids the map's cells instead of the primitive: the measured surfaces as
+    occupied boxes, the unseen space as unknown boxes, and the free space between them stays free.
+
+    ``frame`` (the latest view, :class:`robonav.sensing.frame.Frame`; ``robot_mask``: its robot
+    pixels): a cell counts as free only if that view also sees through it now (its pixel's depth
+    lies beyond it by more than ``HOLLOW_SEEN_THROUGH_M``): free space the map holds from earlier
+    views is stale where an object has arrived since, and an object standing there is not hollow.
+    The fraction is then taken over the cells the view judges (pixel in the image, with a return,
+    not the robot's); of an object of which it judges fewer than ``HOLLOW_MIN_JUDGED_FRACTION``
+    (the arm in front of it) the view cannot tell: None."""
     if o.kind != "object" or o.shape == "sphere":
         return False
     extent = (o.dims[0], o.dims[1]) if o.shape == "box" else (2 * o.dims[0], 2 * o.dims[0])
@@ -178,10 +191,34 @@ def hollow(grid: OccupancyGrid, o: Primitive) -> bool:
         return False                      # reaching beyond the map box: not judged
     block = grid.labels[i0[0]:i1[0], i0[1]:i1[1], i0[2]:i1[2]]
     idx = np.argwhere(np.ones(block.shape, bool))
-    inside = o.signed_distance(grid.lo + (idx + i0 + 0.5) * grid.resolution_m) < 0.0
+    centres = grid.lo + (idx + i0 + 0.5) * grid.resolution_m
+    inside = o.signed_distance(centres) < 0.0
     if not inside.any():
         return False
-    return float(np.mean(block.reshape(-1)[inside] == FREE)) >= HOLLOW_FREE_FRACTION
+    free = block.reshape(-1)[inside] == FREE
+    if frame is not None:
+        through, judged = _seen_through(centres[inside], frame, robot_mask)
+        if judged.mean() < HOLLOW_MIN_JUDGED_FRACTION:
+            return None                   # the view sees too little of it (the arm in front)
+        free, judged_free = free & through, judged
+        return float(free[judged_free].mean()) >= HOLLOW_FREE_FRACTION
+    return float(np.mean(free)) >= HOLLOW_FREE_FRACTION
+
+
+def _seen_through(points: np.ndarray, frame, robot_mask: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) bool each: ``frame``'s depth at each point's pixel lies beyond the point by more than
+    ``HOLLOW_SEEN_THROUGH_M`` (the view's rays passed it); the point is *judged* by the view (its
+    pixel is in the image, has a return and is not the robot's: ``robot_mask``)."""
+    u, v, z = project(points, frame.intrinsics, frame.T_base_cam)
+    h, w = frame.depth_m.shape
+    ui, vi = np.round(u).astype(int), np.round(v).astype(int)
+    ok = (z > 0.05) & (ui >= 0) & (ui < w) & (vi >= 0) & (vi < h)
+    d = np.zeros(len(points))
+    d[ok] = frame.depth_m[vi[ok], ui[ok]]
+    ok &= d > 0
+    if robot_mask is not None:
+        ok[ok] &= ~robot_mask[vi[ok], ui[ok]]
+    return ok & (d > z + HOLLOW_SEEN_THROUGH_M), ok
 
 
 def _explained(grid: OccupancyGrid, objects: list[Primitive], mask: np.ndarray) -> np.ndarray:

@@ -12,9 +12,10 @@ the arm at ``q``):
 * an object detected in an earlier view and not now is kept while the map has not seen its
   centre free (the arm moved in front of it, it did not vanish), or when it lies within
   ``ARM_NEAR_M`` of the robot;
-* an object whose primitive is mostly space the map has seen free (a shelf: its sides, its board,
-  the objects on it and the gap under it, enclosed by one box; :func:`robonav.perception.belief.hollow`)
-  stays in the scene report but is planned as the map's cells: it explains no cell of the belief;
+* an object whose primitive is mostly space the map has seen free and this view sees through (a
+  shelf: its sides, its board, the objects on it and the gap under it, enclosed by one box;
+  :func:`robonav.perception.belief.hollow`; where the arm hides it from this view, as an earlier
+  view judged it) stays in the scene report but is planned as the map's cells: it explains no cell of the belief;
 * the rest of the belief (:func:`robonav.perception.belief.belief_obstacles`): occupied cells no
   (planned) object explains, and the unknown space of the fused map within the union of the views' fields
   of view -- the arm's shadow (which a view from elsewhere reveals: ``observe``), the shadows
@@ -129,7 +130,13 @@ class SceneMap:
             if grid.label_at(o.centroid[None])[0] != FREE or self._near_robot(o, vol):
                 kept.append(o if is_kept(o) else replace(o, id=f"{KEPT_PREFIX}{self.views}_{o.id}"))
         self.objects = current + kept
-        self.hollow = [o for o in self.objects if hollow(grid, o)]
+        before, self.hollow = self.hollow, []
+        for o in self.objects:
+            h = hollow(grid, o, f, perception.robot_mask)
+            if h is None:   # this view cannot tell (the arm in front of it): as an earlier view judged it
+                h = any(_same_object(o, b) for b in before)
+            if h:
+                self.hollow.append(o)
         self.occupied, self.unknown = belief_obstacles(grid, self.planned_objects, self.view_mask, vol,
                                                        unknown=self.unknown_space,
                                                        shadow_mask=self.robot_shadow if self.shadows == "robot" else None)
