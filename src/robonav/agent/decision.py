@@ -164,7 +164,7 @@ class GuardContext:
     waits_left: int = 0                # wait actions left in this episode's budget
     wait_useful: bool = False          # latest plan stopped / refused by or while a tracked mover
     recovery_pending: bool = False     # latest plan refused start_in_collision, not yet retried after a new view
-    goal_blocked: bool = False         # latest plan refused goal_in_collision at the floor, no observe / wait / revealing view since
+    goal_blocked: bool = False         # refused goal_in_collision at the floor, no observe / wait / revealing view since
 
     @property
     def margin_floor_m(self) -> float:
@@ -216,7 +216,8 @@ def _why_not(action: str, ctx: GuardContext) -> str:
             return "plan is refused: perception could not observe the workspace (view blocked or no floor)"
         if ctx.goal_blocked:
             return ("plan is refused: the goal was in collision at the margin floor and the scene has not changed "
-                    "since (no observe move, no wait, no view that revealed unseen space): no planner or velocity frees it")
+                    "since (no observe move, no wait, no view that revealed unseen space): no planner or velocity "
+                    "frees it")
         return "plan is refused: execution-critical conditions, consult memory (mem) first"
     if action == "observe":
         if not ctx.scene_fresh:

@@ -84,6 +84,8 @@ HOLLOW_MIN_HEIGHT_M = 0.10
 #: A cell counts as free for :func:`hollow` only where the latest view sees this far beyond it [m]
 #: (a cell: not the cells just in front of a measured surface).
 HOLLOW_SEEN_THROUGH_M = 0.02
+#: The latest view judges an object when it judges at least this fraction of its cells (else the
+#: arm stands in front of it: an earlier view's judgement holds, ``SceneMap.update``).
 HOLLOW_MIN_JUDGED_FRACTION = 0.5
 #: A cell is in the field of view when its centre projects this many pixels inside the image.
 VIEW_MARGIN_PX = 2.0
@@ -200,8 +202,7 @@ def hollow(grid: OccupancyGrid, o: Primitive, frame=None, robot_mask: np.ndarray
         through, judged = _seen_through(centres[inside], frame, robot_mask)
         if judged.mean() < HOLLOW_MIN_JUDGED_FRACTION:
             return None                   # the view sees too little of it (the arm in front)
-        free, judged_free = free & through, judged
-        return float(free[judged_free].mean()) >= HOLLOW_FREE_FRACTION
+        return float((free & through)[judged].mean()) >= HOLLOW_FREE_FRACTION
     return float(np.mean(free)) >= HOLLOW_FREE_FRACTION
 
 

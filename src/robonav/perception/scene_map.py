@@ -15,10 +15,11 @@ the arm at ``q``):
 * an object whose primitive is mostly space the map has seen free and this view sees through (a
   shelf: its sides, its board, the objects on it and the gap under it, enclosed by one box;
   :func:`robonav.perception.belief.hollow`; where the arm hides it from this view, as an earlier
-  view judged it) stays in the scene report but is planned as the map's cells: it explains no cell of the belief;
+  view judged it) stays in the scene report but is planned as the map's cells: it explains no
+  cell of the belief;
 * the rest of the belief (:func:`robonav.perception.belief.belief_obstacles`): occupied cells no
-  (planned) object explains, and the unknown space of the fused map within the union of the views' fields
-  of view -- the arm's shadow (which a view from elsewhere reveals: ``observe``), the shadows
+  (planned) object explains, and the unknown space of the fused map within the union of the
+  views' fields of view -- the arm's shadow (which a view from elsewhere reveals: ``observe``), the shadows
   objects cast from the fixed camera (which no view of that camera reveals), the inside of what
   was not seen.
 

@@ -205,8 +205,8 @@ class RulesBackend:
             if kind == "unreachable_goal":
                 return None
             if kind in ("goal_in_collision", "start_in_collision"):
-                observed = (getattr(state, "observed_since_failure", False) or getattr(state, "waited_since_failure", False)
-                            or getattr(state, "revealed_since_failure", False))
+                observed = any(getattr(state, k, False) for k in
+                               ("observed_since_failure", "waited_since_failure", "revealed_since_failure"))
                 retry = kind == "start_in_collision" and not state.start_retried(floor)
                 if last.safety_margin_m <= floor + 1e-9 and not observed and not retry:
                     return None
