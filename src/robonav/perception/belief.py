@@ -164,7 +164,7 @@ def merge_cells(mask: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     return [(np.array([b[1], b[3], b[0]]), np.array([b[2], b[4], b[5]])) for b in boxes]
 
 
-def hollow(grid: OccupancyGrid, o: Primitive, frame=None, robot_mask: np.ndarray | None = None) -> bool | None:
+def hollow(grid: OccupancyGrid, o: Primitive, frame, robot_mask: np.ndarray | None) -> bool | None:
     """``o`` is mostly space seen free (``HOLLOW_FREE_FRACTION`` of the cells inside its primitive,
     for a primitive of at least ``HOLLOW_MIN_EXTENT_M`` x ``HOLLOW_MIN_EXTENT_M`` x
     ``HOLLOW_MIN_HEIGHT_M``, inside the map box): a composite or open object (a shelf with its
@@ -173,7 +173,7 @@ def hollow(grid: OccupancyGrid, o: Primitive, frame=None, robot_mask: np.ndarray
     occupied boxes, the unseen space as unknown boxes, and the free space between them stays free.
 
     ``frame`` (the latest view, :class:`robonav.sensing.frame.Frame`; ``robot_mask``: its robot
-    pixels): a cell counts as free only if that view also sees through it now (its pixel's depth
+    pixels, or None): a cell counts as free only if that view also sees through it now (its pixel's depth
     lies beyond it by more than ``HOLLOW_SEEN_THROUGH_M``): free space the map holds from earlier
     views is stale where an object has arrived since, and an object standing there is not hollow.
     The fraction is then taken over the cells the view judges (pixel in the image, with a return,
@@ -198,12 +198,10 @@ def hollow(grid: OccupancyGrid, o: Primitive, frame=None, robot_mask: np.ndarray
     if not inside.any():
         return False
     free = block.reshape(-1)[inside] == FREE
-    if frame is not None:
-        through, judged = _seen_through(centres[inside], frame, robot_mask)
-        if judged.mean() < HOLLOW_MIN_JUDGED_FRACTION:
-            return None                   # the view sees too little of it (the arm in front)
-        return float((free & through)[judged].mean()) >= HOLLOW_FREE_FRACTION
-    return float(np.mean(free)) >= HOLLOW_FREE_FRACTION
+    through, judged = _seen_through(centres[inside], frame, robot_mask)
+    if judged.mean() < HOLLOW_MIN_JUDGED_FRACTION:
+        return None                       # the view sees too little of it (the arm in front)
+    return float((free & through)[judged].mean()) >= HOLLOW_FREE_FRACTION
 
 
 def _seen_through(points: np.ndarray, frame, robot_mask: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:

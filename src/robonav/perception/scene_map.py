@@ -138,8 +138,8 @@ class SceneMap:
                 h = any(_same_object(o, b) for b in before)
             if h:
                 self.hollow.append(o)
-        self.occupied, self.unknown = belief_obstacles(grid, self.planned_objects, self.view_mask, vol,
-                                                       unknown=self.unknown_space,
+        self.occupied, self.unknown = belief_obstacles(grid, self.planned_objects, self.view_mask,
+                                                       vol, unknown=self.unknown_space,
                                                        shadow_mask=self.robot_shadow if self.shadows == "robot" else None)
         self.views += 1
         self.timings["belief"] = time.perf_counter() - t0
