@@ -9,6 +9,7 @@ from robonav.perception.occupancy import FREE, UNKNOWN
 from robonav.perception.robot_volume import RobotVolume
 from robonav.perception.scene_map import SceneMap
 from robonav.planning.scene import build_planning_scene
+from robonav.world.primitives import primitive_sdf
 from robonav.world.scenarios import generate_scenario
 from robonav.world.scene import parse_scene
 from robonav.world.simulator import SimWorld
@@ -173,3 +174,33 @@ def test_a_shelf_is_planned_as_the_maps_cells_not_as_one_box(robot):
     in_box = np.min(np.stack([o.signed_distance(gap) for o in enclosing]), axis=0) < -0.03
     assert in_box.sum() > 20
     assert not _covered(m.obstacles, gap[in_box], 0.0).all()
+
+
+def test_a_flat_plate_below_the_floor_band_is_seen_by_its_colour(robot, monkeypatch):
+    """A 1 cm plate lying on the floor is within the floor's noise band: the depth image cannot
+    tell it from the floor, no object is reported, and without its colour the map would carve its
+    cells free. Its colour against the floor's puts it in the map's lowest layer: the belief covers
+    it (grown by the 2 cm floor), and the empty floor around it gains no occupied box."""
+    import robonav.perception.pipeline as pipeline
+    from robonav.bench.perception_eval import sample_volume
+    from perception_helpers import box, make_scene
+
+    plate = box("o1", 0.50, 0.25, (0.14, 0.10, 0.010), yaw=0.3, label="plate")
+    scene = make_scene([plate], "flat_plate")
+    samples = sample_volume(plate, 400, np.random.default_rng(0))
+
+    def belief(flat: bool) -> SceneMap:
+        monkeypatch.setattr(pipeline, "FLAT_OBJECTS", flat)
+        world = SimWorld(scene)
+        world.reset(robot.home)
+        m = SceneMap(robot)
+        m.perceive_world(world, robot.home, (0.36, 0.64, 0.10), seed=0)
+        assert not any(o.signed_distance(samples).min() < 0.02 for o in m.objects)   # not detected
+        return m
+
+    seen = belief(True)
+    assert seen.occupied and _covered(seen.obstacles, samples, 0.02).mean() >= 0.995
+    # every occupied box is the plate's (within a cell of it), none on the empty floor
+    centres = np.array([np.asarray(b.position) + (0.0, 0.0, b.height / 2) for b in seen.occupied])
+    assert (primitive_sdf(centres, "box", plate.position, plate.size, plate.yaw) < 0.03).all()
+    assert _covered(belief(False).obstacles, samples, 0.02).mean() < 0.5

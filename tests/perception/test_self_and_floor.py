@@ -140,3 +140,27 @@ def test_each_thread_has_its_own_self_filter_renderer():
     assert other == [True]
     q = np.zeros(7)
     assert here.mask(q, np.zeros((480, 640), np.float32)).robot.any()   # this thread's renderer still renders
+
+
+def test_flat_pixels_are_the_patch_not_the_floors_shading_or_stray_pixels():
+    """The floor's colour model is its chromaticity: a grey checker floor under a brightness ramp
+    and a dark shadow gives no flat pixel, a coloured 20 x 30 px patch is found whole, and single
+    coloured pixels (colour at depth edges) are not kept."""
+    from robonav.perception.flat import flat_pixels
+
+    h, w = 120, 160
+    yy, xx = np.mgrid[0:h, 0:w]
+    grey = np.where(((yy // 20) + (xx // 20)) % 2 == 0, 150.0, 110.0) * (0.6 + 0.4 * xx / w)
+    grey[60:90, 10:60] *= 0.45                                     # a shadow
+    rgb = np.repeat(grey[..., None], 3, axis=2) * np.array([1.03, 1.0, 0.94])
+    band = np.ones((h, w), bool)
+    band[:10] = False                                             # not floor: never flagged
+    assert not flat_pixels(rgb.astype(np.uint8), band).any()
+    rgb[40:60, 100:130] = (200, 60, 160)                          # a magenta plate
+    for v, u in ((20, 20), (100, 140), (70, 80)):
+        rgb[v, u] = (40, 200, 60)                                 # stray pixels
+    rgb[2:8, 2:8] = (40, 200, 60)                                 # coloured, but not in the band
+    flat = flat_pixels(rgb.astype(np.uint8), band)
+    patch = np.zeros((h, w), bool)
+    patch[40:60, 100:130] = True
+    assert (flat == patch).all()

@@ -23,6 +23,10 @@ the result back as a dense grid over the map box.
     below the floor plane z = 0, so the lowest cell layer above the floor is carved free where the
     floor is seen (a cell boundary lies at z = 0; an obstacle lower than the floor band is not one
     here, as in the detectors);
+  - *flat-object* pixels (within the floor band, but not of the floor's colour:
+    :mod:`robonav.perception.flat`): obstacle endpoints placed where the pixel's ray crosses
+    ``FLAT_HIT_Z_M``, in the lowest cell layer above the floor, counted like the other obstacle
+    points (instead of a floor ray that would carve that layer free);
   - *robot* pixels (explained by the robot model, :mod:`robonav.perception.selffilter`): the ray
     is cast to ``ROBOT_RAY_STOP_M`` in front of the measured robot surface and its endpoint cell
     is then given a miss instead of the hit (MoveIt's self filtering clears the ray and never
@@ -83,6 +87,9 @@ RAY_STRIDE = 6
 MIN_HITS = 3
 HIT_FRACTION = 0.15
 FLOOR_PUSH_M = RESOLUTION_M
+#: Height [m] a flat object's pixels are placed at: the middle of the lowest cell layer above the
+#: floor (a cell boundary lies at z = 0).
+FLAT_HIT_Z_M = RESOLUTION_M / 2
 ROBOT_RAY_STOP_M = 0.02
 ROBOT_FREE_M = 0.005
 START_FREE_M = 0.06
@@ -155,6 +162,7 @@ class InsertStats:
     hit_cells: int = 0
     robot_rays: int = 0
     freed_robot_cells: int = 0
+    flat_pixels: int = 0
     timings: dict = field(default_factory=dict)
 
 
@@ -207,11 +215,15 @@ class OccupancyMap:
 
     # ------------------------------------------------------------------ insertion
     def insert(self, points_base: np.ndarray, obstacle: np.ndarray, floor: np.ndarray, robot: np.ndarray,
-               T_base_cam: np.ndarray, q: np.ndarray, focal_px: float = 385.0) -> OccupancyGrid:
+               T_base_cam: np.ndarray, q: np.ndarray, focal_px: float = 385.0,
+               flat: np.ndarray | None = None) -> OccupancyGrid:
         """Fuse one view: ``points_base`` (H, W, 3) [m] (NaN = no depth) and the pixel classes
         ``obstacle`` / ``floor`` / ``robot`` (H, W) bool from perception; ``T_base_cam`` (4, 4) the
         camera pose, ``q`` (7,) [rad] the joint state at the capture, ``focal_px`` the focal length
-        of the image [px]. Returns the new grid."""
+        of the image [px]; ``flat`` (H, W) bool: pixels of a flat object lower than the floor band
+        (:mod:`robonav.perception.flat`), obstacle points placed where their ray crosses
+        ``FLAT_HIT_Z_M`` (the lowest cell layer above the floor) instead of floor rays. Returns the
+        new grid."""
         st = InsertStats()
         c0 = time.process_time()
         h, w = points_base.shape[:2]
@@ -220,6 +232,15 @@ class OccupancyMap:
         pts = points_base.reshape(-1, 3)
         valid = np.isfinite(pts[:, 0])
         obstacle, floor, robot = obstacle.ravel() & valid, floor.ravel() & valid, robot.ravel() & valid
+        if flat is not None:
+            flat = flat.ravel() & valid & ~obstacle
+            if flat.any():
+                pts = pts.copy()
+                fp = pts[flat].astype(np.float64)
+                t = (FLAT_HIT_Z_M - origin[2]) / np.minimum(fp[:, 2] - origin[2], -1e-6)
+                pts[flat] = origin + (fp - origin) * t[:, None]
+                obstacle = obstacle | flat
+                st.flat_pixels = int(flat.sum())
         floor &= ~obstacle
         robot &= ~obstacle & ~floor
 

@@ -32,6 +32,7 @@ from robonav.perception.decimate import decimate_depth, decimate_nearest, decima
 from robonav.perception.detectors import DEFAULT_DETECTOR, make_detector
 from robonav.perception.detectors.base import DetectorInput
 from robonav.perception.fitting import ObjectGeometry, fit_object, silhouette_fill
+from robonav.perception.flat import flat_pixels
 from robonav.perception.floor import NOMINAL_FLOOR, Plane, fit_floor
 from robonav.perception.bounding import bound_primitive
 from robonav.perception.handoff import report_to_primitives
@@ -69,6 +70,9 @@ DECIMATION = 1
 #: Above-floor points count as obstacle hits in the occupancy map only this many floor bands up
 #: (correlated noise on the floor reaches just above the band).
 HIT_BAND_FACTOR = 1.5
+#: Flat objects lower than the floor band, seen by colour, go into the map as obstacle hits
+#: (:mod:`robonav.perception.flat`).
+FLAT_OBJECTS = True
 #: Random usable pixels the floor is fitted to (seeded).
 FLOOR_FIT_PIXELS = 20000
 
@@ -286,8 +290,10 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
     occ = occupancy if occupancy is not None else OccupancyMap()
     with np.errstate(invalid="ignore"):
         solid = above & (height > np.float32(HIT_BAND_FACTOR) * floor_thr)
+    # what the depth cannot tell from the floor, its colour can (robonav.perception.flat)
+    flat = flat_pixels(decimate_nearest(frame.rgb, DECIMATION), usable & ~solid) if FLAT_OBJECTS else None
     grid = occ.insert(pts, obstacle=solid, floor=usable & ~above, robot=sm.removed, T_base_cam=frame.T_base_cam, q=qa,
-                      focal_px=intr_p.fx)
+                      focal_px=intr_p.fx, flat=flat)
     robot_volume = RobotVolume(occ.robot, qa)
     timings["fusion"] = time.perf_counter() - t
     cpu["fusion"] = time.process_time() - c
