@@ -405,3 +405,27 @@ def test_a_mover_that_has_settled_rejoins_the_static_scene_at_the_next_view():
             assert mover.speed == 0.0 and mover.track_std_m is None
         else:
             assert nxt.state.released == 0 and "mover" in nxt.links and mover.track_std_m is not None
+
+
+def test_a_static_object_with_a_wide_uncertainty_that_starts_moving_is_its_own_track():
+    """The tote was perceived with 4 cm of uncertainty (partly hidden, say). The foreground leaves
+    out every point within STATIC_TOL_M + that uncertainty of it, so the cluster it makes moving
+    off lies that far from it at least: the cluster is tied to it by the distance from the object
+    grown by its uncertainty (it used to be measured from the bare object, against LINK_DIST_M = 6
+    cm that 3 + 4 cm exceeds: the moving tote became a new object, of unknown size and velocity,
+    in a slot; S5 seed 0 #11 was refused by such a track)."""
+    sc = _mover_scene()
+    world, _ = fresh(sc)
+    prims = [replace(p, uncertainty_m=0.04) if p.id == "mover" else p for p in truth_prims(sc, world)]
+    tracker = PerceptionTracker(world, prims, rate_hz=RATE_HZ, seed=3)
+    q = robot().home
+    every = int(round(1.0 / (RATE_HZ * world.model.opt.timestep)))
+    for k in range(1, int(round(2.0 / world.model.opt.timestep)) + 1):
+        world.step(q, np.zeros(7))
+        if k % every == 0:
+            tracker.update()
+    assert "mover" in tracker.links
+    parked = {p.id: p.position[0] >= 10 for p in tracker.tracked() if p.id in tracker.slot_ids}
+    assert all(parked.values()), "no new object beside the tote"
+    [tr] = [tr for tr in tracker.state.tracks if tr.link == "mover"]
+    assert np.linalg.norm(tr.position - np.asarray(world.object_position("mover"))[:2]) < 0.03

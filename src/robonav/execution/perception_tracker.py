@@ -15,11 +15,12 @@ model keeps its full-resolution metric noise per pixel, no averaging credit) and
    (the robot covered it, or a static primitive was found to move) the static-scene test decides;
 3. **clusters** the foreground (8-connected components of at least ``MIN_CLUSTER_PX`` pixels);
 4. **associates** clusters with tracks (nearest predicted measurement, gate ``GATE_M`` + 3 sigma);
-   a cluster next to a static perceived object (never a box of the belief: unknown or occupied
-   space does not move) makes that primitive a moving one (it leaves the
-   static scene, its background pixels are forgotten and the frame is segmented again, so the
-   cluster is the whole visible object); a cluster no track gates goes to a held track that could
-   have gone there since it was lost (a mover leaving the arm's shadow); clusters next to nothing
+   a cluster within ``LINK_DIST_M`` of a static perceived object (grown by its uncertainty for a
+   cluster that would start a new track; never a box of the belief: unknown or occupied space
+   does not move) makes that primitive a moving one (it leaves the static scene, its background
+   pixels are forgotten and the frame is segmented again, so the cluster is the whole visible
+   object); a cluster no track gates goes to a held track that could have gone there since it
+   was lost (a mover leaving the arm's shadow); clusters next to nothing
    start one new track per group within ``GATE_M`` of each other, reported once it has been seen
    ``CONFIRM_HITS`` times, as one of the ``N_SLOTS`` reserved vertical cylinders (parked far away
    until used: the planning scene's obstacles are those of its build; a slot takes its track's
@@ -86,7 +87,13 @@ BG_MIN_M = 0.03
 BG_K_SIGMA = 4.0
 MIN_CLUSTER_PX = 5
 GATE_M = 0.20
+#: a free cluster is tied to a static perceived object it comes within this distance [m] of; a
+#: cluster of at least ``NEW_TRACK_PX`` points (one that would start a new track) measured from the
+#: object grown by its ``uncertainty_m`` (the foreground leaves out ``STATIC_TOL_M`` + that, so an
+#: object 3 cm uncertain or more could never be tied: moving, it became a new object)
 LINK_DIST_M = 0.06
+#: points a free cluster needs to start a new track
+NEW_TRACK_PX = 2 * MIN_CLUSTER_PX
 #: points within this distance [m] of a linked primitive's surface are fitted to it
 FIT_INLIER_M = 0.06
 #: least RMS distance [m] of a fit's points to the surface in its covariance (depth noise, pixels
@@ -744,7 +751,7 @@ class PerceptionTracker:
                 self._fit_slot(tr, P)
         self._drop_absent(set(assigned), depth, t)
         for c in _merge_near(free):
-            if len(c) >= 2 * MIN_CLUSTER_PX:
+            if len(c) >= NEW_TRACK_PX:
                 z = c[:, :2].mean(axis=0)
                 tr = Track(st.next_id, np.array([z[0], z[1], 0.0, 0.0]),
                            np.diag([MEAS_STD_M ** 2] * 2 + [VEL0_STD ** 2] * 2), t, last_seen=t)
@@ -858,6 +865,11 @@ class PerceptionTracker:
                 if p.kind != "object":      # unknown / occupied space does not move: the cluster is a new object
                     continue
                 d = float(np.min(p.signed_distance(c)))
+                if len(c) >= NEW_TRACK_PX:
+                    # a cluster that would start a new track: from the object grown by its
+                    # uncertainty, as the foreground is (no foreground point lies within
+                    # STATIC_TOL_M + uncertainty of it)
+                    d -= p.uncertainty_m
                 if d < best_d:
                     best, best_d = p, d
             if best is None:

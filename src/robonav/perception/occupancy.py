@@ -26,7 +26,9 @@ the result back as a dense grid over the map box.
   - *flat-object* pixels (within the floor band, but not of the floor's colour:
     :mod:`robonav.perception.flat`): obstacle endpoints placed where the pixel's ray crosses
     ``FLAT_HIT_Z_M``, in the lowest cell layer above the floor, counted like the other obstacle
-    points (instead of a floor ray that would carve that layer free);
+    points (instead of a floor ray that would carve that layer free); those whose cell is not a
+    hit stay floor rays (without a ray the space in front of them would stay unknown: in S5 such
+    pixels at objects' feet left unknown columns next to goals);
   - *robot* pixels (explained by the robot model, :mod:`robonav.perception.selffilter`): the ray
     is cast to ``ROBOT_RAY_STOP_M`` in front of the measured robot surface and its endpoint cell
     is then given a miss instead of the hit (MoveIt's self filtering clears the ray and never
@@ -222,8 +224,8 @@ class OccupancyMap:
         camera pose, ``q`` (7,) [rad] the joint state at the capture, ``focal_px`` the focal length
         of the image [px]; ``flat`` (H, W) bool: pixels of a flat object lower than the floor band
         (:mod:`robonav.perception.flat`), obstacle points placed where their ray crosses
-        ``FLAT_HIT_Z_M`` (the lowest cell layer above the floor) instead of floor rays. Returns the
-        new grid."""
+        ``FLAT_HIT_Z_M`` (the lowest cell layer above the floor) instead of floor rays where their
+        cell is a hit (elsewhere they stay what they were). Returns the new grid."""
         st = InsertStats()
         c0 = time.process_time()
         h, w = points_base.shape[:2]
@@ -232,15 +234,14 @@ class OccupancyMap:
         pts = points_base.reshape(-1, 3)
         valid = np.isfinite(pts[:, 0])
         obstacle, floor, robot = obstacle.ravel() & valid, floor.ravel() & valid, robot.ravel() & valid
-        if flat is not None:
-            flat = flat.ravel() & valid & ~obstacle
-            if flat.any():
-                pts = pts.copy()
-                fp = pts[flat].astype(np.float64)
-                t = (FLAT_HIT_Z_M - origin[2]) / np.minimum(fp[:, 2] - origin[2], -1e-6)
-                pts[flat] = origin + (fp - origin) * t[:, None]
-                obstacle = obstacle | flat
-                st.flat_pixels = int(flat.sum())
+        measured, floor_measured = pts, floor.copy()
+        flat = flat.ravel() & valid & ~obstacle if flat is not None else np.zeros(len(pts), bool)
+        if flat.any():
+            pts = pts.copy()
+            fp = pts[flat].astype(np.float64)
+            t = (FLAT_HIT_Z_M - origin[2]) / np.minimum(fp[:, 2] - origin[2], -1e-6)
+            pts[flat] = origin + (fp - origin) * t[:, None]
+            obstacle = obstacle | flat
         floor &= ~obstacle
         robot &= ~obstacle & ~floor
 
@@ -253,6 +254,18 @@ class OccupancyMap:
         facing = (self.res * focal_px * math.sqrt(scale) / np.maximum(rng_sum / np.maximum(counts, 1), 0.1)) ** 2
         hit_cells = cells[counts >= np.maximum(MIN_HITS * scale, HIT_FRACTION * facing)]
         st.hit_cells = len(hit_cells)
+        if flat.any():
+            # flat pixels outside the hit cells are what they were (floor rays: they free the space
+            # in front of them as before; a pixel without a ray would leave it unknown)
+            fi = np.flatnonzero(flat)
+            f_cell, f_in = self._cells(pts[fi].astype(np.float64))
+            back = fi[~(f_in & np.isin(f_cell, hit_cells))]
+            obstacle[back], floor[back], flat[back] = False, floor_measured[back], False
+            pts[back] = measured[back]
+            o_idx = np.flatnonzero(obstacle)
+            op = pts[o_idx].astype(np.float64)
+            o_flat, o_in = self._cells(op)
+            st.flat_pixels = int(flat.sum())
 
         # sparse rays
         stride = FIRST_RAY_STRIDE if self.views == 0 else RAY_STRIDE
