@@ -28,11 +28,12 @@ def _mover_scene():
     return make_scene("mover", [box, still])
 
 
-def _watch(sc, duration_s: float):
+def _watch(sc, duration_s: float, perceived=lambda prims: prims):
     """Hold the arm at home for ``duration_s`` [s], updating a perception tracker at RATE_HZ; the
-    tracker is given the scene's true objects at t = 0 as the perceived scene (the static map)."""
+    tracker is given the scene's true objects at t = 0 as the perceived scene (the static map),
+    passed through ``perceived``."""
     world, _ = fresh(sc)
-    tracker = PerceptionTracker(world, truth_prims(sc, world), rate_hz=RATE_HZ, seed=3)
+    tracker = PerceptionTracker(world, perceived(truth_prims(sc, world)), rate_hz=RATE_HZ, seed=3)
     q = robot().home
     every = int(round(1.0 / (RATE_HZ * world.model.opt.timestep)))
     log = []
@@ -414,16 +415,8 @@ def test_a_static_object_with_a_wide_uncertainty_that_starts_moving_is_its_own_t
     grown by its uncertainty (it used to be measured from the bare object, against LINK_DIST_M = 6
     cm that 3 + 4 cm exceeds: the moving tote became a new object, of unknown size and velocity,
     in a slot; S5 seed 0 #11 was refused by such a track)."""
-    sc = _mover_scene()
-    world, _ = fresh(sc)
-    prims = [replace(p, uncertainty_m=0.04) if p.id == "mover" else p for p in truth_prims(sc, world)]
-    tracker = PerceptionTracker(world, prims, rate_hz=RATE_HZ, seed=3)
-    q = robot().home
-    every = int(round(1.0 / (RATE_HZ * world.model.opt.timestep)))
-    for k in range(1, int(round(2.0 / world.model.opt.timestep)) + 1):
-        world.step(q, np.zeros(7))
-        if k % every == 0:
-            tracker.update()
+    world, tracker, _ = _watch(_mover_scene(), 2.0, lambda prims: [
+        replace(p, uncertainty_m=0.04) if p.id == "mover" else p for p in prims])
     assert "mover" in tracker.links
     parked = {p.id: p.position[0] >= 10 for p in tracker.tracked() if p.id in tracker.slot_ids}
     assert all(parked.values()), "no new object beside the tote"
