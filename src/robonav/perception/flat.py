@@ -34,15 +34,10 @@ MIN_PATCH_PX = 40
 MODEL_PIXELS = 20000
 
 
-def chromaticity(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(chromaticity (..., 2) = (r, g) / (r + g + b), brightness (...,) = mean channel in [0, 1])
-    of an RGB image or pixel list of uint8 (or float in [0, 1]) colours."""
+def chromaticity(rgb: np.ndarray) -> np.ndarray:
+    """(..., 2) chromaticity (r, g) / (r + g + b) of colours (..., 3) on any scale."""
     c = np.asarray(rgb, dtype=np.float32)
-    if np.asarray(rgb).dtype == np.uint8:
-        c = c / np.float32(255.0)
-    total = c.sum(axis=-1)
-    chroma = c[..., :2] / np.maximum(total, np.float32(1e-6))[..., None]
-    return chroma, total / np.float32(3.0)
+    return c[..., :2] / np.maximum(c.sum(axis=-1), np.float32(1e-6))[..., None]
 
 
 def flat_pixels(rgb: np.ndarray, band: np.ndarray) -> np.ndarray:
@@ -57,7 +52,7 @@ def flat_pixels(rgb: np.ndarray, band: np.ndarray) -> np.ndarray:
     colours = np.asarray(rgb).reshape(-1, 3)[idx].astype(np.float32)
     if np.asarray(rgb).dtype != np.uint8:
         colours *= np.float32(255.0)
-    chroma, _ = chromaticity(colours[:: max(1, len(idx) // MODEL_PIXELS)] / np.float32(255.0))
+    chroma = chromaticity(colours[:: max(1, len(idx) // MODEL_PIXELS)])
     m = np.median(chroma, axis=0)
     s = 1.4826 * float(np.median(np.linalg.norm(chroma - m, axis=1)))
     thr = np.float32(max(CHROMA_MIN, K_SPREAD * s))

@@ -291,7 +291,8 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
     with np.errstate(invalid="ignore"):
         solid = above & (height > np.float32(HIT_BAND_FACTOR) * floor_thr)
     # what the depth cannot tell from the floor, its colour can (robonav.perception.flat)
-    flat = flat_pixels(decimate_nearest(frame.rgb, DECIMATION), usable & ~solid) if FLAT_OBJECTS else None
+    rgb = decimate_nearest(frame.rgb, DECIMATION)
+    flat = flat_pixels(rgb, usable & ~solid) if FLAT_OBJECTS else None
     grid = occ.insert(pts, obstacle=solid, floor=usable & ~above, robot=sm.removed, T_base_cam=frame.T_base_cam, q=qa,
                       focal_px=intr_p.fx, flat=flat)
     robot_volume = RobotVolume(occ.robot, qa)
@@ -303,7 +304,7 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
         return (grid.label_at(points) == FREE) | robot_volume.near(points, 0.0)
 
     t, c = time.perf_counter(), time.process_time()
-    dinp = DetectorInput(rgb=decimate_nearest(frame.rgb, DECIMATION), depth_m=depth, points_base=pts, usable=usable,
+    dinp = DetectorInput(rgb=rgb, depth_m=depth, points_base=pts, usable=usable,
                          height_m=height, above_floor=above, floor_threshold_m=floor_thr, self_removed=sm.removed,
                          floor=plane, sigma_m=sigma, intrinsics=intr_p, T_base_cam=T_cam,
                          segmentation=decimate_nearest(frame.segmentation, DECIMATION) if det.needs_segmentation else None,
