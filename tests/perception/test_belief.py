@@ -204,3 +204,38 @@ def test_a_flat_plate_below_the_floor_band_is_seen_by_its_colour(robot, monkeypa
     centres = np.array([np.asarray(b.position) + (0.0, 0.0, b.height / 2) for b in seen.occupied])
     assert (primitive_sdf(centres, "box", plate.position, plate.size, plate.yaw) < 0.03).all()
     assert _covered(belief(False).obstacles, samples, 0.02).mean() < 0.5
+
+
+#: GAPS seed 2, after the viewpoint move of goal #1: the forearm crosses the 37 cm box o4 in the
+#: image, between its top and its foot.
+ACROSS_Q = (1.26, -0.69, 3.56, 1.24, 0.09, 1.25, -0.01)
+
+
+def test_a_box_the_arm_cuts_in_two_stays_one_object(robot):
+    """The arm across a tall box splits it into two segments: the top is the box seen before, and
+    the foot, fitted alone, would be completed into a block of the unseen space behind it (24 cm
+    deep for a 10 cm box) that stands beside the goal. The foot's points lie inside the box's
+    estimate, so it is a piece of it: one object is planned there, fitted to the box, and the
+    belief still covers the whole box."""
+    from robonav.bench.perception_eval import sample_volume
+
+    scene = generate_scenario("GAPS", 2)
+    box4 = next(o for o in scene.objects if o.id == "o4")
+    world = SimWorld(scene)
+    q0 = scene.start_q(robot)
+    world.reset(q0)
+    m = SceneMap(robot)
+    m.perceive_world(world, q0, scene.goals[1], seed=0)
+    q = np.array(ACROSS_Q)
+    world.reset(q)
+    p = m.perceive_world(world, q, scene.goals[1], seed=1)
+    near = [d for d in p.primitives if np.linalg.norm(np.asarray(d.position[:2]) - box4.position[:2]) < 0.1]
+    assert len(near) >= 2                                   # the view sees the box as two segments
+    planned = [o for o in m.planned_objects if np.linalg.norm(np.asarray(o.position[:2]) - box4.position[:2]) < 0.1]
+    assert len(planned) == 1
+    corners = np.array([[sx, sy, sz] for sx in (-0.5, 0.5) for sy in (-0.5, 0.5) for sz in (0.0, 1.0)]) * box4.size
+    c, s = np.cos(box4.yaw), np.sin(box4.yaw)
+    true_corners = corners @ np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]]) + box4.position
+    assert np.max(np.abs(planned[0].signed_distance(true_corners))) < 0.02
+    pts = sample_volume(box4, 400, np.random.default_rng(0))
+    assert _covered(m.obstacles, pts, 0.02).mean() >= 0.995

@@ -9,6 +9,13 @@ the arm at ``q``):
   other's footprint) keeps the estimate from the view that saw more of its points: the arm may
   cover part of it now;
 * objects detected now replace what was known of their surroundings;
+* a detection of this view whose measured points lie (all but ``1 - FRAGMENT_INSIDE`` of them)
+  within the uncertainty of another planned object seen with more points is a piece of that
+  object, cut out of it in the image by something in front (the arm across a tall box leaves its
+  top and its foot as two segments), and is dropped: fitted on its own, such a piece is completed
+  into a block of the unseen space behind it (GAPS seed 2 #1: a box's foot became a 24 cm block
+  beside the goal). Nothing measured is lost -- its points are inside what planning avoids around
+  the other object -- and the space its completion filled is unknown space again, boxed as such;
 * an object detected in an earlier view and not now is kept while the map has not seen its
   centre free (the arm moved in front of it, it did not vanish), or when it lies within
   ``ARM_NEAR_M`` of the robot;
@@ -38,6 +45,8 @@ from robonav.perception.belief import belief_obstacles, hollow, in_view, robot_s
 from robonav.perception.occupancy import FREE, UNKNOWN, OccupancyMap
 from robonav.perception.pipeline import perceive_world
 from robonav.perception.robot_volume import RobotVolume
+from robonav.perception.zones import footprint_radius
+from robonav.sensing.camera import backproject
 from robonav.world.primitives import Primitive
 
 #: Two detections in different views are the same object when their support centres are this close [m].
@@ -47,6 +56,12 @@ SAME_OBJECT_M = 0.06
 #: back as a smaller, misplaced fit), and what the arm stands next to has not moved away (static
 #: objects; moving ones are tracked by TPEM).
 ARM_NEAR_M = 0.10
+#: A detection is a fragment of another object when at least this fraction of its measured points
+#: lies within that object's ``uncertainty_m`` (see the module docstring).
+FRAGMENT_INSIDE = 0.98
+#: Measured points lie within this of their own fit's bounding sphere [m] (a bound, not a tolerance:
+#: it only skips the objects that cannot hold them).
+FRAGMENT_SLACK_M = 0.05
 #: Id prefix of an object kept from an earlier view (``k<view>_<id>``): not measured in the latest one.
 KEPT_PREFIX = "k"
 #: Which unknown space planning avoids: ``all`` of it, or only what some view had behind the robot.
@@ -120,6 +135,7 @@ class SceneMap:
             self.robot_shadow = rs if self.robot_shadow is None else (self.robot_shadow | rs)
         vol = RobotVolume(self.robot, np.asarray(q, float))
         current = list(perception.primitives)
+        measured = set(range(len(current)))       # detections holding this view's own fit
         kept = []
         for o in self.objects:
             match = next((i for i, c in enumerate(current) if _same_object(o, c)), None)
@@ -127,6 +143,7 @@ class SceneMap:
                 # seen again: keep the view that saw more of it (the arm may cover part of it now)
                 if o.points > current[match].points:
                     current[match] = replace(o, id=current[match].id)
+                    measured.discard(match)
                 continue
             if grid.label_at(o.centroid[None])[0] != FREE or self._near_robot(o, vol):
                 kept.append(o if is_kept(o) else replace(o, id=f"{KEPT_PREFIX}{self.views}_{o.id}"))
@@ -138,6 +155,10 @@ class SceneMap:
                 h = any(_same_object(o, b) for b in before)
             if h:
                 self.hollow.append(o)
+        pieces = self._fragments(perception, sorted(measured))
+        if pieces:
+            self.objects = [o for o in self.objects if o.id not in pieces]
+            self.hollow = [o for o in self.hollow if o.id not in pieces]
         self.occupied, self.unknown = belief_obstacles(grid, self.planned_objects, self.view_mask,
                                                        vol, unknown=self.unknown_space,
                                                        shadow_mask=self.robot_shadow if self.shadows == "robot" else None)
@@ -145,6 +166,28 @@ class SceneMap:
         self.timings["belief"] = time.perf_counter() - t0
         self.timings["belief_cpu"] = time.process_time() - c0
         return self.obstacles
+
+    def _fragments(self, perception, measured: list[int]) -> set[str]:
+        """Ids of this view's detections (indices ``measured`` into ``perception.primitives``) that
+        are pieces of another planned object seen with more points (see the module docstring)."""
+        hollow_ids = {o.id for o in self.hollow}
+        planned = [o for o in self.objects if o.id not in hollow_ids]
+        f = perception.frame
+        pieces: set[str] = set()
+        for i in sorted(measured, key=lambda i: perception.primitives[i].points):
+            c = perception.primitives[i]
+            # objects that could hold its points: those within reach of its bounding sphere
+            reach = np.hypot(footprint_radius(c.shape, c.dims), c.height / 2) + FRAGMENT_SLACK_M
+            others = [o for o in planned if o.id != c.id and o.id not in pieces and o.points > c.points
+                      and float(o.signed_distance(c.centroid[None])[0]) <= reach + o.uncertainty_m]
+            if not others:
+                continue
+            pts = backproject(f.depth_m, f.intrinsics, f.T_base_cam, mask=perception.instance_mask == i)
+            if not len(pts):
+                continue
+            if any(np.mean(o.signed_distance(pts) <= o.uncertainty_m) >= FRAGMENT_INSIDE for o in others):
+                pieces.add(c.id)
+        return pieces
 
     @property
     def planned_objects(self) -> list[Primitive]:
