@@ -59,7 +59,9 @@ EXPLAINED_M = 0.02
 KEEP_CLEAR_RADIUS_M = R_MIN_M
 EVIDENCE_M = 0.03
 UNKNOWN_TOP_M = 0.45
-REACH_M = 1.0
+#: Unknown space farther than this from the base axis is not planned against [m]: beyond the arm's
+#: reach with the gripper (about 1.05 m at shoulder height), inside the map box.
+REACH_M = 1.08
 UNKNOWN_BLOCK = 2
 #: Heights of unknown columns are rounded up to multiples of this [m] (fewer, larger boxes).
 HEIGHT_QUANTUM_M = 0.06

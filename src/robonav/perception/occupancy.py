@@ -5,7 +5,9 @@ does the ray casting and the probabilistic fusion; this module decides which ray
 the result back as a dense grid over the map box.
 
 * **Map**: ``RESOLUTION_M`` = 2 cm cells over ``MAP_LO_M`` .. ``MAP_HI_M`` (base frame: the workspace,
-  the space around and behind the base, 4 cm below the floor); cell ``(i, j, k)`` spans
+  the space around and behind the base, 4 cm below the floor; out to x = 1.10 m and |y| = 1.08 m,
+  beyond the arm's reach with the gripper: about 1.01 m from the base axis at the floor, 1.05 m at
+  shoulder height); cell ``(i, j, k)`` spans
   ``lo + (i, j, k) * res`` to ``lo + (i + 1, j + 1, k + 1) * res`` (the box corners are multiples
   of the resolution, so cells are OctoMap's cells). OctoMap's sensor model: hit probability 0.7,
   miss 0.4, clamping 0.12 / 0.97, occupied at >= 0.5 (MoveIt's defaults). Ray insertion uses the
@@ -70,8 +72,12 @@ from robonav.perception.zones import footprint_radius
 from robonav.robot.model import RobotModel
 
 RESOLUTION_M = 0.02
-MAP_LO_M = (-0.32, -0.96, -0.04)
-MAP_HI_M = (1.00, 0.96, 0.76)
+#: (The box reached x = 1.00 m and |y| = 0.96 m until the eighth session: S6 objects beyond it were
+#: not covered by the belief. y grew by an even number of cells, so that the 2 x 2-cell unknown
+#: columns of the belief keep their alignment: an odd shift regrouped them and changed the boxes
+#: next to goals.)
+MAP_LO_M = (-0.32, -1.08, -0.04)
+MAP_HI_M = (1.10, 1.08, 0.76)
 PROB_HIT = 0.7
 PROB_MISS = 0.4
 CLAMP_MIN = 0.12
