@@ -155,7 +155,7 @@ class SceneMap:
                 h = any(_same_object(o, b) for b in before)
             if h:
                 self.hollow.append(o)
-        pieces = self._fragments(perception, sorted(measured))
+        pieces = self._fragments(perception, measured)
         if pieces:
             self.objects = [o for o in self.objects if o.id not in pieces]
             self.hollow = [o for o in self.hollow if o.id not in pieces]
@@ -167,14 +167,13 @@ class SceneMap:
         self.timings["belief_cpu"] = time.process_time() - c0
         return self.obstacles
 
-    def _fragments(self, perception, measured: list[int]) -> set[str]:
+    def _fragments(self, perception, measured: set[int]) -> set[str]:
         """Ids of this view's detections (indices ``measured`` into ``perception.primitives``) that
         are pieces of another planned object seen with more points (see the module docstring)."""
-        hollow_ids = {o.id for o in self.hollow}
-        planned = [o for o in self.objects if o.id not in hollow_ids]
+        planned = self.planned_objects
         f = perception.frame
         pieces: set[str] = set()
-        for i in sorted(measured, key=lambda i: perception.primitives[i].points):
+        for i in sorted(measured, key=lambda i: (perception.primitives[i].points, i)):
             c = perception.primitives[i]
             # objects that could hold its points: those within reach of its bounding sphere
             reach = np.hypot(footprint_radius(c.shape, c.dims), c.height / 2) + FRAGMENT_SLACK_M
