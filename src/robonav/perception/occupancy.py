@@ -406,12 +406,15 @@ class OccupancyMap:
         labels = np.full(self.shape, UNKNOWN, np.int8)
         lab = np.where(leaves.log_odds >= self._occ_log, OCCUPIED, FREE).astype(np.int8)
         fine = leaves.depth == TREE_DEPTH
-        idx = leaves.keys[fine] - self._key0
-        ok = np.all((idx >= 0) & (idx < np.asarray(self.shape)), axis=1)
-        ny, nz = self.shape[1], self.shape[2]
-        flat = (idx[:, 0] * ny + idx[:, 1]) * nz + idx[:, 2]         # C-order cell index
-        labels.reshape(-1)[flat[ok]] = lab[fine][ok]
-        for k, dep, v in zip(leaves.keys[~fine], leaves.depth[~fine], lab[~fine]):   # pruned leaves (rare)
+        flat = np.zeros(len(fine), np.int64)                          # C-order cell index
+        ok = fine.copy()
+        for a in range(3):
+            i = leaves.axis(a) - int(self._key0[a])
+            ok &= (i >= 0) & (i < self.shape[a])
+            flat = flat * self.shape[a] + i
+        labels.reshape(-1)[flat[ok]] = lab[ok]
+        coarse = ~fine
+        for k, dep, v in zip(leaves.keys[coarse], leaves.depth[coarse], lab[coarse]):   # pruned leaves (rare)
             half = 1 << (TREE_DEPTH - 1 - int(dep))
             a = np.clip(k - half - self._key0, 0, np.asarray(self.shape))
             b = np.clip(k + half - self._key0, 0, np.asarray(self.shape))

@@ -42,14 +42,24 @@ _ONES = sum(1 << int(s) for s in _SHIFT)
 
 @dataclass(frozen=True)
 class OctreeLeaves:
-    """The leaves of an octree: ``keys`` (N, 3) int64 OctoMap keys (the node's centre key, see
-    the module docstring), ``depth`` (N,) int8 (16 = one cell), ``log_odds`` (N,) float32,
-    ``resolution_m`` the tree's cell size [m]."""
+    """The leaves of an octree: ``packed`` (N,) int64 OctoMap keys (the node's centre key, see
+    the module docstring) packed as ``x << 32 | y << 16 | z`` (``keys``: the same as (N, 3)),
+    ``depth`` (N,) int8 (16 = one cell), ``log_odds`` (N,) float32, ``resolution_m`` the tree's
+    cell size [m]."""
 
-    keys: np.ndarray
+    packed: np.ndarray
     depth: np.ndarray
     log_odds: np.ndarray
     resolution_m: float
+
+    def axis(self, a: int) -> np.ndarray:
+        """Key component ``a`` (0, 1, 2 = x, y, z) of every leaf, (N,) int64."""
+        return (self.packed >> int(_SHIFT[a])) & 0xFFFF
+
+    @property
+    def keys(self) -> np.ndarray:
+        """(N, 3) int64 OctoMap keys."""
+        return np.stack([self.axis(a) for a in range(3)], axis=1)
 
 
 def read_leaves(data: bytes) -> OctreeLeaves:
@@ -67,7 +77,7 @@ def read_leaves(data: bytes) -> OctreeLeaves:
     rec = np.frombuffer(body, dtype=_RECORD)
     n = len(rec)
     if n == 0:
-        return OctreeLeaves(np.zeros((0, 3), np.int64), np.zeros(0, np.int8), np.zeros(0, np.float32), res)
+        return OctreeLeaves(np.zeros(0, np.int64), np.zeros(0, np.int8), np.zeros(0, np.float32), res)
     mask = rec["children"].astype(np.intp)
     nchild = _COUNT[mask]
     # pending[j]: nodes still to be read before node j (pending[n] == 0 for a well-formed stream)
@@ -78,7 +88,8 @@ def read_leaves(data: bytes) -> OctreeLeaves:
     if pending[-1] != 0 or pending[:-1].min() < 1:
         raise ValueError("malformed .ot stream (node count does not close the tree)")
     # end[i]: first j > i with pending[j] == pending[i] - 1 (the node after i's subtree)
-    order = np.argsort(pending, kind="stable")
+    # (pending is at most 7 per level + 1: as int16 numpy's stable sort is a radix sort)
+    order = np.argsort(pending.astype(np.int16) if pending.max() < 2 ** 15 else pending, kind="stable")
     bounds = np.concatenate([[0], np.cumsum(np.bincount(pending))])
     end = np.empty(n, np.intp)
     for v in range(1, len(bounds) - 1):
@@ -111,6 +122,4 @@ def read_leaves(data: bytes) -> OctreeLeaves:
         if d > TREE_DEPTH and len(frontier):
             raise ValueError("malformed .ot stream (deeper than 16 levels)")
     leaf = nchild == 0
-    packed = key[leaf]
-    keys = np.stack([(packed >> int(s)) & 0xFFFF for s in _SHIFT], axis=1)
-    return OctreeLeaves(keys=keys, depth=depth[leaf], log_odds=rec["value"][leaf].copy(), resolution_m=res)
+    return OctreeLeaves(packed=key[leaf], depth=depth[leaf], log_odds=rec["value"][leaf].copy(), resolution_m=res)
