@@ -57,3 +57,21 @@ def test_probe_distances_equal_a_compiled_world(seed):
 
 def test_no_obstacles_no_distances():
     assert robot_obstacle_distances(np.zeros(7), []).shape == (0,)
+
+
+def test_threads_each_get_the_right_distances():
+    """Queries from several threads at once (the GUI's tabs) do not disturb each other."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    rng = np.random.default_rng(11)
+    cases = [(rng.uniform(-1.5, 1.5, 7), random_obstacles(rng, 12)) for _ in range(4)]
+    refs = [compiled_distances(q, ob) for q, ob in cases]
+
+    def work(k):
+        q, ob = cases[k % 4]
+        return k % 4, [robot_obstacle_distances(q, ob) for _ in range(20)]
+
+    with ThreadPoolExecutor(4) as pool:
+        for k, outs in pool.map(work, range(8)):
+            for out in outs:
+                assert np.allclose(out, refs[k], atol=1e-9, rtol=0.0)

@@ -29,6 +29,9 @@ def test_near_and_cells_near_equal_the_exact_distance(robot, seed):
         assert near.any()
         cells = vol.cells_near(grid.lo, grid.resolution_m, grid.shape, w)
         assert np.array_equal(cells, cell_sdf <= w)
+        fast = vol.cells_sdf(grid.lo, grid.resolution_m, grid.shape, w)
+        assert np.allclose(fast[cells], cell_sdf[cells], atol=1e-12, rtol=0.0)   # the distance where near
+        assert (fast[~cells] > w).all()
     assert not vol.near(np.zeros((0, 3)), 0.1).any()
 
 

@@ -379,11 +379,12 @@ class OccupancyMap:
         around it (see the module docstring); returns the number of cells updated."""
         vol = RobotVolume(self.robot, q)
         pad = START_FREE_M if self.views == 0 else ROBOT_FREE_M
-        ii = np.argwhere(vol.cells_near(self.lo, self.res, self.shape, pad))
+        cell_sdf = vol.cells_sdf(self.lo, self.res, self.shape, pad)
+        ii = np.argwhere(cell_sdf <= pad)
         if not len(ii):
             return 0
         centres = self.lo + (ii + 0.5) * self.res
-        sdf = vol.sdf(centres)
+        sdf = cell_sdf[tuple(ii.T)]
         keep_out = np.isin(np.ravel_multi_index(tuple(ii.T), self.shape), hit_cells)
         own = (sdf <= ROBOT_FREE_M) & ~keep_out
         if own.any():

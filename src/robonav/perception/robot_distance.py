@@ -7,13 +7,14 @@ sphere): the slot's body pose, geom size, offset and bounding volumes are set as
 would set them for that obstacle, so the distances are those of a world built with the obstacles
 in it (``tests/perception/test_robot_distance.py`` compares the two), without compiling a model
 per frame (about 25 ms). This is the report's ``min_obstacle_distance_m`` (what the paper's
-decision prompt calls ``min_obstacle_distance``). The probe is not thread-safe: call from one
-thread, as the rest of perception.
+decision prompt calls ``min_obstacle_distance``). Each thread has its own probe (the GUI perceives
+in several threads at once; a probe's model is changed by every query).
 """
 
 from __future__ import annotations
 
 import math
+import threading
 
 import mujoco
 import numpy as np
@@ -93,14 +94,15 @@ class _Probe:
         return out
 
 
-_PROBE: _Probe | None = None
+#: Per thread: its probe (created on first use).
+_PROBES = threading.local()
 
 
 def robot_obstacle_distances(q: np.ndarray, obstacles: list[tuple[str, np.ndarray, tuple, float]]) -> np.ndarray:
     """Signed distance [m] from the robot at ``q`` (7,) to each obstacle ``(shape, position, dims, yaw)``."""
-    global _PROBE
     if not obstacles:
         return np.zeros(0)
-    if _PROBE is None:
-        _PROBE = _Probe()
-    return _PROBE.distances(q, obstacles)
+    probe = getattr(_PROBES, "probe", None)
+    if probe is None:
+        probe = _PROBES.probe = _Probe()
+    return probe.distances(q, obstacles)

@@ -86,10 +86,18 @@ class RobotVolume:
     def cells_near(self, lo, resolution_m: float, shape, within_m: float) -> np.ndarray:
         """Grid-shaped bool (``shape``): the cells of a grid (cell ``(i, j, k)`` centred at
         ``lo + ((i, j, k) + 0.5) * resolution_m`` [m]) whose centre lies within ``within_m`` of the
-        robot. Each geom is tested only on the cells of its own bounding sphere's cube."""
+        robot (``cells_sdf(...) <= within_m``)."""
+        return self.cells_sdf(lo, resolution_m, shape, within_m) <= within_m
+
+    def cells_sdf(self, lo, resolution_m: float, shape, within_m: float) -> np.ndarray:
+        """Grid-shaped float (``shape``, cells as ``cells_near``): the signed distance [m] from each
+        cell centre to the robot where it is at most ``within_m`` (equal to ``sdf`` of the centre),
+        and some value above ``within_m`` elsewhere (inf where no geom's cube reaches). Each geom
+        is evaluated only on the cells of its bounding sphere's cube grown by ``within_m``: a geom
+        farther than that from a cell is farther than ``within_m``."""
         lo = np.asarray(lo, dtype=float)
         dims = np.asarray(shape, dtype=int)
-        mask = np.zeros(tuple(dims), bool)
+        best = np.full(tuple(dims), np.inf)
         for gtype, pos, R, size, rb in self._geoms:
             r = rb + within_m
             i0 = np.clip(np.floor((pos - r - lo) / resolution_m - 0.5).astype(int), 0, dims)   # one cell of slack
@@ -98,9 +106,9 @@ class RobotVolume:
                 continue
             axes = [lo[a] + (np.arange(i0[a], i1[a]) + 0.5) * resolution_m for a in range(3)]
             local = (np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3) - pos) @ R
-            sub = mask[i0[0]:i1[0], i0[1]:i1[1], i0[2]:i1[2]]
-            sub |= (_geom_sdf(gtype, local, size) <= within_m).reshape(sub.shape)
-        return mask
+            sub = best[i0[0]:i1[0], i0[1]:i1[1], i0[2]:i1[2]]
+            np.minimum(sub, _geom_sdf(gtype, local, size).reshape(sub.shape), out=sub)
+        return best
 
     def may_reach(self, centre, radius_m: float) -> bool:
         """Could a ball of ``radius_m`` [m] at ``centre`` (3,) touch the robot (any geom's bounding
