@@ -239,3 +239,36 @@ def test_a_box_the_arm_cuts_in_two_stays_one_object(robot):
     assert np.max(np.abs(planned[0].signed_distance(true_corners))) < 0.02
     pts = sample_volume(box4, 400, np.random.default_rng(0))
     assert _covered(m.obstacles, pts, 0.02).mean() >= 0.995
+
+
+#: MANY seed 4, the viewpoint move of goal #11: the arm lies low over the objects at y 0.1-0.7 m.
+OVER_Q = (0.94, -1.14, 1.66, -1.22, 2.23, 1.57, 0.69)
+
+
+def test_an_arm_over_small_objects_does_not_merge_them_into_one(robot):
+    """With the arm lying over a field of small objects, many of their segments border the arm in
+    the image and their tops are at about the same height, so the occlusion repair would merge
+    them pair by pair into one box of 0.4 x 0.7 m next to the arm (the run was then held inside
+    that box's inflation zone). The first view saw the floor between them: the map keeps them
+    apart (a pair whose floor between them no view saw may still become one envelope), and the
+    belief still covers them all."""
+    from robonav.bench.perception_eval import sample_volume
+
+    scene = generate_scenario("MANY", 4)
+    world = SimWorld(scene)
+    q0 = scene.start_q(robot)
+    world.reset(q0)
+    m = SceneMap(robot)
+    goal = scene.goals[11]
+    m.perceive_world(world, q0, goal, seed=0)
+    q = np.array(OVER_Q)
+    world.reset(q)
+    m.perceive_world(world, q, goal, seed=1)
+    region = [o for o in m.planned_objects if 0.0 < o.position[0] < 0.4 and 0.0 < o.position[1] < 0.75]
+    assert len(region) >= 8                                 # 12 true objects there, a few seen as pairs
+    for o in region:
+        assert max(o.dims[:2]) < 0.4, (o.id, o.dims)        # (the chain of merges: 0.53-0.69 m)
+    truths = [t for t in scene.objects if 0.0 < t.position[0] < 0.4 and 0.0 < t.position[1] < 0.75]
+    rng = np.random.default_rng(0)
+    for t in truths:
+        assert _covered(m.obstacles, sample_volume(t, 200, rng), 0.02).mean() >= 0.995, t.id

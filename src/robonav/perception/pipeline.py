@@ -308,7 +308,8 @@ def perceive(frame: Frame, goal=None, *, detector=DEFAULT_DETECTOR, seed: int = 
                          height_m=height, above_floor=above, floor_threshold_m=floor_thr, self_removed=sm.removed,
                          floor=plane, sigma_m=sigma, intrinsics=intr_p, T_base_cam=T_cam,
                          segmentation=decimate_nearest(frame.segmentation, DECIMATION) if det.needs_segmentation else None,
-                         segmentation_objects=frame.segmentation_objects if det.needs_segmentation else {})
+                         segmentation_objects=frame.segmentation_objects if det.needs_segmentation else {},
+                         seen_free=lambda p: grid.label_at(p) == FREE)
     detections = det.detect(dinp)
     timings["segment"] = time.perf_counter() - t
     cpu["segment"] = time.process_time() - c

@@ -11,7 +11,7 @@ weights cannot be obtained here.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Mapping, Protocol, runtime_checkable
+from typing import Callable, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -40,6 +40,9 @@ class DetectorInput:
         segmentation: the simulator's geom-id buffer; present only for detectors that declare
             ``needs_segmentation`` (the oracle ablation). The geometric detector never sees it.
         segmentation_objects: geom id -> (object id, label) of that buffer (same condition).
+        seen_free: ``points (N, 3) [m, base frame] -> (N,) bool``: the points lie in space the
+            volumetric map has seen free (this view and the earlier ones fused into it); None
+            without a map.
     """
 
     rgb: np.ndarray
@@ -56,6 +59,7 @@ class DetectorInput:
     T_base_cam: np.ndarray
     segmentation: np.ndarray | None = None
     segmentation_objects: Mapping[int, tuple[str, str]] = field(default_factory=dict)
+    seen_free: Callable[[np.ndarray], np.ndarray] | None = None
 
 
 @dataclass(frozen=True)

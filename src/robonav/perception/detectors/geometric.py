@@ -20,7 +20,12 @@ Pipeline, on the measured frame only (never the simulator's segmentation):
    are at the same height, the footprint of the union covers no visible floor (free space
    seen through it would prove they are separate objects), and the camera does not see past both
    between them on most lines across their gap (``_seen_between``: an occluder fills that gap with
-   nearer pixels; two objects side by side show what is behind them).
+   nearer pixels; two objects side by side show what is behind them), and, with a volumetric
+   map (``DetectorInput.seen_free``), the map has not seen the floor between them free on most
+   of the lines joining their nearest points (``_gap_seen_free``): what an occluder hides in this
+   view, an earlier view may have seen. Without it an arm lying over many small objects merged
+   them in a chain into one 0.4 x 0.7 m box (MANY seed 4, its viewpoint move), which then held
+   the arm inside its inflation zone.
 
 5. Crease repair: far away (sparse points, edge dropouts along the top edge) a box's top face can
    come apart from its sides. A *floating* cluster (its low end ``STACK_GAP_M`` above the other's)
@@ -63,6 +68,15 @@ OPEN_GAP_SHARE = 0.5
 GAP_LINES = 40
 GAP_NEAR_PX = 3.0
 GAP_BEYOND_M = 0.05
+#: Map test of a gap (``_gap_seen_free``): a line between two clusters is open when at least
+#: ``FREE_LINE_FRACTION`` of its samples (every ``GAP_STEP_M`` along it, leaving out ``GAP_END_M``
+#: at each end, at ``GAP_FLOOR_Z_M``: the floor's cell layer, carved free where the floor is seen)
+#: lie in space the map has seen free; lines shorter than ``2 * GAP_END_M + GAP_STEP_M`` are
+#: closed (no evidence).
+FREE_LINE_FRACTION = 0.5
+GAP_STEP_M = 0.01
+GAP_END_M = 0.02
+GAP_FLOOR_Z_M = 0.01
 #: Visible floor grid for the free-space test: cell size [m].
 FLOOR_CELL_M = 0.01
 
@@ -177,6 +191,19 @@ def _floor_cells_inside(grid_info, centre, ext, yaw, shrink_m: float = 0.015) ->
     return int(np.sum((np.abs(lx) <= ax) & (np.abs(ly) <= ay)))
 
 
+def _gap_lines(pa: np.ndarray, pb: np.ndarray, slack: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The lines across the gap between two point sets (N, 2) and (M, 2): each point of ``pa``
+    joined to its nearest of ``pb``, those within 1.5 x the least such length + ``slack``, at
+    most ``GAP_LINES`` (evenly picked); (starts, ends, lengths)."""
+    d, k = cKDTree(pb).query(pa)
+    near = d <= 1.5 * d.min() + slack
+    starts, ends, lengths = pa[near], pb[k[near]], d[near]
+    if len(starts) > GAP_LINES:
+        pick = np.linspace(0, len(starts) - 1, GAP_LINES).round().astype(int)
+        starts, ends, lengths = starts[pick], ends[pick], lengths[pick]
+    return starts, ends, lengths
+
+
 def _seen_between(a: np.ndarray, b: np.ndarray, ia: int, ib: int, lab: np.ndarray, frame: DetectorInput) -> float:
     """Share of the image lines across the gap between clusters ``a`` and ``b`` (flat pixel
     indices; ``ia``, ``ib`` their labels in ``lab``) along which the camera sees past both: a
@@ -189,12 +216,7 @@ def _seen_between(a: np.ndarray, b: np.ndarray, ia: int, ib: int, lab: np.ndarra
     w = shape[1]
     pa = np.column_stack(np.divmod(a[:: max(1, len(a) // 400)], w)).astype(float)
     pb = np.column_stack(np.divmod(b, w)).astype(float)
-    d, k = cKDTree(pb).query(pa)
-    near = d <= 1.5 * d.min() + GAP_NEAR_PX
-    starts, ends = pa[near], pb[k[near]]
-    if len(starts) > GAP_LINES:
-        pick = np.linspace(0, len(starts) - 1, GAP_LINES).round().astype(int)
-        starts, ends = starts[pick], ends[pick]
+    starts, ends, _ = _gap_lines(pa, pb, GAP_NEAR_PX)
     depth, sigma = frame.depth_m, frame.sigma_m
     lflat = lab.reshape(shape)
     open_lines = 0
@@ -213,6 +235,24 @@ def _seen_between(a: np.ndarray, b: np.ndarray, ia: int, ib: int, lab: np.ndarra
         dz = depth[v, u]
         beyond = (dz > 0) & (dz > far + GAP_BEYOND_M + 3.0 * sigma[v, u])
         open_lines += int(beyond.sum() >= 2)
+    return open_lines / max(len(starts), 1)
+
+
+def _gap_seen_free(a: np.ndarray, b: np.ndarray, seen_free) -> float:
+    """Share of the lines across the gap between two clusters (points (N, 3) [m], base frame)
+    along which the map has seen the floor free (see ``FREE_LINE_FRACTION``), the lines of
+    ``_gap_lines`` in XY (both subsampled, 1 cm slack). One solid object split by an occluder
+    stands on the floor between its pieces; seen floor between two clusters means no object
+    stands there (an object bridging it -- a board on legs -- is then two pieces, and what joins
+    them is in the map: occupied where seen, unknown where not)."""
+    starts, ends, lengths = _gap_lines(a[:: max(1, len(a) // 400), :2], b[:: max(1, len(b) // 400), :2], 0.01)
+    open_lines = 0
+    for s, e, length in zip(starts, ends, lengths):
+        if length < 2 * GAP_END_M + GAP_STEP_M:
+            continue
+        t = np.arange(GAP_END_M, length - GAP_END_M + 1e-9, GAP_STEP_M) / length
+        xy = s + t[:, None] * (e - s)
+        open_lines += int(np.mean(seen_free(np.column_stack([xy, np.full(len(xy), GAP_FLOOR_Z_M)]))) >= FREE_LINE_FRACTION)
     return open_lines / max(len(starts), 1)
 
 
@@ -301,6 +341,8 @@ def _merge_occlusion_splits(clusters: list[np.ndarray], frame: DetectorInput) ->
             if _floor_cells_inside(grid_info, centre, ext, yaw) > 3:
                 continue
             if _seen_between(clusters[i], clusters[j], i, j, lab, frame) > OPEN_GAP_SHARE:
+                continue
+            if frame.seen_free is not None and _gap_seen_free(a["pts"], b["pts"], frame.seen_free) > OPEN_GAP_SHARE:
                 continue
             parent[root(j)] = root(i)
     groups: dict[int, list[np.ndarray]] = {}
