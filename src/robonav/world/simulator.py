@@ -52,16 +52,23 @@ def object_colour(label: str, index: int) -> tuple[float, float, float]:
     return tuple(0.35 + 0.5 * abs(math.sin(math.pi * (hue + k / 3))) for k in range(3))
 
 
-def object_geom_attrs(obj) -> dict[str, str]:
-    """MJCF geom attributes (type, size, pos relative to the support point) for one object."""
+def object_geom(obj) -> tuple[str, tuple[float, ...], float]:
+    """MuJoCo geom of one primitive object: type, size (MJCF's numbers: box half sizes, cylinder
+    radius and half height, sphere radius) and the height of its centre above the support point [m]."""
     if isinstance(obj, BoxObject):
         sx, sy, sz = obj.size
-        return {"type": "box", "size": f"{sx / 2} {sy / 2} {sz / 2}", "pos": f"0 0 {sz / 2}"}
+        return "box", (sx / 2, sy / 2, sz / 2), sz / 2
     if isinstance(obj, CylinderObject):
-        return {"type": "cylinder", "size": f"{obj.radius} {obj.height / 2}", "pos": f"0 0 {obj.height / 2}"}
+        return "cylinder", (obj.radius, obj.height / 2), obj.height / 2
     if isinstance(obj, SphereObject):
-        return {"type": "sphere", "size": f"{obj.radius}", "pos": f"0 0 {obj.radius}"}
+        return "sphere", (obj.radius,), obj.radius
     raise TypeError(f"unknown object type {type(obj).__name__}")
+
+
+def object_geom_attrs(obj) -> dict[str, str]:
+    """MJCF geom attributes (type, size, pos relative to the support point) for one object."""
+    gtype, size, z = object_geom(obj)
+    return {"type": gtype, "size": " ".join(f"{v}" for v in size), "pos": f"0 0 {z}"}
 
 
 def body_quat_for_yaw(yaw: float) -> str:
